@@ -1,0 +1,41 @@
+"""Actuation latency: the acceleration applied at step k is the one commanded at step k − d."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def delay_steps(latency: float, dt: float) -> int:
+    """Whole-step delay d = round(τ/dt) used for an actuation latency τ (§5.4.1)."""
+    return int(round(latency / dt))
+
+
+class LatencyBuffer:
+    """A ring buffer of the last ``d`` commands for a batch, shaped ``(B, N, 2)`` per entry.
+
+    Before the first command of an episode the buffer holds zeros: a vehicle that has not yet
+    received a command applies no acceleration (it coasts) for its first d steps.
+    """
+
+    def __init__(self, delay: int, shape: tuple[int, ...]):
+        if delay < 0:
+            raise ValueError(f"latency delay={delay} steps must be >= 0")
+        self.delay = delay
+        self._buffer = np.zeros((delay,) + tuple(shape))
+        self._head = 0
+
+    def reset(self, mask: np.ndarray | None = None) -> None:
+        """Clear the pending commands of all environments, or of those where ``mask`` is True."""
+        if mask is None:
+            self._buffer[...] = 0.0
+        else:
+            self._buffer[:, mask] = 0.0
+
+    def push(self, command: np.ndarray) -> np.ndarray:
+        """Store this step's command and return the one to apply now (commanded d steps ago)."""
+        if self.delay == 0:
+            return command
+        applied = self._buffer[self._head].copy()
+        self._buffer[self._head] = command
+        self._head = (self._head + 1) % self.delay
+        return applied
