@@ -21,7 +21,7 @@ from mozzie_envs.core.los import (
     los_to_relative,
 )
 from mozzie_envs.core.noise import HOVERCRAFT, NO_NOISE, NOISE_PRESETS, GaussianNoise, resolve_noise
-from mozzie_envs.core.streams import ChunkedStream, env_seed_sequences
+from mozzie_envs.core.streams import ChunkedStream
 
 __all__ = [
     "SATURATION_MODES",
@@ -43,5 +43,4 @@ __all__ = [
     "GaussianNoise",
     "resolve_noise",
     "ChunkedStream",
-    "env_seed_sequences",
 ]

@@ -16,16 +16,6 @@ import numpy as np
 DEFAULT_CHUNK = 128
 
 
-def env_seed_sequences(seed: int | None, num_envs: int) -> list[np.random.SeedSequence]:
-    """Seed sequences for a batch: environment b gets ``seed + b``, as Gymnasium's vector envs do.
-
-    ``seed=None`` draws fresh entropy for each environment.
-    """
-    if seed is None:
-        return [np.random.SeedSequence() for _ in range(num_envs)]
-    return [np.random.SeedSequence(int(seed) + b) for b in range(num_envs)]
-
-
 class ChunkedStream:
     """Standard-normal or uniform[0, 1) draws of shape ``dim`` for each environment of a batch."""
 

@@ -16,6 +16,7 @@ Order of one step k → k+1 (time t = k·dt):
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -23,7 +24,7 @@ import numpy as np
 from mozzie_envs.core.dynamics import integrate_zoh, saturate, saturate_norm
 from mozzie_envs.core.latency import LatencyBuffer
 from mozzie_envs.core.los import inertial_to_los, los_state, los_to_inertial
-from mozzie_envs.core.streams import ChunkedStream, env_seed_sequences
+from mozzie_envs.core.streams import ChunkedStream
 from mozzie_envs.pursuit import targets
 from mozzie_envs.pursuit.config import PursuitConfig
 
@@ -79,11 +80,13 @@ class PursuitBatch:
         self._was_reset = False
 
     # ------------------------------------------------------------------ reset
-    def reset(self, seed: int | None = None, envs: np.ndarray | None = None) -> np.ndarray:
+    def reset(self, seed: int | Sequence[int | None] | None = None,
+              envs: np.ndarray | None = None) -> np.ndarray:
         """Start new episodes in all environments, or in those where the mask ``envs`` is True.
 
-        With ``seed``, environment b is seeded with ``seed + b`` (Gymnasium's vector convention),
-        so a batch equals single environments seeded ``seed, seed + 1, …``. Without, each
+        With an integer ``seed``, environment b is seeded with ``seed + b`` (Gymnasium's vector
+        convention), so a batch equals single environments seeded ``seed, seed + 1, …``; a
+        sequence gives one seed per environment (None: keep its stream). Without a seed, each
         environment continues its own streams (fresh entropy the first time).
         Returns the observations (B, 2, OBS_DIM).
         """
@@ -102,14 +105,20 @@ class PursuitBatch:
         self._was_reset = True
         return self.observations()
 
-    def _seed(self, seed: int | None, idx: np.ndarray) -> None:
-        if seed is None:
-            idx = np.array([b for b in idx if self._init_rng[b] is None], dtype=np.int64)
-            if idx.size == 0:
-                return
-            sequences = env_seed_sequences(None, idx.size)
+    def _seed(self, seed: int | Sequence[int | None] | None, idx: np.ndarray) -> None:
+        if seed is None or isinstance(seed, (int, np.integer)):
+            per_env = [None if seed is None else int(seed) + int(b) for b in idx]
         else:
-            sequences = [np.random.SeedSequence(int(seed) + int(b)) for b in idx]
+            if len(seed) != self.num_envs:
+                raise ValueError(f"seed has {len(seed)} entries but there are {self.num_envs} envs")
+            per_env = [seed[b] for b in idx]
+        # An environment without a seed keeps its streams; a never-seeded one draws fresh entropy.
+        keep = [s is None and self._init_rng[b] is not None for b, s in zip(idx, per_env)]
+        per_env = [s for s, k in zip(per_env, keep) if not k]
+        idx = idx[~np.array(keep, dtype=bool)] if len(keep) else idx
+        if idx.size == 0:
+            return
+        sequences = [np.random.SeedSequence(None if s is None else int(s)) for s in per_env]
         children = [ss.spawn(3) for ss in sequences]
         for b, (init, _, _) in zip(idx, children, strict=True):
             self._init_rng[b] = np.random.default_rng(init)

@@ -1,0 +1,139 @@
+"""PettingZoo ``ParallelEnv`` face of the pursuit task: the batched core at B = 1.
+
+See :mod:`mozzie_envs.pursuit_v0` for the full specification.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium import logger
+from pettingzoo import ParallelEnv
+
+from mozzie_envs.core.validation import check_action
+from mozzie_envs.pursuit import spaces
+from mozzie_envs.pursuit.batch import ACT_DIM, PURSUER, TARGET, PursuitBatch
+from mozzie_envs.pursuit.config import PursuitConfig
+from mozzie_envs.pursuit.render import PursuitRenderer
+
+AGENT_INDEX = {"pursuer": PURSUER, "target": TARGET}
+RENDER_FPS = 25
+
+
+class PursuitParallelEnv(ParallelEnv):
+    """One pursuer against one target (Chapter 4), both acting simultaneously.
+
+    Agents are ``["pursuer", "target"]`` when ``target="agent"`` (the default of this face) and
+    ``["pursuer"]`` alone when the target follows a scripted behaviour.
+    """
+
+    metadata = {
+        "name": "mozzie_pursuit_v0",
+        "render_modes": ["human", "rgb_array"],
+        "render_fps": RENDER_FPS,
+        "is_parallelizable": True,
+    }
+
+    def __init__(self, config: PursuitConfig | None = None, render_mode: str | None = None,
+                 **kwargs: Any):
+        if config is None:
+            kwargs.setdefault("target", "agent")
+        self.config = PursuitConfig.from_kwargs(config, **kwargs)
+        self.possible_agents = ["pursuer", "target"] if self.config.target == "agent" else ["pursuer"]
+        self.agents: list[str] = []
+        self.observation_spaces = {a: spaces.observation_space() for a in self.possible_agents}
+        self.action_spaces = {a: spaces.action_space() for a in self.possible_agents}
+        self.state_space = spaces.state_space()
+        self.render_mode = render_mode
+        self._renderer = (None if render_mode is None else
+                          PursuitRenderer(render_mode, self.config.capture_radius, RENDER_FPS))
+        self._batch = PursuitBatch(self.config, 1)
+
+    def observation_space(self, agent: str):
+        """Box(5,): [r, ṙ, rθ̇, v·ê_r, v·ê_θ] (see the module docstring)."""
+        return self.observation_spaces[agent]
+
+    def action_space(self, agent: str):
+        """Box(2,) in [−1, 1]: normalised LOS-frame acceleration [μ, σ]."""
+        return self.action_spaces[agent]
+
+    def reset(self, seed: int | None = None, options: dict | None = None):
+        """Start an episode; returns (observations, infos) keyed by agent."""
+        self._batch.reset(seed=seed)
+        self.agents = list(self.possible_agents)
+        if self._renderer is not None:
+            self._renderer.reset()
+            self._renderer.record(self._batch.pos[0])
+        obs = self._batch.observations()[0].astype(np.float32)
+        return ({a: obs[AGENT_INDEX[a]] for a in self.agents},
+                {a: self._info(a, final=False) for a in self.agents})
+
+    def step(self, actions: dict[str, Any]):
+        """Apply one action per live agent; returns the five PettingZoo dictionaries."""
+        if not self.agents:
+            raise RuntimeError("step() called before reset() or after the episode ended; "
+                               "call reset() first")
+        unknown = set(actions) - set(self.agents)
+        if unknown:
+            raise ValueError(f"actions given for unknown or finished agents {sorted(unknown)}; "
+                             f"live agents are {self.agents}")
+        for agent in self.agents:
+            if agent not in actions:
+                raise ValueError(f"no action given for agent {agent!r}")
+        pursuer = check_action(actions["pursuer"], (ACT_DIM,), "pursuer")[None]
+        target = (check_action(actions["target"], (ACT_DIM,), "target")[None]
+                  if "target" in self.agents else None)
+        result = self._batch.step(pursuer, target)
+        if self._renderer is not None:
+            self._renderer.record(self._batch.pos[0])
+        done = bool(result.terminated[0] or result.truncated[0])
+        obs = result.obs[0].astype(np.float32)
+        agents = self.agents
+        out = (
+            {a: obs[AGENT_INDEX[a]] for a in agents},
+            {a: float(result.reward[0, AGENT_INDEX[a]]) for a in agents},
+            {a: bool(result.terminated[0]) for a in agents},
+            {a: bool(result.truncated[0]) for a in agents},
+            {a: self._info(a, final=done) for a in agents},
+        )
+        if done:
+            self.agents = []
+        return out
+
+    def state(self) -> np.ndarray:
+        """Global state: positions then velocities of [pursuer, target] (m, m/s)."""
+        b = self._batch
+        return np.concatenate([b.pos[0].ravel(), b.vel[0].ravel()]).astype(np.float32)
+
+    def render(self):
+        """An RGB frame in "rgb_array" mode, a window in "human" mode."""
+        if self._renderer is None:
+            logger.warn("render() called without a render_mode; pass render_mode='rgb_array'")
+            return None
+        return self._renderer.render()
+
+    def close(self) -> None:
+        """Close the render window, if any."""
+        if self._renderer is not None:
+            self._renderer.close()
+
+    def _info(self, agent: str, final: bool) -> dict[str, Any]:
+        return pursuit_info(self._batch, 0, agent, final)
+
+
+def pursuit_info(batch: PursuitBatch, env: int, agent: str, final: bool) -> dict[str, Any]:
+    """The ``info`` of one agent: true and measured LOS state, time, and final metrics."""
+    info: dict[str, Any] = {"state": batch.state[env].copy(), "time": float(batch.time[env])}
+    if agent == "pursuer":
+        info["measured"] = batch.measured[env].copy()
+    if final:
+        info["metrics"] = episode_metrics(batch, env)
+    return info
+
+
+def episode_metrics(batch: PursuitBatch, env: int) -> dict[str, float | bool]:
+    """The per-episode metrics of environment ``env`` as plain Python numbers."""
+    out: dict[str, float | bool] = {k: float(v[env]) for k, v in batch.metrics.items()}
+    out["captured"] = bool(out["captured"])
+    return out

@@ -1,0 +1,102 @@
+"""Pursuit, version 0: one pursuer against one target in the plane (Chapter 4).
+
+Description
+    Two unit-mass point particles (A1). The pursuer P chases the target T, measuring the
+    line-of-sight (LOS) state x = [r, ṙ, rθ̇] (4.1)–(4.2) through a noise model (A2). The target's
+    acceleration is unknown to the pursuer and bounded by ū_T (A3). A collision is r < r0 (A4).
+
+Agents
+    ``parallel_env()``: ``["pursuer", "target"]`` (default ``target="agent"``); with a scripted
+    ``target`` only ``["pursuer"]``. Gymnasium ``mozzie/Pursuit-v0``: the pursuer, against the
+    scripted target (default ``"sinusoid"``, the Fig. 4.6 maneuver).
+
+Observation space — ``Box(-inf, inf, (5,), float32)``
+    =====  ============================================  =====
+    index  meaning                                       units
+    =====  ============================================  =====
+    0      x1 = r, range (pursuer: measured)             m
+    1      x2 = ṙ, range rate (pursuer: measured)        m/s
+    2      x3 = rθ̇, LOS normal rate (pursuer: measured)  m/s
+    3      own velocity along ê_r (toward the other)     m/s
+    4      own velocity along ê_θ = ẑ × ê_r              m/s
+    =====  ============================================  =====
+    The pursuer's indices 0–2 carry the noise model (``noise``: Table 4.1 for "hovercraft");
+    its own velocity is exact (an IMU). The target observes the same x without noise, in its own
+    LOS frame (ê'_r = −ê_r, which leaves x unchanged), and its own velocity in that frame.
+
+Action space — ``Box(-1, 1, (2,), float32)``
+    Commanded acceleration [μ, σ] in the agent's LOS frame (radial toward the other agent,
+    normal), normalised: values are clipped to [−1, 1] and scaled by ``command_limit`` (pursuer)
+    or ``target_accel_limit`` (target, whose norm is then limited to ū_T). The pursuer's command
+    is delayed by d = round(latency/dt) steps (zero acceleration before the first) and saturated
+    by ``accel_limit`` keeping its direction (§4.3.3) or per component (``saturation``).
+
+Rewards (per step, target = −pursuer)
+    pursuer: −energy_weight·‖u_P‖²·dt − range_weight·r²·dt (+ capture_reward at the first
+    close encounter in "intercept" mode), with u_P the commanded acceleration.
+
+Episode end
+    "intercept": terminated at the first close encounter r < r0 (checked after each step).
+    "tracking": runs through near misses (Fig. 4.7). Both truncate at ``max_time``.
+    The final ``info["metrics"]`` holds T_cap, captured, J = ∫r² dt, and μ_max, U_max,
+    E_μ = ∫μ_P² dt, E_σ, E_tot = ∫‖u_P‖² dt of the commanded acceleration (as Table 4.2
+    reports them) and the same with ``_applied`` for the delayed, saturated one. Every step's
+    info holds the true ``state`` (and the pursuer's ``measured`` one) and ``time``.
+
+Arguments (all fields of :class:`mozzie_envs.pursuit.PursuitConfig`)
+    ====================  ===========  =================================================
+    name                  default      meaning (source)
+    ====================  ===========  =================================================
+    dt                    0.01         control step, s
+    max_time              10.0         horizon, s
+    latency               0.0          actuation latency τ, s (§5.4.1)
+    accel_limit           None         motor limit ū_P, m/s² (None: unlimited; §4.3: 1)
+    saturation            "norm"       "norm" (§4.3.3) or "component" (§4.2.5)
+    command_limit         10.0         command range per LOS component, m/s²
+    capture_radius        0.1          r0, m (A4)
+    target_accel_limit    0.5          ū_T, m/s² (A3, §4.2.4)
+    noise                 "none"       "none", "hovercraft" (Table 4.1) or GaussianNoise
+    mode                  "intercept"  "intercept" or "tracking" (Fig. 4.7)
+    target                "sinusoid"   "sinusoid" (§4.2.4), "evasive" (4.32),
+                                       "constant_velocity", "random", "agent"
+    initial_state         None         None (random) or positions/velocities (Fig. 4.6:
+                                       FIG_4_6_INITIAL_STATE)
+    initial_range         (1.0, 3.0)   random start: target range, m
+    initial_target_speed  1.0          random start: maximum target speed, m/s
+    maneuver_period       1.0          "random" target: mean switch interval, s
+    energy_weight         0.1          reward weight of ‖u_P‖² dt
+    range_weight          0.1          reward weight of r² dt
+    capture_reward        10.0         reward at capture ("intercept")
+    ====================  ===========  =================================================
+    Random starts put the pursuer at rest at O and the target at a uniform bearing.
+
+Version History
+    v0: initial release.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from pettingzoo.utils.conversions import parallel_to_aec_wrapper
+from pettingzoo.utils.wrappers import OrderEnforcingWrapper
+
+from mozzie_envs.pursuit.parallel import PursuitParallelEnv
+
+
+def parallel_env(**kwargs: Any) -> PursuitParallelEnv:
+    """The native parallel environment; keywords are :class:`PursuitConfig` fields."""
+    return PursuitParallelEnv(**kwargs)
+
+
+def raw_env(**kwargs: Any) -> parallel_to_aec_wrapper:
+    """The AEC form without wrappers (agents act in turn; the step happens after the last)."""
+    return parallel_to_aec_wrapper(parallel_env(**kwargs))
+
+
+def env(**kwargs: Any) -> OrderEnforcingWrapper:
+    """The AEC form, order-enforced, as PettingZoo's ``env()`` functions are."""
+    return OrderEnforcingWrapper(raw_env(**kwargs))
+
+
+__all__ = ["env", "parallel_env", "raw_env", "PursuitParallelEnv"]
