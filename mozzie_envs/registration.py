@@ -1,4 +1,4 @@
-"""Registration of the environments with Gymnasium and PettingZoo (run on ``import mozzie_envs``)."""
+"""Registration with Gymnasium and PettingZoo, run on ``import mozzie_envs``."""
 
 from __future__ import annotations
 

@@ -135,7 +135,8 @@ def test_chunked_stream_matches_generator_and_respects_active_mask():
     stream = ChunkedStream(2, (3,), "normal", chunk=4)
     stream.seed([np.random.default_rng(1), np.random.default_rng(2)])
     draws = np.array([stream.draw() for _ in range(10)])
-    np.testing.assert_array_equal(draws[:, 0], np.random.default_rng(1).standard_normal((12, 3))[:10])
+    expected = np.random.default_rng(1).standard_normal((12, 3))[:10]
+    np.testing.assert_array_equal(draws[:, 0], expected)
     stream.seed([np.random.default_rng(1), np.random.default_rng(2)])
     first = stream.draw(active=np.array([True, False]))
     second = stream.draw()

@@ -31,7 +31,8 @@ class ChunkedStream:
         self._index = np.full(num_envs, chunk, dtype=np.int64)
         self._rows = np.arange(num_envs)
 
-    def seed(self, generators: Sequence[np.random.Generator], envs: np.ndarray | None = None) -> None:
+    def seed(self, generators: Sequence[np.random.Generator],
+             envs: np.ndarray | None = None) -> None:
         """Give environments ``envs`` (default: all) new generators and discard their buffers."""
         envs = self._rows if envs is None else np.asarray(envs)
         for b, gen in zip(envs, generators, strict=True):
@@ -60,5 +61,6 @@ class ChunkedStream:
             gen = self._generators[b]
             if gen is None:
                 raise RuntimeError("random stream used before reset(); call reset() first")
-            self._buffer[b] = gen.standard_normal(shape) if self.kind == "normal" else gen.random(shape)
+            normal = self.kind == "normal"
+            self._buffer[b] = gen.standard_normal(shape) if normal else gen.random(shape)
         self._index[envs] = 0

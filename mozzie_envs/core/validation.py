@@ -60,7 +60,8 @@ def check_action(action: Any, shape: tuple[int, ...], agent: str) -> np.ndarray:
         raise ValueError(f"action for agent {agent!r} is not numeric: {action!r}") from err
     if arr.shape != tuple(shape):
         raise ValueError(
-            f"action for agent {agent!r} has shape {arr.shape}, but should have shape {tuple(shape)}"
+            f"action for agent {agent!r} has shape {arr.shape}, "
+            f"but should have shape {tuple(shape)}"
         )
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"action for agent {agent!r} contains NaN or inf: {arr!r}")

@@ -35,7 +35,8 @@ ACT_DIM = 2
 #: Per-episode metric names (Table 4.2 and Fig. 4.7), from the commanded acceleration, with the
 #: same quantities of the applied (delayed, saturated) acceleration under the ``_applied`` suffix.
 COMMAND_METRICS = ("mu_max", "U_max", "E_mu", "E_sigma", "E_tot")
-METRICS = ("T_cap", "captured", "J") + COMMAND_METRICS + tuple(f"{m}_applied" for m in COMMAND_METRICS)
+APPLIED_METRICS = tuple(f"{m}_applied" for m in COMMAND_METRICS)
+METRICS = ("T_cap", "captured", "J") + COMMAND_METRICS + APPLIED_METRICS
 
 
 @dataclass
@@ -107,18 +108,18 @@ class PursuitBatch:
 
     def _seed(self, seed: int | Sequence[int | None] | None, idx: np.ndarray) -> None:
         if seed is None or isinstance(seed, (int, np.integer)):
-            per_env = [None if seed is None else int(seed) + int(b) for b in idx]
+            per_env = {int(b): None if seed is None else int(seed) + int(b) for b in idx}
         else:
             if len(seed) != self.num_envs:
                 raise ValueError(f"seed has {len(seed)} entries but there are {self.num_envs} envs")
-            per_env = [seed[b] for b in idx]
+            per_env = {int(b): seed[b] for b in idx}
         # An environment without a seed keeps its streams; a never-seeded one draws fresh entropy.
-        keep = [s is None and self._init_rng[b] is not None for b, s in zip(idx, per_env)]
-        per_env = [s for s, k in zip(per_env, keep) if not k]
-        idx = idx[~np.array(keep, dtype=bool)] if len(keep) else idx
-        if idx.size == 0:
+        todo = [b for b, s in per_env.items() if s is not None or self._init_rng[b] is None]
+        if not todo:
             return
-        sequences = [np.random.SeedSequence(None if s is None else int(s)) for s in per_env]
+        idx = np.array(todo, dtype=np.int64)
+        sequences = [np.random.SeedSequence(None if per_env[b] is None else int(per_env[b]))
+                     for b in todo]
         children = [ss.spawn(3) for ss in sequences]
         for b, (init, _, _) in zip(idx, children, strict=True):
             self._init_rng[b] = np.random.default_rng(init)
@@ -141,8 +142,8 @@ class PursuitBatch:
             speed, heading = cfg.initial_target_speed * draws[:, 2], 2 * np.pi * draws[:, 3]
             self.pos[idx, PURSUER] = 0.0
             self.vel[idx, PURSUER] = 0.0
-            self.pos[idx, TARGET] = rng_[:, None] * np.stack([np.cos(bearing), np.sin(bearing)], -1)
-            self.vel[idx, TARGET] = speed[:, None] * np.stack([np.cos(heading), np.sin(heading)], -1)
+            self.pos[idx, TARGET] = rng_[:, None] * _unit(bearing)
+            self.vel[idx, TARGET] = speed[:, None] * _unit(heading)
         if self._maneuver is not None:
             uniforms = np.array([self._init_rng[b].random(3) for b in idx]).reshape(-1, 3)
             self._maneuver.reset(idx, uniforms)
@@ -256,3 +257,8 @@ class PursuitBatch:
     def time(self) -> np.ndarray:
         """Elapsed time of each environment (s)."""
         return self.steps * self.config.dt
+
+
+def _unit(angle: np.ndarray) -> np.ndarray:
+    """Unit vectors (n, 2) at the given angles (rad)."""
+    return np.stack([np.cos(angle), np.sin(angle)], axis=-1)

@@ -80,7 +80,8 @@ class PursuitConfig:
     accel_limit: float | None = None
     """Pursuer motor limit ū_P (m/s²); None = unlimited, as in the theory. The experiments: 1.0."""
     saturation: str = "norm"
-    """How ū_P is enforced: "norm" keeps the direction (§4.3.3), "component" clips each axis (§4.2.5)."""
+    """How ū_P is enforced: "norm" keeps the direction (§4.3.3), "component" clips each axis
+    (§4.2.5)."""
     command_limit: float = 10.0
     """Range of the pursuer's command (m/s² per LOS component): action 1.0 means this value."""
     capture_radius: float = 0.1

@@ -40,7 +40,8 @@ class PursuitParallelEnv(ParallelEnv):
         if config is None:
             kwargs.setdefault("target", "agent")
         self.config = PursuitConfig.from_kwargs(config, **kwargs)
-        self.possible_agents = ["pursuer", "target"] if self.config.target == "agent" else ["pursuer"]
+        learning_target = self.config.target == "agent"
+        self.possible_agents = ["pursuer", "target"] if learning_target else ["pursuer"]
         self.agents: list[str] = []
         self.observation_spaces = {a: spaces.observation_space() for a in self.possible_agents}
         self.action_spaces = {a: spaces.action_space() for a in self.possible_agents}
