@@ -1,7 +1,7 @@
 """mozzie: mosquito-inspired pursuit and guardian-swarm environments for RL.
 
 Importing the package registers its environments with Gymnasium (``mozzie/Pursuit-v0``) and
-PettingZoo (``mozzie/pursuit-v0``).
+PettingZoo (``mozzie/pursuit-v0``, ``mozzie/guardians-v0``).
 """
 
 __version__ = "0.1.0"

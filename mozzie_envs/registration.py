@@ -13,6 +13,8 @@ GYM_IDS = {
 }
 PETTINGZOO_IDS = {
     "mozzie/pursuit-v0": ("mozzie_envs.pursuit_v0:env", "mozzie_envs.pursuit_v0:parallel_env"),
+    "mozzie/guardians-v0": ("mozzie_envs.guardians_v0:env",
+                            "mozzie_envs.guardians_v0:parallel_env"),
 }
 
 

@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import os
 from collections import deque
 
 import numpy as np
 
 from mozzie_envs.core.validation import require_choice
+from mozzie_envs.render_utils import RENDER_MODES, Window, import_pygame
 
-RENDER_MODES = ("human", "rgb_array")
 SIZE = 480
 TRAIL = 400
 
@@ -21,10 +20,8 @@ class PursuitRenderer:
         require_choice("render_mode", render_mode, RENDER_MODES)
         self.render_mode = render_mode
         self.capture_radius = capture_radius
-        self.fps = fps
         self.trail: deque[np.ndarray] = deque(maxlen=TRAIL)
-        self._screen = None
-        self._clock = None
+        self._window = Window(render_mode, SIZE, fps)
 
     def reset(self) -> None:
         """Forget the trail (a new episode)."""
@@ -36,7 +33,7 @@ class PursuitRenderer:
 
     def render(self) -> np.ndarray | None:
         """Draw the last recorded frame: an RGB array (H, W, 3), or a window in "human" mode."""
-        pygame = _import_pygame(self.render_mode)
+        pygame = import_pygame(self.render_mode)
         surface = pygame.Surface((SIZE, SIZE))
         surface.fill((250, 250, 250))
         if self.trail:
@@ -56,35 +53,8 @@ class PursuitRenderer:
                 pygame.draw.circle(surface, colour, to_px(points[-1][agent]), 6)
             radius = max(1, int(self.capture_radius * scale))
             pygame.draw.circle(surface, (120, 120, 120), to_px(points[-1][0]), radius, 1)
-        if self.render_mode == "rgb_array":
-            return np.transpose(pygame.surfarray.array3d(surface), (1, 0, 2)).copy()
-        if self._screen is None:
-            pygame.display.init()
-            self._screen = pygame.display.set_mode((SIZE, SIZE))
-            self._clock = pygame.time.Clock()
-        self._screen.blit(surface, (0, 0))
-        pygame.event.pump()
-        pygame.display.flip()
-        self._clock.tick(self.fps)
-        return None
+        return self._window.show(pygame, surface)
 
     def close(self) -> None:
         """Close the window, if one was opened."""
-        if self._screen is not None:
-            import pygame
-
-            pygame.display.quit()
-            self._screen = None
-
-
-def _import_pygame(render_mode: str):
-    if render_mode == "rgb_array":
-        os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
-    try:
-        import pygame
-    except ImportError as err:
-        from gymnasium.error import DependencyNotInstalled
-
-        raise DependencyNotInstalled(
-            'pygame is needed to render: pip install "mozzie-envs[render]"') from err
-    return pygame
+        self._window.close()

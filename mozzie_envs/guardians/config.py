@@ -1,0 +1,285 @@
+"""Configuration of the guardians environment (Chapter 5): one frozen, validated dataclass."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from mozzie_envs import analysis
+from mozzie_envs.core.latency import delay_steps
+from mozzie_envs.core.validation import (
+    check_known_keys,
+    require,
+    require_choice,
+    require_finite,
+    require_nonnegative,
+    require_positive,
+)
+
+CAPTURE_CRITERIA = ("energy", "hold")
+
+
+@dataclass(frozen=True)
+class GuardianInit:
+    """Explicit initial positions and velocities of the N_P guardians, each shaped (N_P, 2)."""
+
+    positions: tuple[tuple[float, float], ...]
+    velocities: tuple[tuple[float, float], ...]
+
+    def __post_init__(self) -> None:
+        shapes = []
+        for name in ("positions", "velocities"):
+            arr = np.asarray(getattr(self, name), dtype=float)
+            require(arr.ndim == 2 and arr.shape[1] == 2 and bool(np.all(np.isfinite(arr))),
+                    f"guardian_init.{name}", getattr(self, name), "be finite and shaped (N_P, 2)")
+            shapes.append(arr.shape)
+            object.__setattr__(self, name, tuple(tuple(float(v) for v in row) for row in arr))
+        require(shapes[0] == shapes[1], "guardian_init", shapes,
+                "have positions and velocities of the same shape")
+
+    @classmethod
+    def coerce(cls, value: Any) -> GuardianInit | None:
+        """Accept None, a GuardianInit, or a mapping with ``positions`` and ``velocities``."""
+        if value is None or isinstance(value, cls):
+            return value
+        if isinstance(value, Mapping):
+            check_known_keys(value, ("positions", "velocities"), "guardian_init")
+            velocities = value.get("velocities", np.zeros_like(np.asarray(value["positions"])))
+            return cls(positions=value["positions"], velocities=velocities)
+        raise ValueError(f"guardian_init={value!r} must be None, a GuardianInit, or a mapping "
+                         "with 'positions' and 'velocities'")
+
+
+@dataclass(frozen=True)
+class GuardiansConfig:
+    """Parameters of the guardian-swarm task. Defaults are the nominal values of Table 5.1.
+
+    Every field is also a keyword of ``guardians_v0.parallel_env(...)``.
+    """
+
+    n_guardians: int = 10
+    """N_P, number of guardians (Table 5.1)."""
+    accel_limit: float = 2.7
+    """ū_P, guardian acceleration bound (A1), m/s²."""
+    rho_s: float = 1.0
+    """ρ_s, perceptual range (A2), m."""
+    rho_p: float = 0.5
+    """ρ_p, close-encounter range that triggers pursuit (A3), m."""
+    intruder_speed: float = 3.0
+    """v_T, intruder speed, m/s."""
+    n_intruders: int = 1
+    """N_T, number of intruders (each an independent straight pass through O)."""
+    dt: float = 0.02
+    """Control step, s."""
+    latency: float = 0.0
+    """Actuation latency τ (s), applied as round(τ/dt) whole steps (§5.4.1: 0.17 s)."""
+    max_time: float | None = None
+    """Horizon (s); None: warmup + arrival_spread + 2·intruder_distance/v_T + hold_time + 5."""
+    warmup: float = 10.0
+    """Earliest arrival of an intruder at O (s): the swarm's motion settles before it."""
+    arrival_spread: float = 5.0
+    """Arrival at O is uniform in [warmup, warmup + arrival_spread] (s), unknown to guardians."""
+    intruder_distance: float = 8.0
+    """Distance from O at which an intruder appears, and beyond which it has left the area (m)."""
+    intruder_azimuth: float | None = None
+    """ψ, direction (rad) the intruder comes from; None: uniform on [0, 2π) (§5.1.2)."""
+    intruder_offset: float = 0.0
+    """Distance of the intruder's path from O (m); 0 passes through O."""
+    capture: str = "energy"
+    """"energy": V_i < ½ρ_s² for a guardian with the intruder locked (§5.3.3); "hold": a locked
+    guardian keeps it within ρ_s for ``hold_time`` (Definition 5.1)."""
+    capture_gain: float | None = None
+    """c of the capture certificate V = ½‖r‖² + ‖v‖²/(2c); None: the bound ū_P/ρ_s of (5.3)."""
+    hold_time: float = 3.0
+    """"hold" capture: how long the intruder must stay within ρ_s of its pursuer (s)."""
+    k_neighbors: int = 10
+    """K, neighbour slots in the observation."""
+    full_observation: bool = False
+    """Ablation: every agent is perceived at any range and the intruder is always recognised."""
+    alert: bool = False
+    """One-bit alert channel (§5.3.5): the action gains an alert entry."""
+    phi1: float | None = None
+    """Sender cone half-angle φ1 (degrees) of (5.29), read as v̂_i·r̂_j/i > cos φ1; None: off."""
+    phi2: float | None = None
+    """Receiver cone φ2 (degrees) of (5.30), read as v̂_i·v̂_j > cos φ2; None: off."""
+    alert_range: float | None = None
+    """Range of the alert channel (m); None: ρ_s (§5.3.5)."""
+    alert_delay: int = 0
+    """Steps between sending an alert bit and its arrival."""
+    alert_drop: float = 0.0
+    """Probability that an alert bit is lost on a sender→receiver link each step."""
+    guardian_init: GuardianInit | None = None
+    """Explicit initial positions/velocities; None: at rest on a uniform ring (``ring_radius``)."""
+    ring_radius: float | None = None
+    """Radius of the default initial ring (m); None: ρ_p, so every path through O meets it."""
+    accel_bias: Any = None
+    """Constant acceleration disturbance per guardian (§5.4.2): None, a magnitude (m/s², random
+    direction per guardian and episode) or an (N_P, 2) array."""
+    capture_reward: float = 1.0
+    """Shared reward for each capture."""
+    encounter_reward: float = 0.0
+    """Shared reward for each intruder's first close encounter (< ρ_p)."""
+
+    def __post_init__(self) -> None:
+        _require_int("n_guardians", self.n_guardians, 1)
+        _require_int("n_intruders", self.n_intruders, 1)
+        _require_int("k_neighbors", self.k_neighbors, 0)
+        _require_int("alert_delay", self.alert_delay, 0)
+        for name in ("accel_limit", "rho_s", "rho_p", "intruder_speed", "dt", "intruder_distance",
+                     "hold_time"):
+            require_positive(name, getattr(self, name))
+        require(self.rho_p <= self.rho_s, "rho_p", self.rho_p,
+                f"not exceed rho_s={self.rho_s}")
+        for name in ("latency", "warmup", "arrival_spread", "intruder_offset"):
+            require_nonnegative(name, getattr(self, name))
+        require(self.intruder_offset < self.intruder_distance, "intruder_offset",
+                self.intruder_offset, f"be < intruder_distance={self.intruder_distance}")
+        travel = self.intruder_distance / self.intruder_speed
+        require(self.warmup >= travel, "warmup", self.warmup,
+                f"be >= intruder_distance/intruder_speed = {travel:.3g} s "
+                "(the intruder appears at t >= 0)")
+        if self.max_time is not None:
+            require_positive("max_time", self.max_time)
+        if self.intruder_azimuth is not None:
+            require_finite("intruder_azimuth", self.intruder_azimuth)
+        require_choice("capture", self.capture, CAPTURE_CRITERIA)
+        if self.capture_gain is not None:
+            require_positive("capture_gain", self.capture_gain)
+        for name in ("phi1", "phi2"):
+            value = getattr(self, name)
+            if value is not None:
+                require_finite(name, value)
+                require(0 < value <= 180, name, value, "be in (0, 180] degrees")
+        if self.alert_range is not None:
+            require_positive("alert_range", self.alert_range)
+        require_finite("alert_drop", self.alert_drop)
+        require(0 <= self.alert_drop <= 1, "alert_drop", self.alert_drop, "be in [0, 1]")
+        object.__setattr__(self, "guardian_init", GuardianInit.coerce(self.guardian_init))
+        if self.guardian_init is not None:
+            require(len(self.guardian_init.positions) == self.n_guardians, "guardian_init",
+                    f"{len(self.guardian_init.positions)} guardians",
+                    f"give n_guardians={self.n_guardians} rows")
+        if self.ring_radius is not None:
+            require_nonnegative("ring_radius", self.ring_radius)
+        self._check_bias()
+        for name in ("capture_reward", "encounter_reward"):
+            require_finite(name, getattr(self, name))
+
+    def _check_bias(self) -> None:
+        bias = self.accel_bias
+        if bias is None:
+            return
+        if np.ndim(bias) == 0:
+            require_nonnegative("accel_bias", bias)
+            return
+        arr = np.asarray(bias, dtype=float)
+        require(arr.shape == (self.n_guardians, 2) and bool(np.all(np.isfinite(arr))),
+                "accel_bias", bias, f"be None, a magnitude, or finite and shaped "
+                f"({self.n_guardians}, 2)")
+        object.__setattr__(self, "accel_bias", tuple(tuple(float(v) for v in r) for r in arr))
+
+    # ---------------------------------------------------------------- constructors
+    @classmethod
+    def from_kwargs(cls, config: GuardiansConfig | None = None, **kwargs: Any) -> GuardiansConfig:
+        """Build a config from keywords (over ``config`` if given); unknown keys raise."""
+        check_known_keys(kwargs, cls.field_names(), cls.__name__)
+        base = config if config is not None else cls()
+        return dataclasses.replace(base, **kwargs) if kwargs else base
+
+    @classmethod
+    def from_nondimensional(cls, gamma: float, alpha: float, n_guardians: int = 10,
+                            rho_s: float = 1.0, intruder_speed: float = 3.0,
+                            **kwargs: Any) -> GuardiansConfig:
+        """A config with Γ and α of (5.2), keeping ρ_s and v_T and solving for ū_P and ρ_p."""
+        require_positive("gamma", gamma)
+        require_finite("alpha", alpha)
+        require(0 < alpha <= 1, "alpha", alpha, "be in (0, 1]")
+        accel_limit, rho_p = analysis.dimensional_from_nondimensional(
+            gamma, alpha, rho_s=rho_s, intruder_speed=intruder_speed)
+        return cls.from_kwargs(n_guardians=n_guardians, rho_s=rho_s, rho_p=float(rho_p),
+                               intruder_speed=intruder_speed, accel_limit=float(accel_limit),
+                               **kwargs)
+
+    @classmethod
+    def field_names(cls) -> tuple[str, ...]:
+        """The names accepted as keywords."""
+        return tuple(f.name for f in dataclasses.fields(cls))
+
+    # ------------------------------------------------------------------ derived
+    @property
+    def gamma(self) -> float:
+        """Γ = 2ū_P(ρ_s + ρ_p)/v_T² (5.2)."""
+        return float(analysis.gamma(self.accel_limit, self.rho_s, self.rho_p, self.intruder_speed))
+
+    @property
+    def alpha(self) -> float:
+        """α = ρ_p/ρ_s (5.2)."""
+        return float(analysis.alpha(self.rho_s, self.rho_p))
+
+    @property
+    def gamma_prime(self) -> float:
+        """Latency-augmented Γ′ = Γ − 2ū_Pτ/v_T (5.28), with the effective delay d·dt."""
+        return float(analysis.gamma_prime(self.gamma, self.accel_limit, self.effective_latency,
+                                          self.intruder_speed))
+
+    @property
+    def v0(self) -> float:
+        """Relative speed at close encounter that guarantees capture, v0 of (5.6)."""
+        return float(analysis.v0(self.gamma, self.alpha, self.intruder_speed))
+
+    @property
+    def certificate_gain(self) -> float:
+        """c of the capture certificate (default ū_P/ρ_s, the bound of (5.3))."""
+        return self.accel_limit / self.rho_s if self.capture_gain is None else self.capture_gain
+
+    @property
+    def delay(self) -> int:
+        """Actuation delay d in steps."""
+        return delay_steps(self.latency, self.dt)
+
+    @property
+    def effective_latency(self) -> float:
+        """The delay actually applied, d·dt (s)."""
+        return self.delay * self.dt
+
+    @property
+    def horizon(self) -> float:
+        """The episode horizon in seconds (``max_time`` or its default)."""
+        if self.max_time is not None:
+            return self.max_time
+        hold = self.hold_time if self.capture == "hold" else 0.0
+        return (self.warmup + self.arrival_spread + 2 * self.intruder_distance / self.intruder_speed
+                + hold + 5.0)
+
+    @property
+    def max_steps(self) -> int:
+        """Steps per episode before truncation."""
+        return int(math.ceil(self.horizon / self.dt - 1e-9))
+
+    @property
+    def n_agents(self) -> int:
+        """N_P + N_T particles in the core."""
+        return self.n_guardians + self.n_intruders
+
+    @property
+    def channel_range(self) -> float:
+        """Range of the alert channel (m)."""
+        return self.rho_s if self.alert_range is None else self.alert_range
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-friendly description, with the derived Γ, α, Γ′ and v0."""
+        out = {name: getattr(self, name) for name in self.field_names()}
+        if self.guardian_init is not None:
+            out["guardian_init"] = dataclasses.asdict(self.guardian_init)
+        out.update(gamma=self.gamma, alpha=self.alpha, gamma_prime=self.gamma_prime, v0=self.v0)
+        return out
+
+
+def _require_int(name: str, value: Any, minimum: int) -> None:
+    ok = isinstance(value, (int, np.integer)) and not isinstance(value, bool)
+    require(ok and value >= minimum, name, value, f"be an integer >= {minimum}")

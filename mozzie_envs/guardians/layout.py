@@ -1,0 +1,82 @@
+"""Observation and action layouts of a guardian, shared by the environment and the policies.
+
+Observation (egocentric, fixed size 4 + 7K), every quantity in the inertial frame:
+
+=============  ==========================================================  ======
+index          meaning                                                     units
+=============  ==========================================================  ======
+0–1            own position relative to O                                  m
+2–3            own velocity                                                m/s
+4 + 7k + 0–1   slot k: relative position r_j − r_i of the k-th nearest     m
+               perceived agent (within ρ_s, A2)
+4 + 7k + 2–3   slot k: relative velocity v_j − v_i                         m/s
+4 + 7k + 4     slot k: alert bit received from that agent (§5.3.5)         0/1
+4 + 7k + 5     slot k: intruder flag — set once the intruder came within   0/1
+               ρ_p (A3), kept while it stays within ρ_s
+4 + 7k + 6     slot k: mask (1 = a perceived agent fills the slot)         0/1
+=============  ==========================================================  ======
+
+Slots are ordered nearest first; empty slots are all zeros. An intruder that is perceived but
+not yet recognised looks like any other agent (flag 0, alert 0).
+
+Action: [a_x, a_y] in [−1, 1]², scaled by ū_P and saturated to ‖a‖ ≤ ū_P keeping its direction
+(5.19); with the alert channel on, a third entry whose sign is the alert bit (> 0: alerted).
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+OWN_SIZE = 4
+SLOT_SIZE = 7
+
+
+class GuardianObservation(NamedTuple):
+    """Named views into observations shaped (..., 4 + 7K)."""
+
+    own_pos: np.ndarray  # (..., 2)
+    own_vel: np.ndarray  # (..., 2)
+    rel_pos: np.ndarray  # (..., K, 2)
+    rel_vel: np.ndarray  # (..., K, 2)
+    alert: np.ndarray  # (..., K)
+    intruder: np.ndarray  # (..., K)
+    mask: np.ndarray  # (..., K)
+
+
+def observation_size(k_neighbors: int) -> int:
+    """Length of a guardian's observation with K neighbour slots."""
+    return OWN_SIZE + SLOT_SIZE * k_neighbors
+
+
+def action_size(alert: bool) -> int:
+    """2 (acceleration) or 3 (acceleration and the alert bit)."""
+    return 3 if alert else 2
+
+
+def num_slots(obs: np.ndarray) -> int:
+    """K, read from an observation's length."""
+    k, rest = divmod(obs.shape[-1] - OWN_SIZE, SLOT_SIZE)
+    if rest or k < 0:
+        raise ValueError(f"observation length {obs.shape[-1]} is not 4 + 7K")
+    return k
+
+
+def unpack(obs: np.ndarray) -> GuardianObservation:
+    """Split observations (..., 4 + 7K) into named arrays (views, no copy)."""
+    obs = np.asarray(obs)
+    k = num_slots(obs)
+    slots = obs[..., OWN_SIZE:].reshape(obs.shape[:-1] + (k, SLOT_SIZE))
+    return GuardianObservation(
+        own_pos=obs[..., 0:2], own_vel=obs[..., 2:4], rel_pos=slots[..., 0:2],
+        rel_vel=slots[..., 2:4], alert=slots[..., 4], intruder=slots[..., 5], mask=slots[..., 6])
+
+
+def pack(own_pos: np.ndarray, own_vel: np.ndarray, rel_pos: np.ndarray, rel_vel: np.ndarray,
+         alert: np.ndarray, intruder: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """Inverse of :func:`unpack`: build observations (..., 4 + 7K)."""
+    slots = np.concatenate([rel_pos, rel_vel, alert[..., None], intruder[..., None],
+                            mask[..., None]], axis=-1)
+    flat = slots.reshape(slots.shape[:-2] + (-1,))
+    return np.concatenate([own_pos, own_vel, flat], axis=-1)

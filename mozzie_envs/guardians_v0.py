@@ -1,0 +1,123 @@
+"""Guardians, version 0: a swarm of guardians defends a point O against a fast intruder (Ch. 5).
+
+Description
+    N_P unit-mass guardians with bounded acceleration ‖a‖ ≤ ū_P (A1) wait around the protected
+    point O. An intruder flies at constant speed v_T > guardian reach on a straight line through O,
+    from an unknown azimuth ψ at an unknown time (§5.1.2), and keeps going until it leaves the
+    area (``intruder_distance`` from O) or is captured. A guardian perceives every agent within
+    ρ_s (A2) but recognises the intruder only within ρ_p, keeping the lock while it stays within
+    ρ_s (A3). Arrival at O is uniform in [warmup, warmup + arrival_spread] (default 10–15 s):
+    random swarming settles within a few seconds of its 1/b_c time scale, so the swarm is in its
+    steady motion when the intruder comes.
+
+Agents
+    ``guardian_0 … guardian_{N_P−1}``, acting simultaneously; the intruder is scripted.
+
+Observation space — ``Box(-inf, inf, (4 + 7K,), float32)``
+    =============  ==========================================================  ======
+    index          meaning                                                     units
+    =============  ==========================================================  ======
+    0              own x relative to O                                         m
+    1              own y relative to O                                         m
+    2              own v_x                                                     m/s
+    3              own v_y                                                     m/s
+    4 + 7k + 0     slot k (k-th nearest perceived agent): relative x           m
+    4 + 7k + 1     slot k: relative y                                          m
+    4 + 7k + 2     slot k: relative v_x                                        m/s
+    4 + 7k + 3     slot k: relative v_y                                        m/s
+    4 + 7k + 4     slot k: alert bit received from it                          0/1
+    4 + 7k + 5     slot k: intruder flag (recognised: within ρ_p, kept in ρ_s)  0/1
+    4 + 7k + 6     slot k: mask (1 = slot filled)                              0/1
+    =============  ==========================================================  ======
+    ``full_observation=True`` (an ablation) perceives every agent at any range and always
+    recognises the intruder. :mod:`mozzie_envs.guardians.layout` unpacks these arrays.
+
+Action space — ``Box(-1, 1, (2,), float32)``, or ``(3,)`` with ``alert=True``
+    [a_x, a_y] clipped to [−1, 1], times ū_P, saturated to ‖a‖ ≤ ū_P keeping direction (5.19),
+    delayed by round(latency/dt) steps (zero before the first command), plus ``accel_bias``.
+    The third entry's sign is the alert bit (> 0: alerted). A bit reaches the guardians within
+    ``alert_range`` (default ρ_s), through the cones (5.29)–(5.30) when φ1, φ2 are set, after
+    ``alert_delay`` steps, each link dropped with probability ``alert_drop``.
+
+Rewards (shared by all guardians)
+    ``capture_reward`` for each capture, ``encounter_reward`` for each intruder's first close
+    encounter (< ρ_p).
+
+Episode end
+    Terminated when every intruder is captured or has left; truncated at ``max_time``.
+    Capture ``"energy"``: V_i = ½‖r_T/i‖² + ‖v_T/i‖²/(2c) < ½ρ_s² for a guardian with the
+    intruder locked (the certificate of Prop. 5.2, §5.3.3; c = ``capture_gain``, default ū_P/ρ_s);
+    ``"hold"``: a locked guardian keeps it within ρ_s for ``hold_time`` (Definition 5.1).
+    The final ``info["metrics"]`` holds captured, capture_time, capturer, gone, encounter,
+    encounter_time, encounter_speed (‖v_T/i‖ at the first close encounter), aligned
+    (encounter_speed ≤ v0 of (5.6)), v0, and the same per intruder. Every info has ``time``,
+    ``locked`` and ``alert`` for its guardian.
+
+Arguments (all fields of :class:`mozzie_envs.guardians.GuardiansConfig`)
+    ================  ===========  ======================================================
+    name              default      meaning (source)
+    ================  ===========  ======================================================
+    n_guardians       10           N_P (Table 5.1)
+    accel_limit       2.7          ū_P, m/s² (Table 5.1)
+    rho_s             1.0          perceptual range ρ_s, m (Table 5.1)
+    rho_p             0.5          close-encounter range ρ_p, m (Table 5.1)
+    intruder_speed    3.0          v_T, m/s (Table 5.1)
+    n_intruders       1            N_T (Table 5.1)
+    dt                0.02         control step, s
+    latency           0.0          actuation latency τ, s (§5.4.1: 0.17)
+    max_time          None         horizon, s (None: long enough for every pass)
+    warmup            10.0         earliest arrival at O, s
+    arrival_spread    5.0          spread of the arrival time, s
+    intruder_distance 8.0          appearance distance and area radius, m
+    intruder_azimuth  None         ψ, rad (None: uniform)
+    intruder_offset   0.0          distance of the path from O, m
+    capture           "energy"     "energy" (§5.3.3) or "hold" (Definition 5.1)
+    capture_gain      None         c of the certificate (None: ū_P/ρ_s, (5.3))
+    hold_time         3.0          "hold": time to stay within ρ_s, s
+    k_neighbors       10           K neighbour slots
+    full_observation  False        ablation: perceive all, always recognise
+    alert             False        one-bit alert channel (§5.3.5)
+    phi1              None         sender cone φ1, degrees (5.29)
+    phi2              None         receiver cone φ2, degrees (5.30)
+    alert_range       None         channel range, m (None: ρ_s)
+    alert_delay       0            channel delay, steps
+    alert_drop        0.0          probability a link drops a bit
+    guardian_init     None         explicit positions/velocities (None: ring at rest)
+    ring_radius       None         default ring radius, m (None: ρ_p)
+    accel_bias        None         acceleration disturbance (§5.4.2)
+    capture_reward    1.0          reward per capture
+    encounter_reward  0.0          reward per first close encounter
+    ================  ===========  ======================================================
+    ``GuardiansConfig.from_nondimensional(gamma, alpha, n_guardians)`` builds a config from Γ and α
+    of (5.2); the config reports ``gamma``, ``alpha``, ``gamma_prime`` (5.28) and ``v0`` (5.6).
+
+Version History
+    v0: initial release.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from pettingzoo.utils.conversions import parallel_to_aec_wrapper
+from pettingzoo.utils.wrappers import OrderEnforcingWrapper
+
+from mozzie_envs.guardians.parallel import GuardiansParallelEnv
+
+
+def parallel_env(**kwargs: Any) -> GuardiansParallelEnv:
+    """The native parallel environment; keywords are :class:`GuardiansConfig` fields."""
+    return GuardiansParallelEnv(**kwargs)
+
+
+def raw_env(**kwargs: Any) -> parallel_to_aec_wrapper:
+    """The AEC form without wrappers (guardians act in turn; the step happens after the last)."""
+    return parallel_to_aec_wrapper(parallel_env(**kwargs))
+
+
+def env(**kwargs: Any) -> OrderEnforcingWrapper:
+    """The AEC form, order-enforced, as PettingZoo's ``env()`` functions are."""
+    return OrderEnforcingWrapper(raw_env(**kwargs))
+
+
+__all__ = ["env", "parallel_env", "raw_env", "GuardiansParallelEnv"]
