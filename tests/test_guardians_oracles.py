@@ -1,0 +1,117 @@
+"""The dissertation's closed-form claims of Chapter 5 as oracles for the simulation."""
+
+import numpy as np
+import pytest
+
+from mozzie_envs import analysis
+from mozzie_envs.core import saturate_norm
+from mozzie_envs.guardians import GuardiansBatch, GuardiansConfig, layout
+
+B_GAIN = 8.0  # an over-damped pursuit gain b (§5.2.2)
+
+
+def pursuit_policy(cfg, law="pursuit"):
+    """A guardian that waits at rest and, once it recognises the intruder, uses (5.5) with β*
+    (A.3) — or, for ``law="bang"``, full acceleration toward the intruder's velocity until it
+    is matched, the easiest case of Prop. 5.1's proof."""
+    c = cfg.certificate_gain
+
+    def act(obs):
+        view = layout.unpack(obs)
+        flagged = view.intruder > 0
+        slot = np.argmax(flagged, axis=-1)[..., None, None]
+        r = np.take_along_axis(view.rel_pos, slot, axis=-2)[..., 0, :]
+        v = np.take_along_axis(view.rel_vel, slot, axis=-2)[..., 0, :]
+        if law == "pursuit":
+            force = analysis.pursuit_force(r, v, c, B_GAIN, cfg.accel_limit)
+        else:  # match the intruder's velocity as fast as the bound allows (dead-beat)
+            force = saturate_norm(v / cfg.dt, cfg.accel_limit)
+        return np.where(flagged.any(-1)[..., None], force / cfg.accel_limit, 0.0)
+
+    return act
+
+
+def static_config(gamma, alpha=0.5, **kwargs):
+    base = dict(n_guardians=1, guardian_init={"positions": [[0.0, 0.0]]}, warmup=3.0,
+                arrival_spread=0.0, intruder_distance=3.0, hold_time=3.0)
+    base.update(kwargs)
+    return GuardiansConfig.from_nondimensional(gamma, alpha, **base)
+
+
+def run(cfg, policy, num_envs=1, seed=0, trace=False):
+    batch = GuardiansBatch(cfg, num_envs)
+    obs = batch.reset(seed=seed)
+    values = []
+    done = np.zeros(num_envs, bool)
+    for _ in range(cfg.max_steps):
+        res = batch.step(policy(obs))
+        obs = res.obs
+        if trace:
+            NP = cfg.n_guardians
+            r = batch.pos[:, NP] - batch.pos[:, 0]
+            v = batch.vel[:, NP] - batch.vel[:, 0]
+            values.append((batch.lock[:, 0, 0].copy(),
+                           analysis.capture_certificate(r, v, cfg.certificate_gain)))
+        done |= res.terminated | res.truncated
+        if done.all():
+            break
+    return batch.metrics(), values
+
+
+@pytest.mark.parametrize("capture", ["energy", "hold"])
+@pytest.mark.parametrize("law", ["pursuit", "bang"])
+@pytest.mark.parametrize("gamma", [0.6, 0.9, 0.99])
+def test_static_guardian_met_head_on_never_captures_below_gamma_one(gamma, law, capture):
+    """Prop. 5.1: with Γ < 1 no control captures a head-on intruder from rest (5.1)."""
+    cfg = static_config(gamma, capture=capture, intruder_azimuth=1.0)
+    assert analysis.static_never_captures(cfg.accel_limit, cfg.intruder_speed, cfg.rho_s,
+                                          cfg.rho_p)
+    metrics, _ = run(cfg, pursuit_policy(cfg, law))
+    assert metrics["encounter"][0, 0] and not metrics["captured"][0, 0]
+
+
+@pytest.mark.parametrize("gamma", [1.1, 1.3])
+def test_the_threshold_is_sharp_for_the_easiest_case(gamma):
+    """Prop. 5.1's proof is tight: just above Γ = 1 a head-on guardian that accelerates fully
+    along the intruder's velocity keeps it within ρ_s (Definition 5.1, "hold")."""
+    cfg = static_config(gamma, capture="hold", intruder_azimuth=1.0)
+    assert run(cfg, pursuit_policy(cfg, "bang"))[0]["captured"][0, 0]
+
+
+def test_latency_moves_the_static_threshold_to_gamma_prime():
+    """(5.28): the same guardian that captures without delay fails once Γ′ < 1."""
+    gamma = 4.5  # above Cor. 5.1's 2/(1 − α) = 4: capture guaranteed without latency
+    quick = static_config(gamma, capture="hold", intruder_azimuth=2.0)
+    assert run(quick, pursuit_policy(quick))[0]["captured"][0, 0]
+    for latency in (0.4, 0.44):
+        slow = static_config(gamma, capture="hold", intruder_azimuth=2.0, latency=latency)
+        assert slow.gamma_prime < 1
+        for law in ("pursuit", "bang"):
+            metrics, _ = run(slow, pursuit_policy(slow, law))
+            assert metrics["encounter"][0, 0] and not metrics["captured"][0, 0], (latency, law)
+
+
+@pytest.mark.parametrize("capture", ["energy", "hold"])
+def test_static_guardian_captures_every_intruder_within_rho_p_above_cor_5_1(capture):
+    """Cor. 5.1: Γ > 2/(1 − α) ⇒ every intruder passing within ρ_p is captured (5.7)."""
+    rng = np.random.default_rng(0)
+    for alpha in (0.3, 0.5):
+        gamma = 1.1 * 2 / (1 - alpha)
+        assert analysis.static_guaranteed(gamma, alpha)
+        for offset in rng.uniform(0, 0.99, size=4) * alpha:
+            cfg = static_config(gamma, alpha, capture=capture, intruder_offset=float(offset))
+            metrics, _ = run(cfg, pursuit_policy(cfg), num_envs=6, seed=int(rng.integers(1e6)))
+            assert metrics["captured"].all(), (alpha, offset)
+
+
+def test_certificate_is_non_increasing_under_the_pursuit_law():
+    """Prop. 5.2's proof: V = ½‖r‖² + ‖v‖²/(2c) never increases under (5.5) against a
+    non-accelerating intruder (up to the integration error of the step)."""
+    for gamma in (0.9, 2.0, 5.0):
+        cfg = static_config(gamma, capture="hold", hold_time=2.0, dt=0.005, intruder_offset=0.2)
+        _, trace = run(cfg, pursuit_policy(cfg), num_envs=8, seed=3, trace=True)
+        locked = np.array([t[0] for t in trace])
+        V = np.array([t[1] for t in trace])
+        both = locked[1:] & locked[:-1]
+        assert both.any()
+        assert np.max(np.where(both, np.diff(V, axis=0), -np.inf)) < 1e-4
