@@ -186,9 +186,9 @@ class GuardiansBatch:
     def _send_alerts(self, bits: np.ndarray, active: np.ndarray) -> None:
         cfg, NP = self.config, self.n_guardians
         self.alert_sent = bits
-        gpos, gvel = self.pos[:, :NP], self.vel[:, :NP]
-        rel = gpos[:, None, :, :] - gpos[:, :, None, :]  # [b, i(sender), j(receiver)] = r_j − r_i
-        dist = np.linalg.norm(rel, axis=-1)
+        gvel = self.vel[:, :NP]
+        # The geometry of this step is the one last sensed: [b, i(sender), j(receiver)] = r_j − r_i.
+        rel, dist = self.rel_pos[:, :, :NP], self.dist[:, :, :NP]
         link = bits[:, :, None] & (dist <= cfg.channel_range) & ~np.eye(NP, dtype=bool)
         if cfg.phi1 is not None or cfg.phi2 is not None:
             heading = _unit(gvel)  # a guardian at rest has no heading: its dot products are 0
@@ -292,28 +292,27 @@ class GuardiansBatch:
     # ------------------------------------------------------------ observations
     def observations(self) -> np.ndarray:
         """Egocentric observations (B, N_P, 4 + 7K); see :mod:`mozzie_envs.guardians.layout`."""
-        NP, K = self.n_guardians, self.config.k_neighbors
-        B = self.num_envs
-        own_pos, own_vel = self.pos[:, :NP], self.vel[:, :NP]
-        key = np.where(self.visible, self.dist, np.inf)
-        order = np.argsort(key, axis=-1, kind="stable")[..., :K]  # nearest first
-        take = min(K, order.shape[-1])
-
-        def gather(values):
-            return np.take_along_axis(values, order.reshape(order.shape + (1,) * (values.ndim - 3)),
-                                      axis=2)
-
-        mask = gather(self.visible)
-        alert = np.concatenate([self.received.transpose(0, 2, 1),
-                                np.zeros((B, NP, self.n_intruders), bool)], axis=2)
-        flag = np.concatenate([np.zeros((B, NP, NP), bool), self.lock], axis=2)
-        slots = np.zeros((B, NP, K, layout.SLOT_SIZE))
-        slots[:, :, :take, 0:2] = gather(self.rel_pos) * mask[..., None]
-        slots[:, :, :take, 2:4] = gather(self.rel_vel) * mask[..., None]
-        slots[:, :, :take, 4] = gather(alert) & mask
-        slots[:, :, :take, 5] = gather(flag) & mask
-        slots[:, :, :take, 6] = mask
-        return np.concatenate([own_pos, own_vel, slots.reshape(B, NP, -1)], axis=-1)
+        NP, K, B = self.n_guardians, self.config.k_neighbors, self.num_envs
+        N = self.pos.shape[1]
+        # Every (guardian, agent) pair's slot content, then one gather of the K nearest.
+        pairs = np.zeros((B, NP, N, layout.SLOT_SIZE))
+        pairs[..., 0:2] = self.rel_pos
+        pairs[..., 2:4] = self.rel_vel
+        pairs[:, :, :NP, 4] = self.received.transpose(0, 2, 1)  # bit from sender j to i
+        pairs[:, :, NP:, 5] = self.lock
+        pairs[..., 6] = 1.0
+        pairs *= self.visible[..., None]
+        take = min(K, N)
+        order = np.argsort(np.where(self.visible, self.dist, np.inf), axis=-1,
+                           kind="stable")[..., :take]  # nearest first
+        flat = order + (np.arange(B * NP) * N).reshape(B, NP, 1)
+        out = np.zeros((B, NP, layout.OWN_SIZE + layout.SLOT_SIZE * K))
+        out[..., 0:2] = self.pos[:, :NP]
+        out[..., 2:4] = self.vel[:, :NP]
+        slots = pairs.reshape(-1, layout.SLOT_SIZE)[flat]  # (B, N_P, take, 7)
+        out[..., layout.OWN_SIZE:layout.OWN_SIZE + layout.SLOT_SIZE * take] = slots.reshape(
+            B, NP, -1)
+        return out
 
     @property
     def time(self) -> np.ndarray:
