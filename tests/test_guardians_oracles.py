@@ -115,3 +115,37 @@ def test_certificate_is_non_increasing_under_the_pursuit_law():
         both = locked[1:] & locked[:-1]
         assert both.any()
         assert np.max(np.where(both, np.diff(V, axis=0), -np.inf)) < 1e-4
+
+
+def _circling_capture_rate(gamma, alpha, n_guardians, capture, num_envs=48):
+    from baselines.guardians import Circling
+
+    cfg = GuardiansConfig.from_nondimensional(gamma, alpha, n_guardians=n_guardians, warmup=6.0,
+                                              intruder_distance=4.0, arrival_spread=3.0,
+                                              capture=capture)
+    cfg = GuardiansConfig.from_kwargs(cfg, guardian_init=Circling.guardian_init(cfg))
+    policy = Circling().bind(cfg).reset(seed=0)
+    batch = GuardiansBatch(cfg, num_envs)
+    obs = batch.reset(seed=1)
+    done = np.zeros(num_envs, bool)
+    for _ in range(cfg.max_steps):
+        res = batch.step(policy(obs))
+        obs, done = res.obs, done | res.terminated | res.truncated
+        if done.all():
+            break
+    return batch.metrics()["captured"].mean()
+
+
+@pytest.mark.parametrize("alpha, gamma", [(0.5, 3.0), (0.5, 1.5), (0.3, 1.5), (0.7, 3.0)])
+def test_circling_with_the_appendix_count_captures_from_every_direction(alpha, gamma):
+    """Cor. 5.2 with Appendix A.2: when (5.8) holds, N_P > π/θ* circling guardians capture
+    intruders from every azimuth and at every arrival time."""
+    assert analysis.circling_guaranteed(gamma, alpha)
+    n = int(analysis.required_circling_guardians(gamma, alpha))
+    for capture in ("energy", "hold"):
+        assert _circling_capture_rate(gamma, alpha, n, capture) == 1.0, (n, capture)
+
+
+def test_a_single_circling_guardian_is_not_enough():
+    """The count matters: one guardian on the same circle misses part of the directions."""
+    assert _circling_capture_rate(1.5, 0.5, 1, "hold") < 0.8
