@@ -37,6 +37,8 @@ import numpy as np
 from mozzie_envs import analysis
 from mozzie_envs.core.dynamics import saturate_norm
 from mozzie_envs.core.latency import LatencyBuffer
+from mozzie_envs.core.validation import require_nonnegative, require_positive
+from mozzie_envs.core.vectors import cross, norm, perp, unit
 from mozzie_envs.guardians.config import GuardianInit, GuardiansConfig
 from mozzie_envs.guardians.layout import GuardianObservation, unpack
 
@@ -59,40 +61,6 @@ def speed_maximising_w(k_r: float) -> float:
     return float(np.interp(k_r, keys, values))
 
 
-# ------------------------------------------------------------------------------- vector helpers
-def _norm(x: np.ndarray) -> np.ndarray:
-    return np.sqrt(np.einsum("...i,...i->...", x, x))
-
-
-def _unit(x: np.ndarray) -> np.ndarray:
-    n = _norm(x)[..., None]
-    return np.divide(x, n, out=np.zeros_like(x), where=n > 0)
-
-
-def _perp(x: np.ndarray) -> np.ndarray:
-    """ẑ × x: x rotated by +90°."""
-    return np.stack([-x[..., 1], x[..., 0]], axis=-1)
-
-
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Planar cross product a × b (the ẑ component)."""
-    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
-
-
-def _require_positive(name: str, value: float) -> float:
-    value = float(value)
-    if not (math.isfinite(value) and value > 0):
-        raise ValueError(f"{name}={value!r} must be finite and > 0")
-    return value
-
-
-def _require_nonnegative(name: str, value: float) -> float:
-    value = float(value)
-    if not (math.isfinite(value) and value >= 0):
-        raise ValueError(f"{name}={value!r} must be finite and >= 0")
-    return value
-
-
 def _require_direction(direction: int) -> int:
     if direction not in (1, -1):
         raise ValueError(f"direction={direction!r} must be +1 (counter-clockwise) or -1")
@@ -113,8 +81,8 @@ class GuardianPolicy:
     """
 
     def __init__(self, *, c: float | None = None, b: float | None = None):
-        self._c = None if c is None else _require_positive("c", c)
-        self._b = None if b is None else _require_positive("b", b)
+        self._c = None if c is None else require_positive("c", c)
+        self._b = None if b is None else require_positive("b", b)
         self.config: GuardiansConfig | None = None
         self.rng = np.random.default_rng()
         self._memory: dict[str, Any] | None = None
@@ -175,7 +143,7 @@ class GuardianPolicy:
         if view.rel_pos.shape[-2] == 0:
             zeros = np.zeros(locked.shape + (2,))
             return locked, zeros, zeros.copy()
-        dist = np.where(flagged, _norm(view.rel_pos), np.inf)
+        dist = np.where(flagged, norm(view.rel_pos), np.inf)
         idx = np.argmin(dist, axis=-1)[..., None, None]
         r_rel = np.take_along_axis(view.rel_pos, idx, axis=-2)[..., 0, :]
         v_rel = np.take_along_axis(view.rel_vel, idx, axis=-2)[..., 0, :]
@@ -230,8 +198,8 @@ class Static(GuardianPolicy):
     def __init__(self, *, k_p: float = 4.0, k_d: float = 4.0, c: float | None = None,
                  b: float | None = None):
         super().__init__(c=c, b=b)
-        self.k_p = _require_nonnegative("k_p", k_p)
-        self.k_d = _require_nonnegative("k_d", k_d)
+        self.k_p = require_nonnegative("k_p", k_p)
+        self.k_d = require_nonnegative("k_d", k_d)
 
     def _new_memory(self, view):
         return {"home": np.array(view.own_pos, dtype=float)}
@@ -284,14 +252,14 @@ class Orbiting(GuardianPolicy):
             raise ValueError("give both eps_orb and omega_orb")
         if not any(physical) and not any(shape):
             eps_orb, omega_orb = 1.0, 1.0
-        self._r_min = None if r_min is None else _require_nonnegative("r_min", r_min)
-        self._v_max = None if v_max is None else _require_positive("v_max", v_max)
-        self.eps_orb = None if eps_orb is None else _require_positive("eps_orb", eps_orb)
+        self._r_min = None if r_min is None else require_nonnegative("r_min", r_min)
+        self._v_max = None if v_max is None else require_positive("v_max", v_max)
+        self.eps_orb = None if eps_orb is None else require_positive("eps_orb", eps_orb)
         self.omega_orb = omega_orb
         if omega_orb is not None and not 0.0 <= float(omega_orb) <= 1.0:
             raise ValueError(f"omega_orb={omega_orb!r} must be in [0, 1]")
-        self.k_c = _require_positive("k_c", k_c)
-        self.steer_gain = _require_nonnegative("steer_gain", steer_gain)
+        self.k_c = require_positive("k_c", k_c)
+        self.steer_gain = require_nonnegative("steer_gain", steer_gain)
         self.direction = _require_direction(direction)
 
     def _on_bind(self, config):
@@ -315,13 +283,13 @@ class Orbiting(GuardianPolicy):
     def energy(self, pos: np.ndarray, vel: np.ndarray) -> np.ndarray:
         """E = ½‖v‖² + U(‖r‖) (5.11) with Remark 5.1's U for this k_c."""
         self._require_bound()
-        return np.asarray(analysis.orbit_energy(_norm(vel), _norm(pos), self.accel_limit,
+        return np.asarray(analysis.orbit_energy(norm(vel), norm(pos), self.accel_limit,
                                                 self.k_c))
 
     @staticmethod
     def momentum(pos: np.ndarray, vel: np.ndarray) -> np.ndarray:
         """Angular momentum L = r × v (per unit mass)."""
-        return _cross(pos, vel)
+        return cross(pos, vel)
 
     def central_force(self, pos: np.ndarray, vel: np.ndarray | None = None) -> np.ndarray:
         """(5.10): −k_c r, saturated to ū_P keeping its direction; with ``vel``, evaluated at the
@@ -334,14 +302,14 @@ class Orbiting(GuardianPolicy):
     def desired_velocity(self, pos: np.ndarray, vel: np.ndarray) -> np.ndarray:
         """v* (..., 2): the target orbit's velocity at the current radius (class docstring)."""
         pos, vel = np.asarray(pos, dtype=float), np.asarray(vel, dtype=float)
-        rho = _norm(pos)
-        r_hat = np.where((rho > 1e-9)[..., None], _unit(pos), _unit(vel))  # at O: along v
+        rho = norm(pos)
+        r_hat = np.where((rho > 1e-9)[..., None], unit(pos), unit(vel))  # at O: along v
         v_r = np.einsum("...i,...i->...", vel, r_hat)
         v_t = np.sign(self.target_momentum) * np.minimum(
             abs(self.target_momentum) / np.maximum(rho, 1e-12), self.v_max)
         room = 2.0 * (self.target_energy - analysis.potential(rho, self.accel_limit, self.k_c))
         v_r = np.where(v_r >= 0.0, 1.0, -1.0) * np.sqrt(np.maximum(room - v_t**2, 0.0))
-        return v_r[..., None] * r_hat + v_t[..., None] * _perp(r_hat)
+        return v_r[..., None] * r_hat + v_t[..., None] * perp(r_hat)
 
     def _swarm(self, view, memory):
         pos, vel = view.own_pos, view.own_vel
@@ -437,12 +405,12 @@ class Circling(GuardianPolicy):
                  direction: int = 1, k_r: float = 4.0, k_dr: float = 4.0, k_v: float = 2.0,
                  c: float | None = None, b: float | None = None):
         super().__init__(c=c, b=b)
-        self._radius = None if radius is None else _require_positive("radius", radius)
-        self._speed = None if speed is None else _require_nonnegative("speed", speed)
+        self._radius = None if radius is None else require_positive("radius", radius)
+        self._speed = None if speed is None else require_nonnegative("speed", speed)
         self.direction = _require_direction(direction)
-        self.k_r = _require_nonnegative("k_r", k_r)
-        self.k_dr = _require_nonnegative("k_dr", k_dr)
-        self.k_v = _require_nonnegative("k_v", k_v)
+        self.k_r = require_nonnegative("k_r", k_r)
+        self.k_dr = require_nonnegative("k_dr", k_dr)
+        self.k_v = require_nonnegative("k_v", k_v)
 
     def _on_bind(self, config):
         self.radius = self.rho_p if self._radius is None else self._radius
@@ -454,7 +422,7 @@ class Circling(GuardianPolicy):
 
     def _swarm(self, view, memory):
         pos, vel = view.own_pos, view.own_vel
-        rho = _norm(pos)
+        rho = norm(pos)
         r_hat, t_hat = self._frame(pos)
         v_r = np.einsum("...i,...i->...", vel, r_hat)
         v_t = np.einsum("...i,...i->...", vel, t_hat)
@@ -466,8 +434,8 @@ class Circling(GuardianPolicy):
 
     def _frame(self, pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(r̂, t̂) at ``pos``, t̂ = ±ẑ × r̂ in the circling direction (r̂ = x̂ at O)."""
-        r_hat = np.where((_norm(pos) > 0)[..., None], _unit(pos), np.array([1.0, 0.0]))
-        return r_hat, self.direction * _perp(r_hat)
+        r_hat = np.where((norm(pos) > 0)[..., None], unit(pos), np.array([1.0, 0.0]))
+        return r_hat, self.direction * perp(r_hat)
 
     @classmethod
     def guardian_init(cls, config: GuardiansConfig, **kwargs: Any) -> GuardianInit:
@@ -477,7 +445,7 @@ class Circling(GuardianPolicy):
         angle = 2 * np.pi * np.arange(n) / n
         r_hat = np.stack([np.cos(angle), np.sin(angle)], -1)
         return GuardianInit(positions=policy.radius * r_hat,
-                            velocities=policy.direction * policy.speed * _perp(r_hat))
+                            velocities=policy.direction * policy.speed * perp(r_hat))
 
 
 class RandomSwarming(GuardianPolicy):
@@ -501,19 +469,19 @@ class RandomSwarming(GuardianPolicy):
                  k_s: float = 4.0, x_0: float | None = None, b_s: float = 0.0,
                  c: float | None = None, b: float | None = None):
         super().__init__(c=c, b=b)
-        self.k_r = _require_nonnegative("k_r", k_r)
+        self.k_r = require_nonnegative("k_r", k_r)
         if isinstance(w, str):
             if w != "speed-maximising":
                 raise ValueError(f"w={w!r} must be a number or 'speed-maximising'")
         else:
-            w = _require_nonnegative("w", w)
+            w = require_nonnegative("w", w)
         self._w = w
-        self.k_c = _require_nonnegative("k_c", k_c)
-        self.b_c = _require_nonnegative("b_c", b_c)
-        self._rho_0 = None if rho_0 is None else _require_positive("rho_0", rho_0)
-        self.k_s = _require_nonnegative("k_s", k_s)
-        self._x_0 = None if x_0 is None else _require_nonnegative("x_0", x_0)
-        self.b_s = _require_nonnegative("b_s", b_s)
+        self.k_c = require_nonnegative("k_c", k_c)
+        self.b_c = require_nonnegative("b_c", b_c)
+        self._rho_0 = None if rho_0 is None else require_positive("rho_0", rho_0)
+        self.k_s = require_nonnegative("k_s", k_s)
+        self._x_0 = None if x_0 is None else require_nonnegative("x_0", x_0)
+        self.b_s = require_nonnegative("b_s", b_s)
 
     @property
     def w(self) -> float:
@@ -544,10 +512,10 @@ class RandomSwarming(GuardianPolicy):
     def spacing(self, view: GuardianObservation) -> np.ndarray:
         """(5.16), b_s inside the sum; (1 − x_0/d) r_i/j written as (d − x_0) r̂_i/j."""
         r_ij = -view.rel_pos
-        dist = _norm(r_ij)
+        dist = norm(r_ij)
         near = (view.mask > 0.5) & (dist <= self.rho_0)
         weight = np.where(near, dist - self.x_0, 0.0)[..., None]
-        spring = -self.k_s * np.sum(weight * _unit(r_ij), axis=-2)
+        spring = -self.k_s * np.sum(weight * unit(r_ij), axis=-2)
         damping = self.b_s * np.sum(np.where(near[..., None], view.rel_vel, 0.0), axis=-2)
         return spring + damping
 
@@ -603,9 +571,9 @@ class VelocityAlignment(RandomSwarming):
     def __init__(self, *, b_a: float = 5.0, k_r: float = 0.0, relay_timeout: float | None = None,
                  **kwargs: Any):
         super().__init__(k_r=k_r, **kwargs)
-        self.b_a = _require_nonnegative("b_a", b_a)
+        self.b_a = require_nonnegative("b_a", b_a)
         self.relay_timeout = (None if relay_timeout is None
-                              else _require_nonnegative("relay_timeout", relay_timeout))
+                              else require_nonnegative("relay_timeout", relay_timeout))
 
     def _new_memory(self, view):
         memory = super()._new_memory(view)
@@ -647,7 +615,7 @@ class DisturbanceObserver(GuardianPolicy):
         if not isinstance(policy, GuardianPolicy):
             raise TypeError(f"policy={policy!r} must be a GuardianPolicy")
         self.policy = policy
-        self.k_o = _require_positive("k_o", k_o)
+        self.k_o = require_positive("k_o", k_o)
         self.compensate_latency = bool(compensate_latency)
 
     def bind(self, config):

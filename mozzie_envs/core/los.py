@@ -9,12 +9,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from mozzie_envs.core.vectors import perp
+
 
 def los_basis(rel_pos: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Return (r, ê_r, ê_θ) for relative positions ``rel_pos = r_T − r_P`` shaped (..., 2)."""
     r = np.sqrt(np.einsum("...i,...i->...", rel_pos, rel_pos))
     e_r = rel_pos / np.maximum(r, 1e-12)[..., None]
-    e_theta = np.stack([-e_r[..., 1], e_r[..., 0]], axis=-1)
+    e_theta = perp(e_r)
     return r, e_r, e_theta
 
 

@@ -21,16 +21,18 @@ def require_finite(name: str, value: Any) -> None:
     require(ok and math.isfinite(float(value)), name, value, "be a finite number")
 
 
-def require_positive(name: str, value: Any) -> None:
-    """The value must be a finite number > 0."""
+def require_positive(name: str, value: Any) -> float:
+    """The value must be a finite number > 0; returns it as a float."""
     require_finite(name, value)
     require(value > 0, name, value, "be > 0")
+    return float(value)
 
 
-def require_nonnegative(name: str, value: Any) -> None:
-    """The value must be a finite number >= 0."""
+def require_nonnegative(name: str, value: Any) -> float:
+    """The value must be a finite number >= 0; returns it as a float."""
     require_finite(name, value)
     require(value >= 0, name, value, "be >= 0")
+    return float(value)
 
 
 def require_choice(name: str, value: Any, choices: Iterable[str]) -> None:

@@ -25,6 +25,7 @@ import numpy as np
 from mozzie_envs.core.dynamics import integrate_zoh, saturate_norm
 from mozzie_envs.core.latency import LatencyBuffer
 from mozzie_envs.core.streams import ChunkedStream
+from mozzie_envs.core.vectors import unit
 from mozzie_envs.guardians import intruders, layout
 from mozzie_envs.guardians.config import GuardiansConfig
 
@@ -191,9 +192,9 @@ class GuardiansBatch:
         rel, dist = self.rel_pos[:, :, :NP], self.dist[:, :, :NP]
         link = bits[:, :, None] & (dist <= cfg.channel_range) & ~np.eye(NP, dtype=bool)
         if cfg.phi1 is not None or cfg.phi2 is not None:
-            heading = _unit(gvel)  # a guardian at rest has no heading: its dot products are 0
+            heading = unit(gvel)  # a guardian at rest has no heading: its dot products are 0
             if cfg.phi1 is not None:  # (5.29), read as a cone: v̂_i · r̂_j/i > cos φ1
-                toward = np.einsum("bid,bijd->bij", heading, _unit(rel))
+                toward = np.einsum("bid,bijd->bij", heading, unit(rel))
                 link &= toward > np.cos(np.radians(cfg.phi1))
             if cfg.phi2 is not None:  # (5.30), read as a cone: v̂_i · v̂_j > cos φ2
                 link &= np.einsum("bid,bjd->bij", heading, heading) > np.cos(np.radians(cfg.phi2))
@@ -319,7 +320,3 @@ class GuardiansBatch:
         """Elapsed time of each environment (s)."""
         return self.steps * self.config.dt
 
-
-def _unit(vectors: np.ndarray) -> np.ndarray:
-    norm = np.linalg.norm(vectors, axis=-1, keepdims=True)
-    return np.divide(vectors, norm, out=np.zeros_like(vectors), where=norm > 0)
