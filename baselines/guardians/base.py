@@ -1,0 +1,140 @@
+"""The guardian policy interface and the shared pursuit switch (5.5), (5.9)."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from mozzie_envs import analysis
+from mozzie_envs.core.dynamics import saturate_norm
+from mozzie_envs.core.validation import require_positive
+from mozzie_envs.core.vectors import norm
+from mozzie_envs.guardians.config import GuardiansConfig
+from mozzie_envs.guardians.layout import GuardianObservation, unpack
+
+#: Damping ratio b / (2√c) of the default pursuit gain b (over-damped, §5.2.2).
+PURSUIT_DAMPING_RATIO = 2.0
+
+def _require_direction(direction: int) -> int:
+    if direction not in (1, -1):
+        raise ValueError(f"direction={direction!r} must be +1 (counter-clockwise) or -1")
+    return int(direction)
+
+
+# ------------------------------------------------------------------------------------ base class
+class GuardianPolicy:
+    """Base class: switching (5.9) between a swarming force and the pursuit law (5.5).
+
+    Subclasses implement :meth:`_swarm` (the swarming force in m/s², before saturation) and may
+    keep per-guardian memory in the dict returned by :meth:`_new_memory`, which is built at the
+    first call after :meth:`reset` from that call's observations (so it has their leading shape).
+
+    Parameters: ``c`` and ``b`` are the pursuit gains of (5.5); ``c=None`` takes the bound
+    config's ``certificate_gain`` (must satisfy (5.3) for Prop. 5.2), ``b=None`` takes
+    2·PURSUIT_DAMPING_RATIO·√c.
+    """
+
+    def __init__(self, *, c: float | None = None, b: float | None = None):
+        self._c = None if c is None else require_positive("c", c)
+        self._b = None if b is None else require_positive("b", b)
+        self.config: GuardiansConfig | None = None
+        self.rng = np.random.default_rng()
+        self._memory: dict[str, Any] | None = None
+        self._lead: tuple[int, ...] | None = None
+
+    # ---------------------------------------------------------------------------- interface
+    def bind(self, config: GuardiansConfig) -> GuardianPolicy:
+        """Store the environment parameters the policy needs; clears the memory."""
+        self.config = config
+        self.accel_limit = float(config.accel_limit)
+        self.rho_s = float(config.rho_s)
+        self.rho_p = float(config.rho_p)
+        self.dt = float(config.dt)
+        self.alert = bool(config.alert)
+        self.c = float(config.certificate_gain) if self._c is None else self._c
+        self.b = 2.0 * PURSUIT_DAMPING_RATIO * math.sqrt(self.c) if self._b is None else self._b
+        self._on_bind(config)
+        self._memory, self._lead = None, None
+        return self
+
+    def reset(self, seed: int | None = None) -> GuardianPolicy:
+        """Clear the memory and re-seed the RNG with ``np.random.default_rng(seed)``."""
+        self.rng = np.random.default_rng(seed)
+        self._memory, self._lead = None, None
+        return self
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        """Normalised actions (..., 2) or (..., 3) for observations (..., 4 + 7K)."""
+        acc, alerted = self.command(obs)
+        return self.to_action(acc, alerted)
+
+    def command(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The commanded acceleration (..., 2) in m/s² (‖a‖ ≤ ū_P) and the alert bits (...)."""
+        view = self._view(obs)
+        locked, r_rel, v_rel = self.target(view)
+        acc = saturate_norm(self._swarm(view, self._memory), self.accel_limit)  # (5.19)
+        if locked.any():  # (5.9): λ_P = 1 -> (5.5) with β* of (A.3)
+            acc[locked] = analysis.pursuit_force(r_rel[locked], v_rel[locked], self.c, self.b,
+                                                 self.accel_limit)
+        alerted = self._alerted(view, locked, self._memory)
+        return acc, alerted
+
+    def to_action(self, acc: np.ndarray, alerted: np.ndarray) -> np.ndarray:
+        """a / ū_P (norm ≤ 1), with the ±1 alert entry appended when the channel is on."""
+        self._require_bound()
+        action = saturate_norm(np.asarray(acc, dtype=float) / self.accel_limit, 1.0)
+        if self.alert:
+            bit = np.where(np.asarray(alerted, bool), 1.0, -1.0)
+            action = np.concatenate([action, bit[..., None]], axis=-1)
+        return action
+
+    @staticmethod
+    def target(view: GuardianObservation) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(locked (...), r_T/P (..., 2), v_T/P (..., 2)) of the nearest flagged slot (zeros if
+        none is flagged)."""
+        flagged = (view.intruder > 0.5) & (view.mask > 0.5)
+        locked = flagged.any(axis=-1)
+        if view.rel_pos.shape[-2] == 0:
+            zeros = np.zeros(locked.shape + (2,))
+            return locked, zeros, zeros.copy()
+        dist = np.where(flagged, norm(view.rel_pos), np.inf)
+        idx = np.argmin(dist, axis=-1)[..., None, None]
+        r_rel = np.take_along_axis(view.rel_pos, idx, axis=-2)[..., 0, :]
+        v_rel = np.take_along_axis(view.rel_vel, idx, axis=-2)[..., 0, :]
+        return locked, r_rel, v_rel
+
+    # ------------------------------------------------------------------------------- hooks
+    def _on_bind(self, config: GuardiansConfig) -> None:
+        """Derive strategy parameters from the config (called by :meth:`bind`)."""
+
+    def _new_memory(self, view: GuardianObservation) -> dict[str, Any]:
+        return {}
+
+    def _swarm(self, view: GuardianObservation, memory: dict[str, Any]) -> np.ndarray:
+        raise NotImplementedError
+
+    def _alerted(self, view: GuardianObservation, locked: np.ndarray,
+                 memory: dict[str, Any]) -> np.ndarray:
+        return locked
+
+    # ------------------------------------------------------------------------------ helpers
+    def _require_bound(self) -> None:
+        if self.config is None:
+            raise RuntimeError(f"{type(self).__name__}: call bind(config) before using it")
+
+    def _view(self, obs: np.ndarray) -> GuardianObservation:
+        self._require_bound()
+        obs = np.asarray(obs, dtype=float)
+        view = unpack(obs)
+        lead = obs.shape[:-1]
+        if self._memory is None:
+            self._memory, self._lead = self._new_memory(view), lead
+        elif lead != self._lead:
+            raise ValueError(f"{type(self).__name__}: observations shaped {obs.shape} after "
+                             f"{self._lead + obs.shape[-1:]} without reset(); call reset() first")
+        return view
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}()"
