@@ -17,7 +17,7 @@ from mozzie_envs.guardians.layout import GuardianObservation, unpack
 #: Damping ratio b / (2√c) of the default pursuit gain b (over-damped, §5.2.2).
 PURSUIT_DAMPING_RATIO = 2.0
 
-def _require_direction(direction: int) -> int:
+def require_direction(direction: int) -> int:
     if direction not in (1, -1):
         raise ValueError(f"direction={direction!r} must be +1 (counter-clockwise) or -1")
     return int(direction)

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from baselines.guardians.base import GuardianPolicy, _require_direction
+from baselines.guardians.base import GuardianPolicy, require_direction
 from mozzie_envs import analysis
 from mozzie_envs.core.dynamics import saturate_norm
 from mozzie_envs.core.validation import require_nonnegative, require_positive
@@ -91,7 +91,7 @@ class Orbiting(GuardianPolicy):
             raise ValueError(f"omega_orb={omega_orb!r} must be in [0, 1]")
         self.k_c = require_positive("k_c", k_c)
         self.steer_gain = require_nonnegative("steer_gain", steer_gain)
-        self.direction = _require_direction(direction)
+        self.direction = require_direction(direction)
 
     def _on_bind(self, config):
         u = self.accel_limit
@@ -238,7 +238,7 @@ class Circling(GuardianPolicy):
         super().__init__(c=c, b=b)
         self._radius = None if radius is None else require_positive("radius", radius)
         self._speed = None if speed is None else require_nonnegative("speed", speed)
-        self.direction = _require_direction(direction)
+        self.direction = require_direction(direction)
         self.k_r = require_nonnegative("k_r", k_r)
         self.k_dr = require_nonnegative("k_dr", k_dr)
         self.k_v = require_nonnegative("k_v", k_v)
