@@ -14,11 +14,12 @@ from mozzie_envs.core.vectors import norm, unit
 from mozzie_envs.guardians.layout import GuardianObservation
 
 #: Speed-maximising noise intensity W (rad/√s, continuous time: θ += W √dt N(0, 1)) of the random
-#: force (5.17)–(5.18) for each K_r, found as in Fig. 5.7. Placeholder values: 1.3 rad/√s is
-#: Table 5.3's W = 0.13 per 0.01 s step (MODEL.md); ``python -m eval.swarm_speed`` produces the
-#: real values.
+#: force (5.17)–(5.18) for each K_r, found as Fig. 5.7 does by ``python -m eval.swarm_speed``
+#: (Table 5.1/5.3 nominal swarm, 32 swarms × 40 s per point, dt = 0.02 s). The maxima sit near
+#: √2 rad/√s for every K_r; Table 5.3's W = 0.13 per 0.01 s step is ≈ 1.3 rad/√s (MODEL.md).
 SPEED_MAXIMISING_W: dict[float, float] = {
-    0.1: 1.3, 0.2: 1.3, 0.3: 1.3, 0.4: 1.3, 0.5: 1.3, 0.6: 1.3, 0.7: 1.3, 0.8: 1.3, 0.9: 1.3,
+    0.1: 1.45, 0.2: 1.41, 0.3: 1.38, 0.4: 1.38, 0.5: 1.42, 0.6: 1.41, 0.7: 1.40, 0.8: 1.39,
+    0.9: 1.39,
 }
 
 
