@@ -1,0 +1,210 @@
+"""Tests of the guardians evaluation: P_cap estimation, the sweep, swarm speed, capture regions,
+throughput. All at tiny sizes (shortened episodes, a handful of trials)."""
+
+from __future__ import annotations
+
+import ast
+import json
+import math
+
+import numpy as np
+import pytest
+
+from baselines.guardians import RandomSwarming, Static
+from eval import capture_regions, guardians_sweep, swarm_speed, throughput
+from eval.io import to_jsonable
+from eval.sweep import capture_probability, chunk_policy_seed, wilson_interval
+from mozzie_envs import analysis
+from mozzie_envs.guardians.batch import GuardiansBatch
+from mozzie_envs.guardians.config import GuardiansConfig
+
+#: Short episodes: the intruder appears at t = 0 and reaches O within 3–4 s.
+SHORT = {"warmup": 3.0, "intruder_distance": 3.0, "arrival_spread": 1.0}
+
+
+def tiny_config(gamma: float = 0.9, n: int = 4, **kwargs) -> GuardiansConfig:
+    return GuardiansConfig.from_nondimensional(gamma, 0.5, n, **{**SHORT, **kwargs})
+
+
+def comparable(result) -> dict:
+    """A result without what may differ between identical runs (timing, worker count), with NaN
+    as None so that equal results compare equal."""
+    out = result.to_dict(outcomes=True)
+    out.pop("seconds"), out.pop("workers")
+    return to_jsonable(out)
+
+
+# ---------------------------------------------------------------------------------- estimator
+def test_capture_probability_is_the_same_for_any_number_of_workers():
+    config, policy = tiny_config(), RandomSwarming(k_r=0.5)
+    inline = capture_probability(config, policy, trials=8, seed=3, workers=1, chunk=4)
+    pooled = capture_probability(config, policy, trials=8, seed=3, workers=2, chunk=4)
+    assert comparable(inline) == comparable(pooled)
+    assert inline.trials == 8 and inline.outcomes["captured"].shape == (8,)
+    assert policy._memory is None, "the caller's policy must not be used (deep copies only)"
+    # The policy streams matter: another seed gives other episodes.
+    other = capture_probability(config, policy, trials=8, seed=4, workers=1, chunk=4)
+    assert comparable(other) != comparable(inline)
+
+
+def test_trial_t_is_the_environment_seeded_seed_plus_t():
+    # Static has no random stream, so an episode depends only on its environment's seed.
+    config = tiny_config(gamma=3.0)
+    full = capture_probability(config, Static(), trials=8, seed=10, chunk=4)
+    tail = capture_probability(config, Static(), trials=4, seed=14, chunk=4)
+    times = full.outcomes["encounter_time"]
+    assert np.unique(times).size > 1, "the test needs episodes that differ"
+    for name in ("encounter_time", "encounter_speed", "captured", "steps"):
+        np.testing.assert_array_equal(full.outcomes[name][4:], tail.outcomes[name], err_msg=name)
+    assert chunk_policy_seed(0, 1) != chunk_policy_seed(1, 0)
+
+
+def test_a_final_partial_chunk_and_the_summary_counts():
+    config = tiny_config(gamma=3.0)
+    res = capture_probability(config, Static(), trials=5, seed=0, chunk=2)
+    assert res.trials == 5 and res.outcomes["steps"].shape == (5,)
+    assert res.p_cap.successes == int(res.outcomes["captured"].sum())
+    assert res.p_align_given_enctr.trials == res.p_enctr.successes
+    captured = res.outcomes["captured"]
+    if captured.any():
+        assert res.mean_capture_time == pytest.approx(res.outcomes["capture_time"][captured].mean())
+    with pytest.raises(ValueError, match="trials"):
+        capture_probability(config, Static(), trials=0)
+
+
+def test_records_do_not_change_after_an_episode_is_done():
+    """capture_probability freezes each episode at its done step; the environment agrees."""
+    config = tiny_config()
+    batch = GuardiansBatch(config, 6)
+    policy = RandomSwarming(k_r=0.5).bind(config)
+    policy.reset(seed=0)
+    obs = batch.reset(seed=0)
+    done = np.zeros(6, bool)
+    at_done: dict[str, np.ndarray] = {k: v.copy() for k, v in batch.metrics().items()}
+    for _ in range(config.max_steps + 100):
+        res = batch.step(policy(obs))
+        obs = res.obs
+        newly = (res.terminated | res.truncated) & ~done
+        for k, v in batch.metrics().items():
+            at_done[k][newly] = v[newly]
+        done |= newly
+        # every env that is already done keeps exactly its records from the done step
+        for k, v in batch.metrics().items():
+            np.testing.assert_array_equal(v[done], at_done[k][done], err_msg=k)
+    assert done.all()
+
+
+def test_wilson_interval():
+    assert wilson_interval(0, 10) == (0.0, pytest.approx(0.2775, abs=1e-4))
+    assert wilson_interval(10, 10) == (pytest.approx(0.7225, abs=1e-4), 1.0)
+    low, high = wilson_interval(5, 10)
+    assert (low, high) == (pytest.approx(0.2366, abs=1e-4), pytest.approx(0.7634, abs=1e-4))
+    for k, n in ((1, 3), (37, 100), (999, 1000)):
+        low, high = wilson_interval(k, n)
+        assert 0.0 <= low < k / n < high <= 1.0
+    assert np.diff(wilson_interval(300, 1000)) < np.diff(wilson_interval(30, 100))
+    assert wilson_interval(0, 0) == (0.0, 1.0)
+    with pytest.raises(ValueError):
+        wilson_interval(4, 3)
+
+
+# -------------------------------------------------------------------------------------- sweep
+def test_sweep_runs_a_tiny_grid_and_resumes(tmp_path, capsys):
+    argv = ["--quick", "--workers", "1", "--out", str(tmp_path)]
+    first = guardians_sweep.main(argv)
+    path = tmp_path / "guardians_sweep" / "random.json"
+    assert len(first["computed"]) == 2 and first["skipped"] == []
+    assert (tmp_path / "guardians_sweep" / "fig5_9_random.png").stat().st_size > 0
+    stored = json.loads(path.read_text(encoding="utf-8"))
+    assert stored["runs"] == 1 and len(stored["cells"]) == 2
+    for cell in stored["cells"].values():
+        lo, hi = cell["p_cap_ci"]
+        assert 0 <= lo <= cell["p_cap"] <= hi <= 1 and cell["params"]["trials"] == 8
+        assert cell["config"]["gamma"] == pytest.approx(0.9) and cell["run"] == 1
+    assert "P_cap=" in capsys.readouterr().out
+
+    second = guardians_sweep.main(argv)
+    assert second["computed"] == [] and len(second["skipped"]) == 2
+    again = json.loads(path.read_text(encoding="utf-8"))
+    assert again["runs"] == 2 and again["cells"] == stored["cells"]
+    assert "skipped" in capsys.readouterr().out
+
+    # A grid with one more K_r computes only the new cell, in the same file.
+    third = guardians_sweep.main(argv + ["--kr", "0", "0.5", "0.3", "--no-plot"])
+    assert len(third["computed"]) == 1 and len(third["skipped"]) == 2
+    cells = json.loads(path.read_text(encoding="utf-8"))["cells"]
+    assert sorted(c["run"] for c in cells.values()) == [1, 1, 3]
+
+
+def test_sweep_grid_layouts():
+    figure = guardians_sweep.grid([0.0, 0.5], [0.5, 0.9], [6, 10], "figure", 0.9, 10)
+    assert len(figure) == 2 * 2 + 2 * 1  # Γ slice at N_P = 10, plus N_P = 6 at Γ = 0.9
+    assert (0.5, 0.9, 10) in figure and (0.0, 0.5, 6) not in figure
+    product = guardians_sweep.grid([0.0, 0.5], [0.5, 0.9], [6, 10], "product", 0.9, 10)
+    assert len(product) == 8
+
+
+# -------------------------------------------------------------------------------- swarm speed
+def test_swarm_speed_cli_at_tiny_size(tmp_path):
+    report = swarm_speed.main(["--kr", "0.5", "--w-range", "0.5", "5", "3", "--envs", "2",
+                               "--settle", "0.5", "--measure", "1", "--workers", "1",
+                               "--out", str(tmp_path)])
+    literal = report["dict_literal"]
+    table = ast.literal_eval(literal.split("=", 1)[1].strip())
+    assert list(table) == [0.5] and 0.5 <= table[0.5] <= 5
+    assert (tmp_path / "swarm_speed" / "fig5_7_swarm_speed.png").stat().st_size > 0
+    saved = json.loads((tmp_path / "swarm_speed" / "swarm_speed.json").read_text())
+    assert len(saved["rows"]) == 3 and all(r["mean_speed"] > 0 for r in saved["rows"])
+
+
+def test_swarm_speed_grows_with_k_r_and_the_vertex_fit_is_exact():
+    # Fig. 5.7: the magnitude K_r of the random force raises the mean speed.
+    slow = swarm_speed.mean_swarm_speed(0.1, 1.5, num_envs=2, settle=1.0, measure=2.0)
+    fast = swarm_speed.mean_swarm_speed(0.8, 1.5, num_envs=2, settle=1.0, measure=2.0)
+    assert fast["mean_speed"] > 2 * slow["mean_speed"]
+    w = np.geomspace(0.1, 20, 9)
+    best = swarm_speed.speed_maximising_w(w, 1 - (np.log(w) - np.log(2.0)) ** 2)
+    assert best["w"] == pytest.approx(2.0) and not best["at_edge"]
+    assert swarm_speed.speed_maximising_w(w, w)["at_edge"]
+
+
+# ---------------------------------------------------------------------------- capture regions
+def test_capture_regions_at_tiny_size(tmp_path):
+    report = capture_regions.main(["--quick", "--workers", "1", "--out", str(tmp_path)])
+    assert (tmp_path / "capture_regions" / "fig5_3_capture_regions.png").stat().st_size > 0
+    points = {(p["policy"], p["gamma"]): p for p in report["points"]}
+    # Prop. 5.1 (R1, Γ < 1): static guardians never capture.
+    assert points["Static", 0.5]["p_cap"] == 0.0
+    # (5.8) fails at Γ = 0.5: no finite number of circling guardians, not simulated.
+    assert not points["Circling", 0.5]["simulated"] and "p_cap" not in points["Circling", 0.5]
+    # α = 0.5, Γ = 3: A.2 asks for 4 circling guardians (Fig. A.3).
+    assert points["Circling", 3.0]["n_guardians"] == 4 and points["Circling", 3.0]["simulated"]
+    json.loads((tmp_path / "capture_regions" / "capture_regions.json").read_text())
+
+
+def test_region_boundaries_match_the_closed_forms():
+    alpha = np.array([0.1, 0.3, 0.5, 0.7, 0.9])
+    edges = capture_regions.boundaries(alpha)
+    for a, d2, d3 in zip(alpha, edges["d2"], edges["d3"], strict=True):
+        assert analysis.circling_guaranteed(d2 * 1.001, a) and not analysis.circling_guaranteed(
+            d2 * 0.999, a)
+        assert analysis.static_guaranteed(d3 * 1.001, a) and not analysis.static_guaranteed(
+            d3 * 0.999, a)
+    regions = capture_regions.region_map(alpha, np.array([0.5, 2.0, 30.0]))
+    assert regions["R1"][0].all() and not regions["R1"][1:].any()
+    assert regions["R3"][2].all() and not (regions["R2"] & regions["R3"]).any()
+    assert math.isinf(regions["required_np"][0, 0])
+
+
+# ---------------------------------------------------------------------------------- throughput
+def test_throughput_guardians_at_tiny_size(tmp_path, capsys):
+    report = throughput.main(["--envs", "guardians", "--sizes", "1", "3", "--guardians-steps",
+                              "5", "--repeats", "2", "--out", str(tmp_path)])
+    assert report["pursuit"] is None and not (tmp_path / "throughput" / "pursuit.json").exists()
+    saved = json.loads((tmp_path / "throughput" / "guardians.json").read_text(encoding="utf-8"))
+    assert [row["num_envs"] for row in saved["guardians"]] == [1, 3]
+    for row in saved["guardians"] + saved["parallel_env"]:
+        assert row["env_steps_per_s"] > 0 and len(row["seconds"]) == 2 and row["steps"] == 5
+        assert row["agent_steps_per_s"] == pytest.approx(10 * row["env_steps_per_s"])
+    assert saved["config"]["alert"] and saved["config"]["n_guardians"] == 10
+    assert "parallel_env" in capsys.readouterr().out
