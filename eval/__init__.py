@@ -3,7 +3,11 @@
 - ``eval.rollout``: run a batched policy to the end of its episodes, optionally recording a trace;
 - ``eval.io``: atomic writers for every result file (JSON, text, figures);
 - ``eval.pursuit_table``: the Table 4.2 / Fig. 4.6 / Fig. 4.7 comparison of the pursuit laws;
-- ``eval.throughput``: steps per second of the batched environments.
+- ``eval.throughput``: steps per second of the batched environments;
+- ``eval.sweep``: ``capture_probability`` — P_cap (with P_enctr, P_align) of a guardian policy;
+- ``eval.guardians_sweep``: resumable P_cap grids over K_r × Γ × N_P (Figs. 5.9, 5.11);
+- ``eval.swarm_speed``: mean swarm speed against W (Fig. 5.7) and the speed-maximising W;
+- ``eval.capture_regions``: the (α, Γ) map of Fig. 5.3 with simulated outcomes.
 
 Submodules are imported on demand; this package imports nothing itself.
 """

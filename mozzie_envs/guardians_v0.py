@@ -49,8 +49,9 @@ Episode end
     intruder locked (the certificate of Prop. 5.2, §5.3.3; c = ``capture_gain``, default ū_P/ρ_s);
     ``"hold"``: a locked guardian keeps it within ρ_s for ``hold_time`` (Definition 5.1).
     The final ``info["metrics"]`` holds captured, capture_time, capturer, gone, encounter,
-    encounter_time, encounter_speed (‖v_T/i‖ at the first close encounter), aligned
-    (encounter_speed ≤ v0 of (5.6)), v0, and the same per intruder. Every info has ``time``,
+    encounter_time, encounter_speed (‖v_T/i‖ at the first close encounter), encounters (guardians
+    that met it within ρ_p), aligned (some guardian met it with ‖v_T/i‖ ≤ v0 of (5.6)), v0, and
+    the same per intruder. Every info has ``time``,
     ``locked`` and ``alert`` for its guardian.
 
 Arguments (all fields of :class:`mozzie_envs.guardians.GuardiansConfig`)

@@ -266,8 +266,9 @@ def test_random_heading_is_brownian_and_seeded():
 
 def test_speed_maximising_w_table():
     assert sorted(SPEED_MAXIMISING_W) == pytest.approx([0.1 * i for i in range(1, 10)])
-    assert speed_maximising_w(0.35) == pytest.approx(1.3)
-    assert RandomSwarming().w == pytest.approx(1.3)
+    assert speed_maximising_w(0.35) == pytest.approx(
+        (SPEED_MAXIMISING_W[0.3] + SPEED_MAXIMISING_W[0.4]) / 2)  # linear interpolation
+    assert RandomSwarming().w == pytest.approx(SPEED_MAXIMISING_W[0.5])
     assert RandomSwarming(w=0.7).w == 0.7
     with pytest.raises(ValueError):
         RandomSwarming(w="fast")

@@ -300,3 +300,24 @@ def test_step_before_reset_and_missing_actions():
         env.step({})
     with pytest.raises(RuntimeError, match="reset"):
         GuardiansBatch(GuardiansConfig(), 1).step(np.zeros((1, 10, 2)))
+
+
+def test_p_align_counts_any_guardians_own_close_encounter():
+    """§5.3.1: a later guardian meeting the intruder with ‖v_T/i‖ ≤ v0 makes it aligned."""
+    # The intruder (from ψ = 0, at x = 9 − 3t) first meets guardian 0, at rest on its path;
+    # then it catches up with guardian 1, flying the same way at 2.5 m/s (‖v_T/i‖ = 0.5 ≤ v0).
+    init = {"positions": [[2.0, 0.0], [7.3, 0.3]], "velocities": [[0.0, 0.0], [-2.5, 0.0]]}
+    cfg = GuardiansConfig(n_guardians=2, guardian_init=init, intruder_azimuth=0.0,
+                          capture="hold", hold_time=100.0, **{**SHORT, "arrival_spread": 0.0})
+    batch = GuardiansBatch(cfg, 1)
+    batch.reset(seed=0)
+    while batch.time[0] < 2.4:
+        batch.step(np.zeros((1, 2, 2)))
+    m = batch.metrics()
+    assert m["encounter"][0, 0] and m["encounter_speed"][0, 0] == pytest.approx(3.0)
+    assert m["encounters"][0, 0] == 1 and not m["aligned"][0, 0]
+    while batch.time[0] < 3.0:
+        batch.step(np.zeros((1, 2, 2)))
+    m = batch.metrics()
+    assert m["encounters"][0, 0] == 2 and m["aligned"][0, 0]
+    assert m["encounter_speed"][0, 0] == pytest.approx(3.0)  # still the first encounter's

@@ -31,7 +31,7 @@ from mozzie_envs.guardians.config import GuardiansConfig
 
 #: Per-intruder episode records, each (B, N_T): see :meth:`GuardiansBatch.metrics`.
 METRICS = ("captured", "capture_time", "capturer", "gone", "encounter", "encounter_time",
-           "encounter_speed", "aligned")
+           "encounter_speed", "encounters", "aligned")
 
 
 @dataclass
@@ -70,6 +70,7 @@ class GuardiansBatch:
         self.alert_sent = np.zeros((B, NP), bool)
         self.received = np.zeros((B, NP, NP), bool)  # [sender, receiver] bits arriving now
         self._hold_since = np.full((B, NP, NT), np.nan)
+        self._met = np.zeros((B, NP, NT), bool)  # guardian i has had its close encounter with j
         self._records = {name: np.zeros((B, NT)) for name in METRICS}
         self._latency = LatencyBuffer(cfg.delay, (B, NP, 2))
         self._alert_queue = np.zeros((cfg.alert_delay, B, NP, NP), bool)
@@ -100,6 +101,7 @@ class GuardiansBatch:
         self.received[idx] = False
         self._alert_queue[:, idx] = False
         self._hold_since[idx] = np.nan
+        self._met[idx] = False
         for name, values in self._records.items():
             values[idx] = np.nan if name.endswith(("_time", "_speed")) else 0.0
         self._records["capturer"][idx] = -1
@@ -254,8 +256,13 @@ class GuardiansBatch:
         speed_at = np.take_along_axis(rel_speed, nearest[:, None, :], axis=1)[:, 0]
         rec["encounter_speed"] = np.where(new_encounter, speed_at, rec["encounter_speed"])
         rec["encounter_time"] = np.where(new_encounter, t, rec["encounter_time"])
-        rec["aligned"] = np.where(new_encounter, speed_at <= cfg.v0, rec["aligned"])  # (5.6)
         rec["encounter"] = np.where(new_encounter, 1.0, rec["encounter"])
+        # §5.3.1: each guardian's own close encounter may come aligned, ‖v_T/i‖ ≤ v0 (5.6).
+        first_meeting = close & ~self._met & present[:, None, :]
+        self._met |= first_meeting
+        rec["encounters"] += first_meeting.sum(axis=1)
+        aligned_now = (first_meeting & (rel_speed <= cfg.v0)).any(axis=1)
+        rec["aligned"] = np.where(aligned_now, 1.0, rec["aligned"])
 
         if cfg.capture == "energy":  # certificate of Prop. 5.2's proof, used in §5.3.3
             score = 0.5 * dist**2 + rel_speed**2 / (2 * cfg.certificate_gain)
@@ -281,13 +288,15 @@ class GuardiansBatch:
 
     def metrics(self) -> dict[str, np.ndarray]:
         """Per-intruder records (B, N_T): captured, capture_time (s), capturer (guardian index,
-        −1 if none), gone (left uncaptured), encounter (came within ρ_p of a guardian),
-        encounter_time, encounter_speed (‖v_T/i‖ at the first close encounter), aligned
-        (encounter_speed ≤ v0 of (5.6): the P_align part)."""
+        −1 if none), gone (left uncaptured), encounter (came within ρ_p of a guardian: the
+        P_enctr part), encounter_time, encounter_speed (‖v_T/i‖ at the first close encounter),
+        encounters (how many guardians had a close encounter), aligned (some guardian's own
+        first close encounter had ‖v_T/i‖ ≤ v0 of (5.6): the P_align part)."""
         out = {name: values.copy() for name, values in self._records.items()}
         for name in ("captured", "gone", "encounter", "aligned"):
             out[name] = out[name] > 0
         out["capturer"] = out["capturer"].astype(np.int64)
+        out["encounters"] = out["encounters"].astype(np.int64)
         return out
 
     # ------------------------------------------------------------ observations
