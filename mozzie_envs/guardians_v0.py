@@ -11,7 +11,12 @@ Description
     steady motion when the intruder comes.
 
 Agents
-    ``guardian_0 … guardian_{N_P−1}``, acting simultaneously; the intruder is scripted.
+    ``guardian_0 … guardian_{N_P−1}``, acting simultaneously; the intruders follow a scripted
+    strategy (``intruders``). With ``intruders="agents"`` the intruders ``intruder_0 …`` are
+    agents too (see :mod:`mozzie_envs.guardians_vs_intruders_v0`). Agents that leave the game
+    — a guardian that captures (it leaves the swarm with its intruder, §5.3.4), an intruder
+    captured or gone — are removed from ``agents`` on the step they leave, with
+    ``terminated=True``; the episode ends when every intruder is out of the game.
 
 Observation space — ``Box(-inf, inf, (4 + 7K,), float32)``
     =============  ==========================================================  ======
@@ -39,9 +44,14 @@ Action space — ``Box(-1, 1, (2,), float32)``, or ``(3,)`` with ``alert=True``
     ``alert_range`` (default ρ_s), through the cones (5.29)–(5.30) when φ1, φ2 are set, after
     ``alert_delay`` steps, each link dropped with probability ``alert_drop``.
 
-Rewards (shared by all guardians)
-    ``capture_reward`` for each capture, ``encounter_reward`` for each intruder's first close
-    encounter (< ρ_p).
+Rewards (per team, zero-sum)
+    ``reward="capture"`` (default here): the guardians share ``capture_reward`` per capture and
+    ``encounter_reward`` per intruder's first close encounter (< ρ_p). ``reward="payoff"``: the
+    game of §6.2.3 — an intruder reaching O (its path within ``intrusion_radius``) earns its
+    team V_int(t) = exp(−(t − t0)/τ) (6.2), t0 = ``warmup``, τ = ``payoff_tau``; each capture
+    costs the intruders η (Fig. 6.1); paid as the events happen, so an episode's intruder
+    return is J_I = Σ J_i (6.1) and the guardians' J_G = −J_I. Intruded intruders fly on and
+    may still be captured (capture after intrusion, V_int − η).
 
 Episode end
     Terminated when every intruder is captured or has left; truncated at ``max_time``.
@@ -51,8 +61,9 @@ Episode end
     The final ``info["metrics"]`` holds captured, capture_time, capturer, gone, encounter,
     encounter_time, encounter_speed (‖v_T/i‖ at the first close encounter), encounters (guardians
     that met it within ρ_p), aligned (some guardian met it with ‖v_T/i‖ ≤ v0 of (5.6)), v0, and
-    the same per intruder. Every info has ``time``,
-    ``locked`` and ``alert`` for its guardian.
+    the same per intruder, with intruded, intrusion_time, captured_before, captured_after and
+    the payoff decomposition payoff_intrusion + payoff_capture = payoff (J_i). Every info has
+    ``time``; a guardian's also ``locked`` and ``alert``.
 
 Arguments (all fields of :class:`mozzie_envs.guardians.GuardiansConfig`)
     ================  ===========  ======================================================
@@ -86,6 +97,15 @@ Arguments (all fields of :class:`mozzie_envs.guardians.GuardiansConfig`)
     guardian_init     None         explicit positions/velocities (None: ring at rest)
     ring_radius       None         default ring radius, m (None: ρ_p)
     accel_bias        None         acceleration disturbance (§5.4.2)
+    intruders         "random"     "random", "schedule", "grouped", "adaptive", "agents"
+    intruder_schedule None         explicit arrival times (s) and azimuths (rad)
+    intruder_accel_limit 1.0       ū_T, intruder acceleration bound, m/s²
+    intruder_sense_range None      intruder perceptual range, m (None: ρ_s)
+    intruder_k_neighbors 10        neighbour slots of an intruder
+    intrusion_radius  0.1          reaching O means passing this close, m
+    reward            "capture"    "capture" or "payoff" (§6.2.3)
+    eta               0.5          η, capture cost to the intruders (Fig. 6.1)
+    payoff_tau        inf          τ of V_int (6.2), s
     capture_reward    1.0          reward per capture
     encounter_reward  0.0          reward per first close encounter
     ================  ===========  ======================================================

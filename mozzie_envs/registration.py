@@ -15,6 +15,8 @@ PETTINGZOO_IDS = {
     "mozzie/pursuit-v0": ("mozzie_envs.pursuit_v0:env", "mozzie_envs.pursuit_v0:parallel_env"),
     "mozzie/guardians-v0": ("mozzie_envs.guardians_v0:env",
                             "mozzie_envs.guardians_v0:parallel_env"),
+    "mozzie/guardians_vs_intruders-v0": ("mozzie_envs.guardians_vs_intruders_v0:env",
+                                         "mozzie_envs.guardians_vs_intruders_v0:parallel_env"),
 }
 
 

@@ -10,9 +10,12 @@ One step k → k+1 (time t = k·dt):
 2. alert bits (if the channel is on) are sent over the links that exist now: range, directional
    cones (5.29)–(5.30) read as in MODEL.md, random drops; they arrive ``alert_delay`` steps later
    (0: in the next observation);
-3. guardians are integrated exactly (zero-order hold); intruders move on their straight lines;
-4. perception (A2, A3), locks, close encounters, capture and departures are booked on the new
-   state, and the observations are built.
+3. intruders in the game accelerate (‖a‖ ≤ ū_T, from their actions or their scripted flight
+   policy), with speed ≤ v_T; each appears on schedule, flying at v_T toward O;
+4. everything is integrated exactly (zero-order hold);
+5. perception (A2, A3), locks, close encounters, intrusions, captures and departures are booked
+   on the new state. A guardian that captures leaves the swarm with its intruder (§5.3.4):
+   both are out of the game from then on (not perceived, no longer acting).
 """
 
 from __future__ import annotations
@@ -25,13 +28,17 @@ import numpy as np
 from mozzie_envs.core.dynamics import integrate_zoh, saturate_norm
 from mozzie_envs.core.latency import LatencyBuffer
 from mozzie_envs.core.streams import ChunkedStream
-from mozzie_envs.core.vectors import unit
-from mozzie_envs.guardians import intruders, layout
+from mozzie_envs.core.vectors import norm, unit
+from mozzie_envs.guardians import intruders, layout, payoff, sensing
 from mozzie_envs.guardians.config import GuardiansConfig
 
 #: Per-intruder episode records, each (B, N_T): see :meth:`GuardiansBatch.metrics`.
 METRICS = ("captured", "capture_time", "capturer", "gone", "encounter", "encounter_time",
-           "encounter_speed", "encounters", "aligned")
+           "encounter_speed", "encounters", "aligned", "intruded", "intrusion_time",
+           "captured_before", "captured_after", "payoff_intrusion", "payoff_capture", "payoff")
+_NAN_RECORDS = ("capture_time", "encounter_time", "encounter_speed", "intrusion_time")
+_BOOL_RECORDS = ("captured", "gone", "encounter", "aligned", "intruded", "captured_before",
+                 "captured_after")
 
 
 @dataclass
@@ -40,8 +47,9 @@ class StepResult:
 
     obs: np.ndarray  # (B, N_P, obs_size)
     reward: np.ndarray  # (B,) shared by the guardians
-    terminated: np.ndarray  # (B,) bool
+    terminated: np.ndarray  # (B,) bool: every intruder captured or gone
     truncated: np.ndarray  # (B,) bool
+    intruder_reward: np.ndarray  # (B,) shared by the intruders (zero-sum with the guardians)
 
 
 class GuardiansBatch:
@@ -57,16 +65,19 @@ class GuardiansBatch:
         N = NP + NT
         self.obs_size = layout.observation_size(cfg.k_neighbors)
         self.act_size = layout.action_size(cfg.alert)
+        self.intruder_obs_size = layout.intruder_observation_size(cfg.intruder_k_neighbors)
         self.pos = np.zeros((B, N, 2))
         self.vel = np.zeros((B, N, 2))
         self.steps = np.zeros(B, dtype=np.int64)
         self.bias = np.zeros((B, NP, 2))
         self.intruder_start = np.zeros((B, NT, 2))
-        self.intruder_velocity = np.zeros((B, NT, 2))
+        self.intruder_velocity = np.zeros((B, NT, 2))  # at appearance
         self.appear_time = np.zeros((B, NT))
         self.arrival_time = np.zeros((B, NT))
         self.azimuth = np.zeros((B, NT))
         self.lock = np.zeros((B, NP, NT), bool)  # guardian i has intruder j recognised (A3)
+        self.retired = np.zeros((B, NP), bool)  # left the swarm after a capture (§5.3.4)
+        self.intruded = np.zeros((B, NT), bool)
         self.alert_sent = np.zeros((B, NP), bool)
         self.received = np.zeros((B, NP, NP), bool)  # [sender, receiver] bits arriving now
         self._hold_since = np.full((B, NP, NT), np.nan)
@@ -77,6 +88,8 @@ class GuardiansBatch:
         self._alert_head = 0
         self._drops = (ChunkedStream(B, (NP, NP), "uniform")
                        if cfg.alert and cfg.alert_drop > 0 else None)
+        self._flight = (None if cfg.intruders == "agents"
+                        else intruders.FLIGHT_POLICIES[cfg.intruders]().bind(cfg))
         self._init_rng: list[np.random.Generator | None] = [None] * B
         self._not_self = ~np.eye(NP, N, dtype=bool)
         self._was_reset = False
@@ -89,24 +102,23 @@ class GuardiansBatch:
 
         Seeding follows the pursuit task: environment b gets ``seed + b`` (or ``seed[b]`` from a
         sequence); without a seed each environment continues its own streams.
-        Returns the observations (B, N_P, obs_size).
+        Returns the guardians' observations (B, N_P, obs_size).
         """
         mask = np.ones(self.num_envs, bool) if envs is None else np.asarray(envs, bool)
         idx = np.flatnonzero(mask)
         self._seed(seed, idx)
         self._draw_initial_states(idx)
         self.steps[idx] = 0
-        self.lock[idx] = False
-        self.alert_sent[idx] = False
-        self.received[idx] = False
+        for array in (self.lock, self.retired, self.intruded, self.alert_sent, self.received,
+                      self._met):
+            array[idx] = False
         self._alert_queue[:, idx] = False
         self._hold_since[idx] = np.nan
-        self._met[idx] = False
         for name, values in self._records.items():
-            values[idx] = np.nan if name.endswith(("_time", "_speed")) else 0.0
+            values[idx] = np.nan if name in _NAN_RECORDS else 0.0
         self._records["capturer"][idx] = -1
         self._latency.reset(mask)
-        self._move_intruders()
+        self._spawn(np.zeros(self.num_envs), mask)
         self._sense()
         self._was_reset = True
         return self.observations()
@@ -141,15 +153,14 @@ class GuardiansBatch:
         # so the streams do not depend on which options are set).
         width = 2 * NT + NP
         draws = np.array([self._init_rng[b].random(width) for b in idx]).reshape(-1, width)
-        azimuth = (2 * np.pi * draws[:, :NT] if cfg.intruder_azimuth is None
-                   else np.full((idx.size, NT), float(cfg.intruder_azimuth)))
-        arrival = cfg.warmup + cfg.arrival_spread * draws[:, NT:2 * NT]
+        arrival, azimuth = intruders.draw_schedule(cfg, draws[:, :2 * NT])
         start, velocity = intruders.intruder_paths(azimuth, cfg.intruder_offset,
                                                    cfg.intruder_distance, cfg.intruder_speed)
         self.azimuth[idx], self.arrival_time[idx] = azimuth, arrival
         self.intruder_start[idx], self.intruder_velocity[idx] = start, velocity
         self.appear_time[idx] = intruders.appear_times(arrival, cfg.intruder_offset,
                                                        cfg.intruder_distance, cfg.intruder_speed)
+        self.pos[idx, NP:], self.vel[idx, NP:] = start, 0.0
         self.bias[idx] = self._bias(draws[:, 2 * NT:])
 
     def _bias(self, headings: np.ndarray) -> np.ndarray:
@@ -162,10 +173,13 @@ class GuardiansBatch:
         return np.broadcast_to(np.asarray(bias), headings.shape + (2,))
 
     # ------------------------------------------------------------------- step
-    def step(self, actions: np.ndarray, active: np.ndarray | None = None) -> StepResult:
+    def step(self, actions: np.ndarray, intruder_actions: np.ndarray | None = None,
+             active: np.ndarray | None = None) -> StepResult:
         """Advance every environment one step with guardian actions (B, N_P, act_size).
 
-        ``active`` marks the environments whose random streams advance (see the pursuit task).
+        ``intruder_actions`` (B, N_T, 2) are needed when ``intruders="agents"``; otherwise the
+        scripted flight policy acts. ``active`` marks the environments whose random streams
+        advance (see the pursuit task).
         """
         if not self._was_reset:
             raise RuntimeError("step() called before reset(); call reset() first")
@@ -173,26 +187,64 @@ class GuardiansBatch:
         active = np.ones(self.num_envs, bool) if active is None else np.asarray(active, bool)
         actions = np.clip(actions, -1.0, 1.0)
         command = saturate_norm(actions[..., :2] * cfg.accel_limit, cfg.accel_limit)  # (5.19)
-        applied = self._latency.push(command) + self.bias
+        applied = (self._latency.push(command) + self.bias) * ~self.retired[..., None]
         if cfg.alert:
-            self._send_alerts(actions[..., 2] > 0, active)
+            self._send_alerts((actions[..., 2] > 0) & ~self.retired, active)
+        intruder_accel = self._intruder_acceleration(intruder_actions)
+        previous = self.pos[:, NP:].copy()
+        moving = self.present  # intruders in the game before this step
         integrate_zoh(self.pos[:, :NP], self.vel[:, :NP], applied, cfg.dt)
+        self._fly_intruders(intruder_accel, moving)
+        t_before = self.time.copy()
         self.steps += 1
-        self._move_intruders()
+        self._spawn(t_before, np.ones(self.num_envs, bool))
         self._sense()
-        reward = self._book()
-        resolved = (self._records["captured"] + self._records["gone"]) > 0
+        reward, intruder_reward = self._book(previous, t_before)
+        resolved = self.resolved
         terminated = resolved.all(axis=1)
         truncated = (self.steps >= cfg.max_steps) & ~terminated
-        return StepResult(self.observations(), reward, terminated, truncated)
+        return StepResult(self.observations(), reward, terminated, truncated, intruder_reward)
+
+    def _intruder_acceleration(self, intruder_actions: np.ndarray | None) -> np.ndarray:
+        cfg = self.config
+        if self._flight is None:
+            if intruder_actions is None:
+                raise ValueError("intruders='agents' needs intruder actions every step")
+            act = np.asarray(intruder_actions, dtype=float)
+        else:
+            act = self._flight(self.intruder_observations())
+        scaled = np.clip(act, -1.0, 1.0) * cfg.intruder_accel_limit
+        return saturate_norm(scaled, cfg.intruder_accel_limit)
+
+    def _fly_intruders(self, accel: np.ndarray, moving: np.ndarray) -> None:
+        """Integrate the intruders in the game; their speed is limited to v_T."""
+        NP, v_max = self.n_guardians, self.config.intruder_speed
+        pos, vel = self.pos[:, NP:].copy(), self.vel[:, NP:].copy()
+        integrate_zoh(pos, vel, accel, self.config.dt)
+        speed = norm(vel)[..., None]
+        vel *= np.minimum(1.0, v_max / np.maximum(speed, 1e-300))
+        self.pos[:, NP:] = np.where(moving[..., None], pos, self.pos[:, NP:])
+        self.vel[:, NP:] = np.where(moving[..., None], vel, self.vel[:, NP:])
+
+    def _spawn(self, t_before: np.ndarray, envs: np.ndarray) -> None:
+        """Intruders whose appearance falls in (t_before, t] appear on their path at v_T."""
+        NP, t = self.n_guardians, self.time[:, None]
+        due = (envs[:, None] & (self.appear_time <= t)
+               & ((self.appear_time > t_before[:, None]) | (t_before[:, None] == 0)
+                  & (self.steps[:, None] == 0)))
+        elapsed = (t - self.appear_time)[..., None]
+        self.pos[:, NP:] = np.where(due[..., None], self.intruder_start
+                                    + self.intruder_velocity * elapsed, self.pos[:, NP:])
+        self.vel[:, NP:] = np.where(due[..., None], self.intruder_velocity, self.vel[:, NP:])
 
     def _send_alerts(self, bits: np.ndarray, active: np.ndarray) -> None:
         cfg, NP = self.config, self.n_guardians
         self.alert_sent = bits
         gvel = self.vel[:, :NP]
         # The geometry of this step is the one last sensed: [b, i(sender), j(receiver)] = r_j − r_i.
-        rel, dist = self.rel_pos[:, :, :NP], self.dist[:, :, :NP]
-        link = bits[:, :, None] & (dist <= cfg.channel_range) & ~np.eye(NP, dtype=bool)
+        rel, dist = self.rel[:, :NP, :NP, 0:2], self.dist[:, :NP, :NP]
+        link = (bits[:, :, None] & ~self.retired[:, None, :] & (dist <= cfg.channel_range)
+                & ~np.eye(NP, dtype=bool))
         if cfg.phi1 is not None or cfg.phi2 is not None:
             heading = unit(gvel)  # a guardian at rest has no heading: its dot products are 0
             if cfg.phi1 is not None:  # (5.29), read as a cone: v̂_i · r̂_j/i > cos φ1
@@ -209,48 +261,43 @@ class GuardiansBatch:
             self._alert_queue[self._alert_head] = link
             self._alert_head = (self._alert_head + 1) % cfg.alert_delay
 
-    def _move_intruders(self) -> None:
-        t = self.time[:, None]
-        appeared = t >= self.appear_time
-        elapsed = np.where(appeared, t - self.appear_time, 0.0)[..., None]
-        NP = self.n_guardians
-        self.pos[:, NP:] = self.intruder_start + self.intruder_velocity * elapsed
-        self.vel[:, NP:] = np.where(appeared[..., None], self.intruder_velocity, 0.0)
-
     # ---------------------------------------------------------------- sensing
     def _sense(self) -> None:
-        """Relative states seen by each guardian, perception masks and locks (A2, A3)."""
+        """Relative states between all agents, guardians' perception masks and locks (A2, A3)."""
         cfg, NP = self.config, self.n_guardians
-        gpos, gvel = self.pos[:, :NP], self.vel[:, :NP]
-        self.rel_pos = self.pos[:, None, :, :] - gpos[:, :, None, :]  # (B, N_P, N, 2): r_j − r_i
-        self.rel_vel = self.vel[:, None, :, :] - gvel[:, :, None, :]
-        self.dist = np.sqrt(np.einsum("bijd,bijd->bij", self.rel_pos, self.rel_pos))
+        state = np.concatenate([self.pos, self.vel], axis=-1)
+        self.rel = state[:, None, :, :] - state[:, :, None, :]  # (B, N, N, 4): [i, j] = x_j − x_i
+        self.dist = norm(self.rel[..., 0:2])
         present = self.present
-        exists = np.concatenate([np.ones((self.num_envs, NP), bool), present], axis=1)
-        in_range = True if cfg.full_observation else self.dist <= cfg.rho_s
-        self.visible = in_range & exists[:, None, :] & self._not_self
-        to_intruder = self.dist[:, :, NP:]
+        exists = np.concatenate([~self.retired, present], axis=1)
+        in_range = True if cfg.full_observation else self.dist[:, :NP] <= cfg.rho_s
+        self.visible = in_range & exists[:, None, :] & self._not_self & ~self.retired[..., None]
+        to_intruder = self.dist[:, :NP, NP:]
         if cfg.full_observation:
             lock = np.broadcast_to(present[:, None, :], self.lock.shape)
         else:
             lock = (self.lock & (to_intruder <= cfg.rho_s)) | (to_intruder < cfg.rho_p)
-        self.lock = lock & present[:, None, :]
+        self.lock = lock & present[:, None, :] & ~self.retired[..., None]
+
+    @property
+    def resolved(self) -> np.ndarray:
+        """(B, N_T): the intruder is out of the game (captured or gone)."""
+        return (self._records["captured"] + self._records["gone"]) > 0
 
     @property
     def present(self) -> np.ndarray:
-        """(B, N_T): the intruder has appeared and is neither captured nor gone."""
-        resolved = (self._records["captured"] + self._records["gone"]) > 0
-        return (self.time[:, None] >= self.appear_time) & ~resolved
+        """(B, N_T): the intruder has appeared and is in the game."""
+        return (self.time[:, None] >= self.appear_time) & ~self.resolved
 
     # ------------------------------------------------------------- bookkeeping
-    def _book(self) -> np.ndarray:
+    def _book(self, previous: np.ndarray, t_before: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         cfg, NP, rec = self.config, self.n_guardians, self._records
         present = self.present
         t = self.time[:, None]
-        dist = self.dist[:, :, NP:]  # (B, N_P, N_T)
-        rel_speed = np.linalg.norm(self.rel_vel[:, :, NP:], axis=-1)
+        dist = self.dist[:, :NP, NP:]  # (B, N_P, N_T)
+        rel_speed = norm(self.rel[:, :NP, NP:, 2:4])
 
-        close = dist < cfg.rho_p
+        close = (dist < cfg.rho_p) & ~self.retired[..., None]
         new_encounter = present & (rec["encounter"] == 0) & close.any(axis=1)
         nearest = np.argmin(np.where(close, dist, np.inf), axis=1)  # (B, N_T)
         speed_at = np.take_along_axis(rel_speed, nearest[:, None, :], axis=1)[:, 0]
@@ -264,6 +311,16 @@ class GuardiansBatch:
         aligned_now = (first_meeting & (rel_speed <= cfg.v0)).any(axis=1)
         rec["aligned"] = np.where(aligned_now, 1.0, rec["aligned"])
 
+        # Intrusion: the path over this step came within intrusion_radius of O (§6.2.3).
+        reach, fraction = payoff.closest_approach(previous, self.pos[:, NP:])
+        new_intrusion = present & ~self.intruded & (reach <= cfg.intrusion_radius)
+        when = t_before[:, None] + fraction * cfg.dt
+        value = payoff.intrusion_value(when, cfg.warmup, cfg.payoff_tau)  # (6.2)
+        self.intruded |= new_intrusion
+        rec["intruded"] = self.intruded.astype(float)
+        rec["intrusion_time"] = np.where(new_intrusion, when, rec["intrusion_time"])
+        rec["payoff_intrusion"] = np.where(new_intrusion, value, rec["payoff_intrusion"])
+
         if cfg.capture == "energy":  # certificate of Prop. 5.2's proof, used in §5.3.3
             score = 0.5 * dist**2 + rel_speed**2 / (2 * cfg.certificate_gain)
             holds = self.lock & (score < 0.5 * cfg.rho_s**2)
@@ -276,56 +333,54 @@ class GuardiansBatch:
         rec["capturer"] = np.where(new_capture, capturer, rec["capturer"])
         rec["capture_time"] = np.where(new_capture, t, rec["capture_time"])
         rec["captured"] = np.where(new_capture, 1.0, rec["captured"])
+        # Within one step an intrusion is booked before a capture (it happened mid-step).
+        rec["captured_after"] = np.where(new_capture & self.intruded, 1.0, rec["captured_after"])
+        rec["captured_before"] = np.where(new_capture & ~self.intruded, 1.0,
+                                          rec["captured_before"])
+        rec["payoff_capture"] = np.where(new_capture, -cfg.eta, rec["payoff_capture"])
+        rec["payoff"] = rec["payoff_intrusion"] + rec["payoff_capture"]  # Fig. 6.1
+        # The capturer leaves the swarm to keep tracking its intruder (§5.3.4).
+        b_idx, j_idx = np.nonzero(new_capture)
+        self.retired[b_idx, capturer[b_idx, j_idx]] = True
 
         # An intruder no guardian holds has left once it is past O and beyond the area.
-        radius = np.linalg.norm(self.pos[:, NP:], axis=-1)
+        radius = norm(self.pos[:, NP:])
         left = (present & ~new_capture & ~self.lock.any(axis=1) & (t > self.arrival_time)
                 & (radius > cfg.intruder_distance))
         rec["gone"] = np.where(left, 1.0, rec["gone"])
         self.lock &= ~(new_capture | left)[:, None, :]
-        return (cfg.capture_reward * new_capture.sum(axis=1)
-                + cfg.encounter_reward * new_encounter.sum(axis=1))
+        self.lock &= ~self.retired[..., None]
+        return payoff.team_rewards(cfg, new_capture, new_encounter, new_intrusion, value)
 
     def metrics(self) -> dict[str, np.ndarray]:
-        """Per-intruder records (B, N_T): captured, capture_time (s), capturer (guardian index,
-        −1 if none), gone (left uncaptured), encounter (came within ρ_p of a guardian: the
-        P_enctr part), encounter_time, encounter_speed (‖v_T/i‖ at the first close encounter),
-        encounters (how many guardians had a close encounter), aligned (some guardian's own
-        first close encounter had ‖v_T/i‖ ≤ v0 of (5.6): the P_align part)."""
+        """Per-intruder records (B, N_T).
+
+        captured, capture_time (s), capturer (guardian index, −1 if none), gone (left
+        uncaptured), encounter (came within ρ_p of a guardian: the P_enctr part), encounter_time,
+        encounter_speed (‖v_T/i‖ at the first close encounter), encounters (how many guardians
+        had a close encounter), aligned (some guardian's own first close encounter had
+        ‖v_T/i‖ ≤ v0 of (5.6): the P_align part); intruded (reached O), intrusion_time,
+        captured_before / captured_after (the intrusion), and the payoff of Fig. 6.1 with its
+        parts: payoff_intrusion (V_int at the intrusion, (6.2)), payoff_capture (−η if captured),
+        payoff (their sum, J_i).
+        """
         out = {name: values.copy() for name, values in self._records.items()}
-        for name in ("captured", "gone", "encounter", "aligned"):
+        for name in _BOOL_RECORDS:
             out[name] = out[name] > 0
-        out["capturer"] = out["capturer"].astype(np.int64)
-        out["encounters"] = out["encounters"].astype(np.int64)
+        for name in ("capturer", "encounters"):
+            out[name] = out[name].astype(np.int64)
         return out
 
     # ------------------------------------------------------------ observations
     def observations(self) -> np.ndarray:
-        """Egocentric observations (B, N_P, 4 + 7K); see :mod:`mozzie_envs.guardians.layout`."""
-        NP, K, B = self.n_guardians, self.config.k_neighbors, self.num_envs
-        N = self.pos.shape[1]
-        # Every (guardian, agent) pair's slot content, then one gather of the K nearest.
-        pairs = np.zeros((B, NP, N, layout.SLOT_SIZE))
-        pairs[..., 0:2] = self.rel_pos
-        pairs[..., 2:4] = self.rel_vel
-        pairs[:, :, :NP, 4] = self.received.transpose(0, 2, 1)  # bit from sender j to i
-        pairs[:, :, NP:, 5] = self.lock
-        pairs[..., 6] = 1.0
-        pairs *= self.visible[..., None]
-        take = min(K, N)
-        order = np.argsort(np.where(self.visible, self.dist, np.inf), axis=-1,
-                           kind="stable")[..., :take]  # nearest first
-        flat = order + (np.arange(B * NP) * N).reshape(B, NP, 1)
-        out = np.zeros((B, NP, layout.OWN_SIZE + layout.SLOT_SIZE * K))
-        out[..., 0:2] = self.pos[:, :NP]
-        out[..., 2:4] = self.vel[:, :NP]
-        slots = pairs.reshape(-1, layout.SLOT_SIZE)[flat]  # (B, N_P, take, 7)
-        out[..., layout.OWN_SIZE:layout.OWN_SIZE + layout.SLOT_SIZE * take] = slots.reshape(
-            B, NP, -1)
-        return out
+        """Egocentric guardian observations (B, N_P, 4 + 7K); see :mod:`layout`."""
+        return sensing.guardian_observations(self)
+
+    def intruder_observations(self) -> np.ndarray:
+        """Intruder observations (B, N_T, 6 + 7K_T); see :mod:`layout`."""
+        return sensing.intruder_observations(self)
 
     @property
     def time(self) -> np.ndarray:
         """Elapsed time of each environment (s)."""
         return self.steps * self.config.dt
-

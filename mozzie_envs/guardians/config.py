@@ -22,6 +22,49 @@ from mozzie_envs.core.validation import (
 )
 
 CAPTURE_CRITERIA = ("energy", "hold")
+#: Intruder strategies (§5.1.2, §6.2.3): scripted ones, or "agents" (learning intruders).
+INTRUDER_STRATEGIES = ("random", "schedule", "grouped", "adaptive", "agents")
+REWARDS = ("capture", "payoff")
+#: The three payoff regimes of §6.2.3 (keywords to pass with a config).
+PAYOFF_PRESETS: dict[str, dict[str, float]] = {
+    "pure_guarding": {"eta": 0.0},  # η = 0: guardians lose unless they stop every intruder
+    "intermediate": {"eta": 0.5},  # 0 < η < 1: capture after intrusion turns J_i negative in time
+    "costly_capture": {"eta": 2.0},  # η > 1: approaching pays only if escape is likely
+}
+
+
+@dataclass(frozen=True)
+class IntruderSchedule:
+    """An explicit intrusion schedule: arrival time at O (s) and azimuth ψ (rad) per intruder."""
+
+    arrival_times: tuple[float, ...]
+    azimuths: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        for name in ("arrival_times", "azimuths"):
+            arr = np.asarray(getattr(self, name), dtype=float).ravel()
+            require(arr.size > 0 and bool(np.all(np.isfinite(arr))), f"intruder_schedule.{name}",
+                    getattr(self, name), "be a non-empty sequence of finite numbers")
+            object.__setattr__(self, name, tuple(float(v) for v in arr))
+        require(len(self.arrival_times) == len(self.azimuths), "intruder_schedule",
+                self, "give as many azimuths as arrival times")
+
+    @classmethod
+    def from_intervals(cls, first: float, intervals: Any, azimuths: Any) -> IntruderSchedule:
+        """Arrival times t_1 = first, t_{j+1} = t_j + T_j from the intervals T_j (§5.1.2)."""
+        times = float(first) + np.concatenate([[0.0], np.cumsum(np.asarray(intervals, float))])
+        return cls(arrival_times=tuple(times), azimuths=tuple(azimuths))
+
+    @classmethod
+    def coerce(cls, value: Any) -> IntruderSchedule | None:
+        """Accept None, an IntruderSchedule, or a mapping with the two sequences."""
+        if value is None or isinstance(value, cls):
+            return value
+        if isinstance(value, Mapping):
+            check_known_keys(value, ("arrival_times", "azimuths"), "intruder_schedule")
+            return cls(arrival_times=value["arrival_times"], azimuths=value["azimuths"])
+        raise ValueError(f"intruder_schedule={value!r} must be None, an IntruderSchedule, or a "
+                         "mapping with 'arrival_times' and 'azimuths'")
 
 
 @dataclass(frozen=True)
@@ -120,10 +163,31 @@ class GuardiansConfig:
     accel_bias: Any = None
     """Constant acceleration disturbance per guardian (§5.4.2): None, a magnitude (m/s², random
     direction per guardian and episode) or an (N_P, 2) array."""
+    intruders: str = "random"
+    """Intruder strategy: "random" (independent arrivals), "schedule" (``intruder_schedule``),
+    "grouped" (all reach O together, §6.2.3), "adaptive" (gap seeking, see ``intruders.py``), or
+    "agents" (learning intruders ``intruder_0 …``)."""
+    intruder_schedule: IntruderSchedule | None = None
+    """Explicit arrival times (s) and azimuths (rad), one per intruder; followed exactly."""
+    intruder_accel_limit: float = 1.0
+    """ū_T, the intruders' acceleration bound (m/s²); their speed is bounded by v_T."""
+    intruder_sense_range: float | None = None
+    """An intruder perceives guardians and teammates within this range (m); None: ρ_s."""
+    intruder_k_neighbors: int = 10
+    """Neighbour slots in an intruder's observation."""
+    intrusion_radius: float = 0.1
+    """An intruder intrudes when its path comes this close to O (m)."""
+    reward: str = "capture"
+    """"capture": the guardians share ``capture_reward``/``encounter_reward``; "payoff": the
+    zero-sum payoff of §6.2.3, paid as events happen (intruders +, guardians −)."""
+    eta: float = 0.5
+    """η, what a capture costs the intruders (Fig. 6.1); see ``PAYOFF_PRESETS``."""
+    payoff_tau: float = math.inf
+    """τ of V_int(t) = exp(−(t − t0)/τ) (6.2), s; ``math.inf`` gives V_int ≡ 1."""
     capture_reward: float = 1.0
-    """Shared reward for each capture."""
+    """"capture" reward: shared by the guardians for each capture."""
     encounter_reward: float = 0.0
-    """Shared reward for each intruder's first close encounter (< ρ_p)."""
+    """"capture" reward: shared by the guardians for each first close encounter (< ρ_p)."""
 
     def __post_init__(self) -> None:
         _require_int("n_guardians", self.n_guardians, 1)
@@ -169,6 +233,28 @@ class GuardiansConfig:
         self._check_bias()
         for name in ("capture_reward", "encounter_reward"):
             require_finite(name, getattr(self, name))
+        require_choice("intruders", self.intruders, INTRUDER_STRATEGIES)
+        require_choice("reward", self.reward, REWARDS)
+        schedule = IntruderSchedule.coerce(self.intruder_schedule)
+        object.__setattr__(self, "intruder_schedule", schedule)
+        if schedule is not None:
+            require(len(schedule.arrival_times) == self.n_intruders, "intruder_schedule",
+                    f"{len(schedule.arrival_times)} intruders",
+                    f"list one arrival and azimuth per intruder (n_intruders={self.n_intruders})")
+            travel = math.sqrt(max(self.intruder_distance**2 - self.intruder_offset**2, 0.0))
+            require(min(schedule.arrival_times) >= travel / self.intruder_speed,
+                    "intruder_schedule.arrival_times", schedule.arrival_times,
+                    f"be >= {travel / self.intruder_speed:.3g} s (intruders appear at t >= 0)")
+        require(self.intruders != "schedule" or schedule is not None, "intruders",
+                self.intruders, "come with an intruder_schedule")
+        require_nonnegative("intruder_accel_limit", self.intruder_accel_limit)
+        if self.intruder_sense_range is not None:
+            require_positive("intruder_sense_range", self.intruder_sense_range)
+        _require_int("intruder_k_neighbors", self.intruder_k_neighbors, 0)
+        require_positive("intrusion_radius", self.intrusion_radius)
+        require_nonnegative("eta", self.eta)
+        require(isinstance(self.payoff_tau, (int, float)) and self.payoff_tau > 0,
+                "payoff_tau", self.payoff_tau, "be > 0 (math.inf allowed)")
 
     def _check_bias(self) -> None:
         bias = self.accel_bias
@@ -253,13 +339,19 @@ class GuardiansConfig:
         if self.max_time is not None:
             return self.max_time
         hold = self.hold_time if self.capture == "hold" else 0.0
-        return (self.warmup + self.arrival_spread + 2 * self.intruder_distance / self.intruder_speed
-                + hold + 5.0)
+        last = (max(self.intruder_schedule.arrival_times) if self.intruder_schedule is not None
+                else self.warmup + self.arrival_spread)
+        return last + 2 * self.intruder_distance / self.intruder_speed + hold + 5.0
 
     @property
     def max_steps(self) -> int:
         """Steps per episode before truncation."""
         return int(math.ceil(self.horizon / self.dt - 1e-9))
+
+    @property
+    def sense_range(self) -> float:
+        """An intruder's perceptual range (m)."""
+        return self.rho_s if self.intruder_sense_range is None else self.intruder_sense_range
 
     @property
     def n_agents(self) -> int:
@@ -274,8 +366,9 @@ class GuardiansConfig:
     def to_dict(self) -> dict[str, Any]:
         """A JSON-friendly description, with the derived Γ, α, Γ′ and v0."""
         out = {name: getattr(self, name) for name in self.field_names()}
-        if self.guardian_init is not None:
-            out["guardian_init"] = dataclasses.asdict(self.guardian_init)
+        for name in ("guardian_init", "intruder_schedule"):
+            if getattr(self, name) is not None:
+                out[name] = dataclasses.asdict(getattr(self, name))
         out.update(gamma=self.gamma, alpha=self.alpha, gamma_prime=self.gamma_prime, v0=self.v0)
         return out
 

@@ -1,12 +1,19 @@
-"""The scripted intruder of §5.1.2: constant speed v_T on a straight line through O.
+"""The intruders of §5.1.2 and §6.2.3: paths, schedules and scripted flight policies.
 
-Part of the task, so it lives with the environment. Each intruder has an azimuth ψ (the
-direction it comes from), an arrival time at O unknown to the guardians, and a path offset.
+Part of the task, so they live with the environment. An intruder appears at
+``intruder_distance`` from O on the side ψ it comes from, flying at v_T toward O so that,
+flying straight, it passes O's closest point at its arrival time. It is a point mass with
+‖a‖ ≤ ū_T and speed ≤ v_T; a scripted strategy is a schedule (when and from where) plus a flight
+policy (observation → action, the same interface a learning intruder has).
 """
 
 from __future__ import annotations
 
 import numpy as np
+
+from mozzie_envs.core.dynamics import saturate_norm
+from mozzie_envs.core.vectors import norm, unit
+from mozzie_envs.guardians.layout import unpack_intruder
 
 
 def intruder_paths(azimuth: np.ndarray, offset: float, distance: float, speed: float
@@ -26,3 +33,90 @@ def intruder_paths(azimuth: np.ndarray, offset: float, distance: float, speed: f
 def appear_times(arrival: np.ndarray, offset: float, distance: float, speed: float) -> np.ndarray:
     """When an intruder must appear at its start point to pass O's closest point at ``arrival``."""
     return arrival - np.sqrt(max(distance**2 - offset**2, 0.0)) / speed
+
+
+def draw_schedule(config, uniforms: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Arrival times and azimuths (n, N_T) from uniforms (n, 2·N_T) for each strategy.
+
+    "random", "adaptive", "agents": independent arrivals uniform in [warmup, warmup + spread];
+    "grouped": one common arrival time, so every intruder reaches O together (§6.2.3);
+    an explicit ``intruder_schedule`` (strategy "schedule", or any other) is followed exactly.
+    Azimuths are uniform on [0, 2π) unless ``intruder_azimuth`` fixes them.
+    """
+    NT = config.n_intruders
+    n = uniforms.shape[0]
+    if config.intruder_schedule is not None:
+        times = np.broadcast_to(np.asarray(config.intruder_schedule.arrival_times), (n, NT))
+        psi = np.broadcast_to(np.asarray(config.intruder_schedule.azimuths), (n, NT))
+        return times.copy(), psi.copy()
+    spread = uniforms[:, NT:2 * NT]
+    if config.intruders == "grouped":
+        spread = np.repeat(spread[:, :1], NT, axis=1)
+    times = config.warmup + config.arrival_spread * spread
+    psi = (2 * np.pi * uniforms[:, :NT] if config.intruder_azimuth is None
+           else np.full((n, NT), float(config.intruder_azimuth)))
+    return times, psi
+
+
+class IntruderPolicy:
+    """Interface of intruder flight policies: ``bind(config)``, ``reset(seed)``, ``obs → action``.
+
+    Observations are (..., 6 + 7K_T) (see :mod:`layout`); actions (..., 2) in [−1, 1]².
+    """
+
+    def bind(self, config) -> IntruderPolicy:
+        """Take the parameters the policy needs (v_T, ū_T, ranges)."""
+        self.speed = config.intruder_speed
+        self.accel_limit = config.intruder_accel_limit
+        self.rho_p = config.rho_p
+        return self
+
+    def reset(self, seed: int | None = None) -> IntruderPolicy:
+        """Forget any memory (these policies have none)."""
+        return self
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+
+class Straight(IntruderPolicy):
+    """The intruder of §5.1.2: no acceleration, a straight line through O at v_T."""
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        return np.zeros(np.shape(obs)[:-1] + (2,))
+
+
+class GapSeeking(IntruderPolicy):
+    """An adaptive intruder that exploits the guardians' short recognition range ρ_p (A3).
+
+    A guardian recognises an intruder only within ρ_p, so a swarm whose members it can see
+    from afar (within its own sensing range) can be slipped through: it steers its velocity
+    toward v_T·d̂, where d̂ points to O, bent away from every perceived guardian by a repulsion
+    (clearance/‖r‖)², and uses all of ū_T. It holds its line once within ``commit_range`` of O,
+    where dodging would only cost the intrusion. Against sparse, static or slow swarms it
+    intrudes unrecognised; against dense swarms it still has to pass them.
+    """
+
+    def __init__(self, clearance: float | None = None, commit_range: float = 0.3,
+                 gain: float = 4.0):
+        self.clearance = clearance
+        self.commit_range = commit_range
+        self.gain = gain
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        view = unpack_intruder(obs)
+        clearance = 1.5 * self.rho_p if self.clearance is None else self.clearance
+        to_o = view.to_origin
+        dist_o = norm(to_o)[..., None]
+        d = np.maximum(norm(view.rel_pos), 1e-6)[..., None]
+        push = -(view.rel_pos / d) * ((clearance / d) ** 2) * (view.guardian * view.mask)[..., None]
+        direction = unit(unit(to_o) + np.where(dist_o > self.commit_range, 1.0, 0.0)
+                         * push.sum(axis=-2))
+        accel = saturate_norm(self.gain * (self.speed * direction - view.own_vel),
+                              self.accel_limit)
+        return accel / max(self.accel_limit, 1e-12)
+
+
+#: Flight policy of each scripted strategy.
+FLIGHT_POLICIES = {"random": Straight, "schedule": Straight, "grouped": Straight,
+                   "adaptive": GapSeeking}

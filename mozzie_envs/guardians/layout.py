@@ -21,6 +21,26 @@ not yet recognised looks like any other agent (flag 0, alert 0).
 
 Action: [a_x, a_y] in [−1, 1]², scaled by ū_P and saturated to ‖a‖ ≤ ū_P keeping its direction
 (5.19); with the alert channel on, a third entry whose sign is the alert bit (> 0: alerted).
+
+Intruder observation (size 6 + 7K_T), inertial frame:
+
+=============  ==========================================================  ======
+index          meaning                                                     units
+=============  ==========================================================  ======
+0–1            position of O relative to the intruder (direction × range)  m
+2–3            own velocity                                                m/s
+4              active: in the game (appeared, not captured, not gone)      0/1
+5              intruded: has reached O                                     0/1
+6 + 7k + 0–1   slot k: relative position of the k-th nearest agent within  m
+               the intruder's sensing range (guardians and teammates)
+6 + 7k + 2–3   slot k: relative velocity                                   m/s
+6 + 7k + 4     slot k: guardian flag                                       0/1
+6 + 7k + 5     slot k: teammate flag                                       0/1
+6 + 7k + 6     slot k: mask                                                0/1
+=============  ==========================================================  ======
+
+Intruder action: [a_x, a_y] in [−1, 1]², scaled by ū_T and saturated to ‖a‖ ≤ ū_T; the speed
+is then limited to v_T.
 """
 
 from __future__ import annotations
@@ -31,6 +51,8 @@ import numpy as np
 
 OWN_SIZE = 4
 SLOT_SIZE = 7
+INTRUDER_OWN_SIZE = 6
+INTRUDER_ACT_SIZE = 2
 
 
 class GuardianObservation(NamedTuple):
@@ -80,3 +102,35 @@ def pack(own_pos: np.ndarray, own_vel: np.ndarray, rel_pos: np.ndarray, rel_vel:
                             mask[..., None]], axis=-1)
     flat = slots.reshape(slots.shape[:-2] + (-1,))
     return np.concatenate([own_pos, own_vel, flat], axis=-1)
+
+
+class IntruderObservation(NamedTuple):
+    """Named views into intruder observations shaped (..., 6 + 7K_T)."""
+
+    to_origin: np.ndarray  # (..., 2)
+    own_vel: np.ndarray  # (..., 2)
+    active: np.ndarray  # (...)
+    intruded: np.ndarray  # (...)
+    rel_pos: np.ndarray  # (..., K, 2)
+    rel_vel: np.ndarray  # (..., K, 2)
+    guardian: np.ndarray  # (..., K)
+    teammate: np.ndarray  # (..., K)
+    mask: np.ndarray  # (..., K)
+
+
+def intruder_observation_size(k_neighbors: int) -> int:
+    """Length of an intruder's observation with K_T neighbour slots."""
+    return INTRUDER_OWN_SIZE + SLOT_SIZE * k_neighbors
+
+
+def unpack_intruder(obs: np.ndarray) -> IntruderObservation:
+    """Split intruder observations (..., 6 + 7K_T) into named arrays (views, no copy)."""
+    obs = np.asarray(obs)
+    k, rest = divmod(obs.shape[-1] - INTRUDER_OWN_SIZE, SLOT_SIZE)
+    if rest or k < 0:
+        raise ValueError(f"intruder observation length {obs.shape[-1]} is not 6 + 7K")
+    slots = obs[..., INTRUDER_OWN_SIZE:].reshape(obs.shape[:-1] + (k, SLOT_SIZE))
+    return IntruderObservation(
+        to_origin=obs[..., 0:2], own_vel=obs[..., 2:4], active=obs[..., 4], intruded=obs[..., 5],
+        rel_pos=slots[..., 0:2], rel_vel=slots[..., 2:4], guardian=slots[..., 4],
+        teammate=slots[..., 5], mask=slots[..., 6])

@@ -12,6 +12,7 @@ from gymnasium import logger, spaces
 from pettingzoo import ParallelEnv
 
 from mozzie_envs.core.validation import check_action
+from mozzie_envs.guardians import layout
 from mozzie_envs.guardians.batch import GuardiansBatch
 from mozzie_envs.guardians.config import GuardiansConfig
 
@@ -19,7 +20,11 @@ RENDER_FPS = 25
 
 
 class GuardiansParallelEnv(ParallelEnv):
-    """N_P guardians defending O against a faster intruder (Chapter 5), acting simultaneously."""
+    """Guardians defending O against faster intruders (Chapters 5–6), acting simultaneously.
+
+    Agents: ``guardian_i`` and, with ``intruders="agents"``, ``intruder_j``. An agent that leaves
+    the game is removed from ``agents`` with ``terminated=True`` on that step.
+    """
 
     metadata = {
         "name": "mozzie_guardians_v0",
@@ -30,64 +35,75 @@ class GuardiansParallelEnv(ParallelEnv):
 
     def __init__(self, config: GuardiansConfig | None = None, render_mode: str | None = None,
                  **kwargs: Any):
-        self.config = GuardiansConfig.from_kwargs(config, **kwargs)
-        self.possible_agents = [f"guardian_{i}" for i in range(self.config.n_guardians)]
+        self.config = cfg = GuardiansConfig.from_kwargs(config, **kwargs)
+        self.guardians = [f"guardian_{i}" for i in range(cfg.n_guardians)]
+        self.intruders = ([f"intruder_{j}" for j in range(cfg.n_intruders)]
+                          if cfg.intruders == "agents" else [])
+        self.possible_agents = self.guardians + self.intruders
         self.agents: list[str] = []
-        self._batch = GuardiansBatch(self.config, 1)
-        obs_space = spaces.Box(-np.inf, np.inf, (self._batch.obs_size,), np.float32)
-        act_space = spaces.Box(-1.0, 1.0, (self._batch.act_size,), np.float32)
-        self.observation_spaces = {a: obs_space for a in self.possible_agents}
-        self.action_spaces = {a: act_space for a in self.possible_agents}
-        n = self.config.n_agents
-        self.state_space = spaces.Box(-np.inf, np.inf, (4 * n,), np.float32)
+        self._batch = GuardiansBatch(cfg, 1)
+        b = self._batch
+        guardian_obs = spaces.Box(-np.inf, np.inf, (b.obs_size,), np.float32)
+        guardian_act = spaces.Box(-1.0, 1.0, (b.act_size,), np.float32)
+        intruder_obs = spaces.Box(-np.inf, np.inf, (b.intruder_obs_size,), np.float32)
+        intruder_act = spaces.Box(-1.0, 1.0, (layout.INTRUDER_ACT_SIZE,), np.float32)
+        self.observation_spaces = {a: guardian_obs for a in self.guardians}
+        self.observation_spaces.update({a: intruder_obs for a in self.intruders})
+        self.action_spaces = {a: guardian_act for a in self.guardians}
+        self.action_spaces.update({a: intruder_act for a in self.intruders})
+        self.state_space = spaces.Box(-np.inf, np.inf, (4 * cfg.n_agents,), np.float32)
+        self._index = {a: i for i, a in enumerate(self.guardians)}
+        self._index.update({a: j for j, a in enumerate(self.intruders)})
         self.render_mode = render_mode
         self._renderer = None
         if render_mode is not None:
             from mozzie_envs.guardians.render import GuardiansRenderer
 
-            self._renderer = GuardiansRenderer(render_mode, self.config, RENDER_FPS)
+            self._renderer = GuardiansRenderer(render_mode, cfg, RENDER_FPS)
 
     def observation_space(self, agent: str):
-        """Box(4 + 7K,): see :mod:`mozzie_envs.guardians.layout`."""
+        """Guardians: Box(4 + 7K,); intruders: Box(6 + 7K_T,) (see :mod:`layout`)."""
         return self.observation_spaces[agent]
 
     def action_space(self, agent: str):
-        """Box(2,) (or (3,) with the alert channel) in [−1, 1]."""
+        """Guardians: Box(2,) or (3,) with the alert channel; intruders: Box(2,); in [−1, 1]."""
         return self.action_spaces[agent]
 
     def reset(self, seed: int | None = None, options: dict | None = None):
         """Start an episode; returns (observations, infos) keyed by agent."""
-        obs = self._batch.reset(seed=seed)[0].astype(np.float32)
+        self._batch.reset(seed=seed)
         self.agents = list(self.possible_agents)
-        return ({a: obs[i] for i, a in enumerate(self.agents)},
-                {a: self._info(i, final=False) for i, a in enumerate(self.agents)})
+        return self._observations(self.agents), {a: self._info(a, False) for a in self.agents}
 
     def step(self, actions: dict[str, Any]):
-        """Apply one action per guardian; returns the five PettingZoo dictionaries."""
+        """Apply one action per live agent; returns the five PettingZoo dictionaries."""
         if not self.agents:
             raise RuntimeError("step() called before reset() or after the episode ended; "
                                "call reset() first")
         unknown = set(actions) - set(self.agents)
         if unknown:
             raise ValueError(f"actions given for unknown or finished agents {sorted(unknown)}")
-        shape = (self._batch.act_size,)
-        stacked = np.empty((1, len(self.agents)) + shape)
-        for i, agent in enumerate(self.agents):
+        b = self._batch
+        guardian_actions = np.zeros((1, b.n_guardians, b.act_size))
+        intruder_actions = np.zeros((1, b.n_intruders, layout.INTRUDER_ACT_SIZE))
+        for agent in self.agents:
             if agent not in actions:
                 raise ValueError(f"no action given for agent {agent!r}")
-            stacked[0, i] = check_action(actions[agent], shape, agent)
-        result = self._batch.step(stacked)
-        done = bool(result.terminated[0] or result.truncated[0])
-        obs = result.obs[0].astype(np.float32)
-        reward, term, trunc = float(result.reward[0]), bool(result.terminated[0]), bool(
-            result.truncated[0])
+            target = guardian_actions if self._is_guardian(agent) else intruder_actions
+            target[0, self._index[agent]] = check_action(
+                actions[agent], self.action_spaces[agent].shape, agent)
+        result = b.step(guardian_actions, intruder_actions if self.intruders else None)
+        ended = bool(result.terminated[0] or result.truncated[0])
         agents = self.agents
-        out = ({a: obs[i] for i, a in enumerate(agents)}, {a: reward for a in agents},
-               {a: term for a in agents}, {a: trunc for a in agents},
-               {a: self._info(i, final=done) for i, a in enumerate(agents)})
-        if done:
-            self.agents = []
-        return out
+        obs = self._observations(agents)
+        rewards = {a: float(result.reward[0] if self._is_guardian(a) else result.intruder_reward[0])
+                   for a in agents}
+        left = {a: self._has_left(a) for a in agents}
+        terminated = {a: bool(left[a] or result.terminated[0]) for a in agents}
+        truncated = {a: bool(result.truncated[0] and not terminated[a]) for a in agents}
+        infos = {a: self._info(a, ended) for a in agents}
+        self.agents = [] if ended else [a for a in agents if not left[a]]
+        return obs, rewards, terminated, truncated, infos
 
     def state(self) -> np.ndarray:
         """Global state: positions then velocities of every guardian and intruder (m, m/s)."""
@@ -106,19 +122,40 @@ class GuardiansParallelEnv(ParallelEnv):
         if self._renderer is not None:
             self._renderer.close()
 
-    def _info(self, guardian: int, final: bool) -> dict[str, Any]:
-        b = self._batch
-        info: dict[str, Any] = {"time": float(b.time[0]), "locked": bool(b.lock[0, guardian].any()),
-                                "alert": bool(b.alert_sent[0, guardian])}
+    def _is_guardian(self, agent: str) -> bool:
+        return agent.startswith("guardian_")
+
+    def _has_left(self, agent: str) -> bool:
+        b, i = self._batch, self._index[agent]
+        return bool(b.retired[0, i]) if self._is_guardian(agent) else bool(b.resolved[0, i])
+
+    def _observations(self, agents: list[str]) -> dict[str, np.ndarray]:
+        guardian_obs = self._batch.observations()[0].astype(np.float32)
+        intruder_obs = (self._batch.intruder_observations()[0].astype(np.float32)
+                        if self.intruders else None)
+        return {a: (guardian_obs if self._is_guardian(a) else intruder_obs)[self._index[a]]
+                for a in agents}
+
+    def _info(self, agent: str, final: bool) -> dict[str, Any]:
+        b, i = self._batch, self._index[agent]
+        info: dict[str, Any] = {"time": float(b.time[0])}
+        if self._is_guardian(agent):
+            info.update(locked=bool(b.lock[0, i].any()), alert=bool(b.alert_sent[0, i]),
+                        retired=bool(b.retired[0, i]))
+        else:
+            info.update(active=bool(b.present[0, i]), intruded=bool(b.intruded[0, i]))
         if final:
             info["metrics"] = episode_summary(b, 0)
         return info
 
 
 def episode_summary(batch: GuardiansBatch, env: int) -> dict[str, Any]:
-    """Final info of one environment: capture, capture time, capturer, close encounter and the
-    relative speed at the first close encounter against v0 (5.6), per intruder and overall."""
+    """Final info of one environment: the first intruder's records at the top level (capture,
+    capture time, capturer, close encounter, relative speed at the first close encounter, v0 of
+    (5.6)), every intruder's under ``per_intruder``, and the team payoffs J_I, J_G (6.1)."""
     m = batch.metrics()
     per = {k: v[env].tolist() for k, v in m.items()}
     first = {k: v[0] for k, v in per.items()}
-    return {**first, "v0": batch.config.v0, "per_intruder": per}
+    j_intruders = float(np.sum(m["payoff"][env]))
+    return {**first, "v0": batch.config.v0, "per_intruder": per,
+            "J_I": j_intruders, "J_G": -j_intruders}

@@ -1,0 +1,51 @@
+"""Guardians vs intruders, version 0: the two-team payoff game of §6.2.3.
+
+The guardians environment (:mod:`mozzie_envs.guardians_v0`, whose docstring is the full
+specification) with learning intruders ``intruder_0 … intruder_{N_T−1}`` beside the guardians
+and the zero-sum payoff as rewards: defaults ``intruders="agents"``, ``reward="payoff"``,
+``n_intruders=3``. Intruders are point masses with speed ≤ v_T and ‖a‖ ≤ ū_T
+(``intruder_accel_limit``); they appear on their schedule (``intruder_schedule``, or drawn) and
+then steer themselves. Their observation (:mod:`mozzie_envs.guardians.layout`): O's direction
+and distance, own velocity, whether they are in the game and have intruded, and the guardians and
+teammates within ``intruder_sense_range``.
+
+Per team, paid as events happen: an intrusion earns the intruders V_int(t) (6.2), a capture costs
+them η (Fig. 6.1); the guardians get the negative, so the returns are J_I and J_G = −J_I (6.1).
+A guardian that captures leaves the swarm with its intruder (§5.3.4); leaving agents are removed
+from ``agents`` with ``terminated=True``. The scripted strategies of
+:mod:`mozzie_envs.guardians.intruders` act through the same observations and actions.
+
+Version History
+    v0: initial release.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from pettingzoo.utils.conversions import parallel_to_aec_wrapper
+from pettingzoo.utils.wrappers import OrderEnforcingWrapper
+
+from mozzie_envs.guardians.parallel import GuardiansParallelEnv
+
+DEFAULTS = {"intruders": "agents", "reward": "payoff", "n_intruders": 3}
+
+
+def parallel_env(**kwargs: Any) -> GuardiansParallelEnv:
+    """Both teams as agents; keywords are :class:`GuardiansConfig` fields (defaults above)."""
+    if kwargs.get("config") is None:
+        kwargs = {**DEFAULTS, **kwargs}
+    return GuardiansParallelEnv(**kwargs)
+
+
+def raw_env(**kwargs: Any) -> parallel_to_aec_wrapper:
+    """The AEC form without wrappers."""
+    return parallel_to_aec_wrapper(parallel_env(**kwargs))
+
+
+def env(**kwargs: Any) -> OrderEnforcingWrapper:
+    """The AEC form, order-enforced."""
+    return OrderEnforcingWrapper(raw_env(**kwargs))
+
+
+__all__ = ["DEFAULTS", "env", "parallel_env", "raw_env"]
