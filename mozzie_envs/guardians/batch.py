@@ -311,9 +311,9 @@ class GuardiansBatch:
         aligned_now = (first_meeting & (rel_speed <= cfg.v0)).any(axis=1)
         rec["aligned"] = np.where(aligned_now, 1.0, rec["aligned"])
 
-        # Intrusion: the path over this step came within intrusion_radius of O (§6.2.3).
-        reach, fraction = payoff.closest_approach(previous, self.pos[:, NP:])
-        new_intrusion = present & ~self.intruded & (reach <= cfg.intrusion_radius)
+        # Intrusion: the path over this step entered the disc of intrusion_radius around O.
+        hits, fraction = payoff.disc_entry(previous, self.pos[:, NP:], cfg.intrusion_radius)
+        new_intrusion = present & ~self.intruded & hits
         when = t_before[:, None] + fraction * cfg.dt
         value = payoff.intrusion_value(when, cfg.warmup, cfg.payoff_tau)  # (6.2)
         self.intruded |= new_intrusion

@@ -169,10 +169,12 @@ class GuardiansConfig:
     "agents" (learning intruders ``intruder_0 …``)."""
     intruder_schedule: IntruderSchedule | None = None
     """Explicit arrival times (s) and azimuths (rad), one per intruder; followed exactly."""
-    intruder_accel_limit: float = 1.0
-    """ū_T, the intruders' acceleration bound (m/s²); their speed is bounded by v_T."""
+    intruder_accel_limit: float = 2.7
+    """ū_T, the intruders' acceleration bound (m/s²; default ū_P: the same class of vehicle);
+    their speed is bounded by v_T."""
     intruder_sense_range: float | None = None
-    """An intruder perceives guardians and teammates within this range (m); None: ρ_s."""
+    """An intruder perceives guardians and teammates within this range (m); None: 3ρ_s (it must
+    see a swarm early enough to react at v_T)."""
     intruder_k_neighbors: int = 10
     """Neighbour slots in an intruder's observation."""
     intrusion_radius: float = 0.1
@@ -351,7 +353,7 @@ class GuardiansConfig:
     @property
     def sense_range(self) -> float:
         """An intruder's perceptual range (m)."""
-        return self.rho_s if self.intruder_sense_range is None else self.intruder_sense_range
+        return 3 * self.rho_s if self.intruder_sense_range is None else self.intruder_sense_range
 
     @property
     def n_agents(self) -> int:

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from mozzie_envs.core.dynamics import saturate_norm
-from mozzie_envs.core.vectors import norm, unit
+from mozzie_envs.core.vectors import norm, perp, unit
 from mozzie_envs.guardians.layout import unpack_intruder
 
 
@@ -89,29 +89,36 @@ class Straight(IntruderPolicy):
 class GapSeeking(IntruderPolicy):
     """An adaptive intruder that exploits the guardians' short recognition range ρ_p (A3).
 
-    A guardian recognises an intruder only within ρ_p, so a swarm whose members it can see
-    from afar (within its own sensing range) can be slipped through: it steers its velocity
-    toward v_T·d̂, where d̂ points to O, bent away from every perceived guardian by a repulsion
-    (clearance/‖r‖)², and uses all of ū_T. It holds its line once within ``commit_range`` of O,
-    where dodging would only cost the intrusion. Against sparse, static or slow swarms it
-    intrudes unrecognised; against dense swarms it still has to pass them.
+    A guardian recognises an intruder only within ρ_p, although the intruder sees the swarm
+    from afar (``intruder_sense_range``). So it steers for O but swerves around every perceived
+    guardian that lies ahead within ``clearance`` (default 1.5ρ_p) of its line to O — sideways,
+    away from the guardian's side of the line, harder the closer the guardian is to the line —
+    at v_T with all of ū_T. Within ``commit_range`` of O it holds its line, where a swerve would
+    only cost the intrusion. It beats sparse or slow swarms; a dense swarm around O it must
+    still cross.
     """
 
     def __init__(self, clearance: float | None = None, commit_range: float = 0.3,
-                 gain: float = 4.0):
+                 swerve: float = 3.0, gain: float = 4.0):
         self.clearance = clearance
         self.commit_range = commit_range
+        self.swerve = swerve
         self.gain = gain
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         view = unpack_intruder(obs)
         clearance = 1.5 * self.rho_p if self.clearance is None else self.clearance
-        to_o = view.to_origin
-        dist_o = norm(to_o)[..., None]
-        d = np.maximum(norm(view.rel_pos), 1e-6)[..., None]
-        push = -(view.rel_pos / d) * ((clearance / d) ** 2) * (view.guardian * view.mask)[..., None]
-        direction = unit(unit(to_o) + np.where(dist_o > self.commit_range, 1.0, 0.0)
-                         * push.sum(axis=-2))
+        line = unit(view.to_origin)[..., None, :]  # (..., 1, 2) toward O
+        along = np.einsum("...kd,...kd->...k", view.rel_pos, line)
+        lateral = view.rel_pos - along[..., None] * line
+        gap = norm(lateral)
+        side = np.where((gap > 1e-9)[..., None], lateral / np.maximum(gap, 1e-9)[..., None],
+                        perp(line))  # a guardian dead ahead: swerve to the left
+        near_o = norm(view.to_origin) <= self.commit_range
+        threat = ((view.guardian * view.mask > 0) & (along > 0) & (gap < clearance)
+                  & (along < norm(view.to_origin)[..., None] + clearance) & ~near_o[..., None])
+        weight = np.where(threat, self.swerve * (1.0 - gap / clearance), 0.0)
+        direction = unit(line[..., 0, :] - (weight[..., None] * side).sum(axis=-2))
         accel = saturate_norm(self.gain * (self.speed * direction - view.own_vel),
                               self.accel_limit)
         return accel / max(self.accel_limit, 1e-12)

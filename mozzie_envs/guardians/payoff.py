@@ -18,13 +18,19 @@ def intrusion_value(t: np.ndarray, t0: float, tau: float) -> np.ndarray:
     return np.exp(-np.maximum(np.asarray(t, dtype=float) - t0, 0.0) / tau)
 
 
-def closest_approach(start: np.ndarray, end: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Distance of the segments start → end (…, 2) from O, and where along them (0–1) it is."""
+def disc_entry(start: np.ndarray, end: np.ndarray, radius: float
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """Whether the segments start → end (…, 2) enter the disc of ``radius`` around O, and the
+    fraction (0–1) of the segment at which they first do (0 if they start inside)."""
     step = end - start
-    length2 = np.einsum("...i,...i->...", step, step)
-    s = np.clip(-np.einsum("...i,...i->...", start, step) / np.maximum(length2, 1e-300), 0.0, 1.0)
-    closest = start + s[..., None] * step
-    return np.sqrt(np.einsum("...i,...i->...", closest, closest)), s
+    a = np.einsum("...i,...i->...", step, step)
+    b = 2 * np.einsum("...i,...i->...", start, step)
+    c = np.einsum("...i,...i->...", start, start) - radius**2
+    disc = b * b - 4 * a * c
+    root = (-b - np.sqrt(np.maximum(disc, 0.0))) / (2 * np.maximum(a, 1e-300))
+    inside = c <= 0
+    hits = inside | ((disc >= 0) & (root >= 0) & (root <= 1) & (a > 0))
+    return hits, np.where(inside, 0.0, np.clip(root, 0.0, 1.0))
 
 
 def team_rewards(config, new_capture: np.ndarray, new_encounter: np.ndarray,
