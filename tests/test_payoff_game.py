@@ -241,3 +241,19 @@ def test_bad_intruder_action_names_the_agent():
     actions["intruder_1"] = np.array([np.nan, 0.0])
     with pytest.raises(ValueError, match="'intruder_1'"):
         env.step(actions)
+
+
+def test_scripted_intruders_are_policies_a_learner_could_replace():
+    """The "adaptive" strategy is its GapSeeking flight policy: driving agent intruders with that
+    policy through the intruder observations reproduces the scripted episodes exactly."""
+    from mozzie_envs.guardians.intruders import GapSeeking
+
+    common = dict(n_intruders=3, reward="payoff", intruder_distance=6.0, warmup=3.0)
+    scripted = GuardiansConfig(intruders="adaptive", **common)
+    learned = GuardiansConfig(intruders="agents", **common)
+    policy = GapSeeking().bind(learned)
+    first = play(scripted, pursue(scripted), num_envs=4, seed=3)
+    second = play(learned, pursue(learned), num_envs=4, seed=3, intruder_policy=policy)
+    for name in first[0]:
+        np.testing.assert_array_equal(first[0][name], second[0][name])
+    np.testing.assert_array_equal(first[2], second[2])
