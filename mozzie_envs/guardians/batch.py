@@ -211,6 +211,8 @@ class GuardiansBatch:
             if intruder_actions is None:
                 raise ValueError("intruders='agents' needs intruder actions every step")
             act = np.asarray(intruder_actions, dtype=float)
+        elif getattr(self._flight, "blind", False):
+            act = np.zeros((self.num_envs, self.n_intruders, 2))
         else:
             act = self._flight(self.intruder_observations())
         scaled = np.clip(act, -1.0, 1.0) * cfg.intruder_accel_limit

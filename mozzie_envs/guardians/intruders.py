@@ -82,6 +82,9 @@ class IntruderPolicy:
 class Straight(IntruderPolicy):
     """The intruder of §5.1.2: no acceleration, a straight line through O at v_T."""
 
+    #: It ignores what it sees, so the environment need not build its observations.
+    blind = True
+
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         return np.zeros(np.shape(obs)[:-1] + (2,))
 
