@@ -7,7 +7,8 @@
 - ``eval.sweep``: ``capture_probability`` — P_cap (with P_enctr, P_align) of a guardian policy;
 - ``eval.guardians_sweep``: resumable P_cap grids over K_r × Γ × N_P (Figs. 5.9, 5.11);
 - ``eval.swarm_speed``: mean swarm speed against W (Fig. 5.7) and the speed-maximising W;
-- ``eval.capture_regions``: the (α, Γ) map of Fig. 5.3 with simulated outcomes.
+- ``eval.capture_regions``: the (α, Γ) map of Fig. 5.3 with simulated outcomes;
+- ``eval.payoff_matrix``: the §6.2.3 payoff game, J_G of guardian × intruder strategies.
 
 Submodules are imported on demand; this package imports nothing itself.
 """

@@ -146,14 +146,20 @@ def test_grouped_intruders_arrive_together_random_ones_do_not():
     assert np.all(np.ptp(spread.arrival_time, axis=1) > 0)
 
 
-def test_adaptive_intruder_slips_past_a_guardian_it_can_see():
-    """GapSeeking bends around a guardian on its line (staying outside ρ_p, so it is never
-    recognised, A3) and still reaches O; the straight intruder meets it."""
-    for strategy, meets in (("schedule", True), ("adaptive", False)):
-        cfg = one_pass(guardian_x=1.5, intruders=strategy, intruder_distance=6.0)
-        m, *_ = play(cfg, pursue(cfg))
-        assert bool(m["encounter"][0, 0]) == meets, strategy
-        assert m["intruded"][0, 0] or meets
+def test_break_away_intruders_escape_velocity_matching_guardians_after_intruding():
+    """The adaptive strategy exploits that velocity-aligning guardians make many captures after
+    the intrusion, by matching velocities: a constant-speed turn away after intruding undoes
+    the match, so fewer are captured after intrusion and the intruders' payoff J_I rises."""
+    from baselines.guardians import VelocityAlignment
+
+    outcomes = {}
+    for strategy in ("random", "adaptive"):
+        cfg = GuardiansConfig(n_intruders=3, intruders=strategy, reward="payoff", alert=True)
+        outcomes[strategy] = play(cfg, VelocityAlignment().bind(cfg).reset(seed=0),
+                                  num_envs=48, seed=4)
+    straight, adaptive = outcomes["random"][0], outcomes["adaptive"][0]
+    assert adaptive["captured_after"].mean() < straight["captured_after"].mean() - 0.05
+    assert outcomes["adaptive"][2].mean() > outcomes["random"][2].mean()
 
 
 def test_learning_intruders_obey_their_speed_and_acceleration_bounds():
@@ -244,14 +250,14 @@ def test_bad_intruder_action_names_the_agent():
 
 
 def test_scripted_intruders_are_policies_a_learner_could_replace():
-    """The "adaptive" strategy is its GapSeeking flight policy: driving agent intruders with that
+    """The "adaptive" strategy is its BreakAway flight policy: driving agent intruders with that
     policy through the intruder observations reproduces the scripted episodes exactly."""
-    from mozzie_envs.guardians.intruders import GapSeeking
+    from mozzie_envs.guardians.intruders import BreakAway
 
     common = dict(n_intruders=3, reward="payoff", intruder_distance=6.0, warmup=3.0)
     scripted = GuardiansConfig(intruders="adaptive", **common)
     learned = GuardiansConfig(intruders="agents", **common)
-    policy = GapSeeking().bind(learned)
+    policy = BreakAway().bind(learned)
     first = play(scripted, pursue(scripted), num_envs=4, seed=3)
     second = play(learned, pursue(learned), num_envs=4, seed=3, intruder_policy=policy)
     for name in first[0]:

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from mozzie_envs.core.dynamics import saturate_norm
 from mozzie_envs.core.vectors import norm, perp, unit
 from mozzie_envs.guardians.layout import unpack_intruder
 
@@ -89,44 +88,45 @@ class Straight(IntruderPolicy):
         return np.zeros(np.shape(obs)[:-1] + (2,))
 
 
-class GapSeeking(IntruderPolicy):
-    """An adaptive intruder that exploits the guardians' short recognition range ρ_p (A3).
+class BreakAway(IntruderPolicy):
+    """An adaptive intruder that exploits how velocity-matching swarms capture (§5.2.2, §6.2.3).
 
-    A guardian recognises an intruder only within ρ_p, although the intruder sees the swarm
-    from afar (``intruder_sense_range``). So it steers for O but swerves around every perceived
-    guardian that lies ahead within ``clearance`` (default 1.5ρ_p) of its line to O — sideways,
-    away from the guardian's side of the line, harder the closer the guardian is to the line —
-    at v_T with all of ū_T. Within ``commit_range`` of O it holds its line, where a swerve would
-    only cost the intrusion. It beats sparse or slow swarms; a dense swarm around O it must
-    still cross.
+    Speed is what protects an intruder: a guardian captures once ‖v_T/i‖ is small (the
+    certificate of Prop. 5.2, (5.6)), so the intruder never slows or swerves on its way in — it
+    flies straight at v_T. Circling and velocity-aligning swarms make most of their captures
+    *after* the intrusion (Fig. 6.1's V_int − η), when a guardian moving with the intruder has
+    matched its velocity. So once it has intruded, it turns away from the nearest guardian it
+    sees at full ū_T, keeping its speed (a constant-speed turn), which undoes the match. Against
+    VelocityAlignment (Γ = 0.9, N_T = 3) this cuts captures after intrusion from 0.51 to 0.38
+    per intruder (``tests/test_payoff_game.py``; ``python -m eval.payoff_matrix``).
     """
 
-    def __init__(self, clearance: float | None = None, commit_range: float = 0.3,
-                 swerve: float = 3.0, gain: float = 4.0):
-        self.clearance = clearance
-        self.commit_range = commit_range
-        self.swerve = swerve
+    def __init__(self, gain: float = 4.0):
         self.gain = gain
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         view = unpack_intruder(obs)
-        clearance = 1.5 * self.rho_p if self.clearance is None else self.clearance
-        line = unit(view.to_origin)[..., None, :]  # (..., 1, 2) toward O
-        along = np.einsum("...kd,...kd->...k", view.rel_pos, line)
-        lateral = view.rel_pos - along[..., None] * line
-        gap = norm(lateral)
-        side = np.where((gap > 1e-9)[..., None], lateral / np.maximum(gap, 1e-9)[..., None],
-                        perp(line))  # a guardian dead ahead: swerve to the left
-        near_o = norm(view.to_origin) <= self.commit_range
-        threat = ((view.guardian * view.mask > 0) & (along > 0) & (gap < clearance)
-                  & (along < norm(view.to_origin)[..., None] + clearance) & ~near_o[..., None])
-        weight = np.where(threat, self.swerve * (1.0 - gap / clearance), 0.0)
-        direction = unit(line[..., 0, :] - (weight[..., None] * side).sum(axis=-2))
-        accel = saturate_norm(self.gain * (self.speed * direction - view.own_vel),
-                              self.accel_limit)
+        guardians = view.guardian * view.mask > 0
+        distance = np.where(guardians, norm(view.rel_pos), np.inf)
+        nearest = np.argmin(distance, axis=-1)[..., None, None]
+        chaser = np.take_along_axis(view.rel_pos, nearest, axis=-2)[..., 0, :]
+        escape = self._turn(view.own_vel, unit(-chaser))
+        breaking = (view.intruded > 0) & guardians.any(axis=-1)
+        accel = np.where(breaking[..., None], escape, 0.0)
         return accel / max(self.accel_limit, 1e-12)
+
+    def _turn(self, vel: np.ndarray, direction: np.ndarray) -> np.ndarray:
+        """Rotate the velocity toward ``direction`` without braking: the normal part of the
+        acceleration turns it (the speed limit then holds it at v_T); past 90° it turns hard."""
+        heading = np.where((norm(vel) > 1e-9)[..., None], unit(vel), direction)
+        cos = np.einsum("...d,...d->...", heading, direction)
+        normal = direction - cos[..., None] * heading
+        normal = np.where((cos < 0)[..., None] & (norm(normal) < 1e-9)[..., None],
+                          perp(heading), normal)
+        strength = np.where(cos < 0, 1.0, np.minimum(1.0, self.gain * norm(normal)))
+        return self.accel_limit * unit(normal) * strength[..., None]
 
 
 #: Flight policy of each scripted strategy.
 FLIGHT_POLICIES = {"random": Straight, "schedule": Straight, "grouped": Straight,
-                   "adaptive": GapSeeking}
+                   "adaptive": BreakAway}
