@@ -244,7 +244,7 @@ class GuardiansBatch:
         self.alert_sent = bits
         gvel = self.vel[:, :NP]
         # The geometry of this step is the one last sensed: [b, i(sender), j(receiver)] = r_j − r_i.
-        rel, dist = self.rel[:, :NP, :NP, 0:2], self.dist[:, :NP, :NP]
+        rel, dist = self.rel[:, :, :NP, 0:2], self.dist[:, :, :NP]
         link = (bits[:, :, None] & ~self.retired[:, None, :] & (dist <= cfg.channel_range)
                 & ~np.eye(NP, dtype=bool))
         if cfg.phi1 is not None or cfg.phi2 is not None:
@@ -268,13 +268,14 @@ class GuardiansBatch:
         """Relative states between all agents, guardians' perception masks and locks (A2, A3)."""
         cfg, NP = self.config, self.n_guardians
         state = np.concatenate([self.pos, self.vel], axis=-1)
-        self.rel = state[:, None, :, :] - state[:, :, None, :]  # (B, N, N, 4): [i, j] = x_j − x_i
+        # (B, N_P, N, 4): [i, j] = (r_j − r_i, v_j − v_i) for every guardian i and agent j.
+        self.rel = state[:, None, :, :] - state[:, :NP, None, :]
         self.dist = norm(self.rel[..., 0:2])
         present = self.present
         exists = np.concatenate([~self.retired, present], axis=1)
-        in_range = True if cfg.full_observation else self.dist[:, :NP] <= cfg.rho_s
+        in_range = True if cfg.full_observation else self.dist <= cfg.rho_s
         self.visible = in_range & exists[:, None, :] & self._not_self & ~self.retired[..., None]
-        to_intruder = self.dist[:, :NP, NP:]
+        to_intruder = self.dist[:, :, NP:]
         if cfg.full_observation:
             lock = np.broadcast_to(present[:, None, :], self.lock.shape)
         else:
@@ -296,8 +297,8 @@ class GuardiansBatch:
         cfg, NP, rec = self.config, self.n_guardians, self._records
         present = self.present
         t = self.time[:, None]
-        dist = self.dist[:, :NP, NP:]  # (B, N_P, N_T)
-        rel_speed = norm(self.rel[:, :NP, NP:, 2:4])
+        dist = self.dist[:, :, NP:]  # (B, N_P, N_T)
+        rel_speed = norm(self.rel[:, :, NP:, 2:4])
 
         close = (dist < cfg.rho_p) & ~self.retired[..., None]
         new_encounter = present & (rec["encounter"] == 0) & close.any(axis=1)
