@@ -1,35 +1,11 @@
-"""Observation building for the guardians task: K-nearest slots gathered in one indexing pass."""
+"""Observation building for the guardians task: the K nearest perceived agents per observer."""
 
 from __future__ import annotations
 
 import numpy as np
 
+from mozzie_envs.core.kernels import nearest_slots
 from mozzie_envs.guardians import layout
-
-
-def nearest_slots(out: np.ndarray, visible: np.ndarray, dist: np.ndarray, rel: np.ndarray,
-                  first: np.ndarray, second: np.ndarray) -> None:
-    """Write the slots of the nearest visible agents for each of M observers into ``out``.
-
-    ``out`` is a (B, M, K·7) view; ``visible``/``dist`` are (B, M, N); ``rel`` (B, M, N, 4) the
-    relative positions and velocities (contiguous); ``first``/``second`` (B, M, N) the slot's two
-    flags. Only the chosen entries are gathered (one flat index), nearest first; empty slots
-    are zeros.
-    """
-    B, M, N = dist.shape
-    k = out.shape[-1] // layout.SLOT_SIZE
-    take = min(k, N)
-    order = np.argsort(np.where(visible, dist, np.inf), axis=-1, kind="stable")[..., :take]
-    flat = (order + (np.arange(B * M) * N).reshape(B, M, 1)).ravel()
-    mask = visible.reshape(-1)[flat]
-    slots = np.empty((B * M * take, layout.SLOT_SIZE))
-    slots[:, 0:4] = rel.reshape(-1, 4)[flat] * mask[:, None]
-    slots[:, 4] = first.reshape(-1)[flat] & mask
-    slots[:, 5] = second.reshape(-1)[flat] & mask
-    slots[:, 6] = mask
-    view = out.reshape(B, M, k, layout.SLOT_SIZE)
-    view[:, :, :take] = slots.reshape(B, M, take, layout.SLOT_SIZE)
-    view[:, :, take:] = 0.0
 
 
 def guardian_observations(batch) -> np.ndarray:
