@@ -68,3 +68,21 @@ def check_action(action: Any, shape: tuple[int, ...], agent: str) -> np.ndarray:
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"action for agent {agent!r} contains NaN or inf: {arr!r}")
     return arr
+
+
+def stack_actions(actions: Mapping[str, Any], agents: list[str], shape: tuple[int, ...]
+                  ) -> np.ndarray:
+    """Stack the agents' actions into one float array (n, *shape), validating them all at once.
+
+    The fast path checks the stacked array; only when something is wrong does it look at the
+    agents one by one, so the error still names the agent (see :func:`check_action`).
+    """
+    try:
+        stacked = np.array([actions[a] for a in agents], dtype=np.float64)
+    except (TypeError, ValueError):
+        stacked = None
+    if stacked is None or stacked.shape != (len(agents),) + tuple(shape) or not np.isfinite(
+            stacked).all():
+        for agent in agents:
+            check_action(actions[agent], shape, agent)
+    return stacked

@@ -11,7 +11,7 @@ import numpy as np
 from gymnasium import logger, spaces
 from pettingzoo import ParallelEnv
 
-from mozzie_envs.core.validation import check_action
+from mozzie_envs.core.validation import stack_actions
 from mozzie_envs.guardians import layout
 from mozzie_envs.guardians.batch import GuardiansBatch
 from mozzie_envs.guardians.config import GuardiansConfig
@@ -73,7 +73,7 @@ class GuardiansParallelEnv(ParallelEnv):
         """Start an episode; returns (observations, infos) keyed by agent."""
         self._batch.reset(seed=seed)
         self.agents = list(self.possible_agents)
-        return self._observations(self.agents), {a: self._info(a, False) for a in self.agents}
+        return self._observations(self.agents), self._infos(self.agents, False)
 
     def step(self, actions: dict[str, Any]):
         """Apply one action per live agent; returns the five PettingZoo dictionaries."""
@@ -84,24 +84,31 @@ class GuardiansParallelEnv(ParallelEnv):
         if unknown:
             raise ValueError(f"actions given for unknown or finished agents {sorted(unknown)}")
         b = self._batch
+        missing = [a for a in self.agents if a not in actions]
+        if missing:
+            raise ValueError(f"no action given for agent {missing[0]!r}")
+        live_guardians = [a for a in self.agents if a.startswith("guardian_")]
+        live_intruders = [a for a in self.agents if not a.startswith("guardian_")]
         guardian_actions = np.zeros((1, b.n_guardians, b.act_size))
-        intruder_actions = np.zeros((1, b.n_intruders, layout.INTRUDER_ACT_SIZE))
-        for agent in self.agents:
-            if agent not in actions:
-                raise ValueError(f"no action given for agent {agent!r}")
-            target = guardian_actions if self._is_guardian(agent) else intruder_actions
-            target[0, self._index[agent]] = check_action(
-                actions[agent], self.action_spaces[agent].shape, agent)
-        result = b.step(guardian_actions, intruder_actions if self.intruders else None)
+        guardian_actions[0, [self._index[a] for a in live_guardians]] = stack_actions(
+            actions, live_guardians, (b.act_size,))
+        intruder_actions = None
+        if self.intruders:
+            intruder_actions = np.zeros((1, b.n_intruders, layout.INTRUDER_ACT_SIZE))
+            if live_intruders:
+                intruder_actions[0, [self._index[a] for a in live_intruders]] = stack_actions(
+                    actions, live_intruders, (layout.INTRUDER_ACT_SIZE,))
+        result = b.step(guardian_actions, intruder_actions)
         ended = bool(result.terminated[0] or result.truncated[0])
         agents = self.agents
         obs = self._observations(agents)
         rewards = {a: float(result.reward[0] if self._is_guardian(a) else result.intruder_reward[0])
                    for a in agents}
-        left = {a: self._has_left(a) for a in agents}
-        terminated = {a: bool(left[a] or result.terminated[0]) for a in agents}
-        truncated = {a: bool(result.truncated[0] and not terminated[a]) for a in agents}
-        infos = {a: self._info(a, ended) for a in agents}
+        left = self._left(agents)
+        all_terminated, all_truncated = bool(result.terminated[0]), bool(result.truncated[0])
+        terminated = {a: left[a] or all_terminated for a in agents}
+        truncated = {a: all_truncated and not terminated[a] for a in agents}
+        infos = self._infos(agents, ended)
         self.agents = [] if ended else [a for a in agents if not left[a]]
         return obs, rewards, terminated, truncated, infos
 
@@ -125,9 +132,9 @@ class GuardiansParallelEnv(ParallelEnv):
     def _is_guardian(self, agent: str) -> bool:
         return agent.startswith("guardian_")
 
-    def _has_left(self, agent: str) -> bool:
-        b, i = self._batch, self._index[agent]
-        return bool(b.retired[0, i]) if self._is_guardian(agent) else bool(b.resolved[0, i])
+    def _left(self, agents: list[str]) -> dict[str, bool]:
+        retired, resolved = self._batch.retired[0].tolist(), self._batch.resolved[0].tolist()
+        return {a: (retired if self._is_guardian(a) else resolved)[self._index[a]] for a in agents}
 
     def _observations(self, agents: list[str]) -> dict[str, np.ndarray]:
         guardian_obs = self._batch.observations()[0].astype(np.float32)
@@ -136,17 +143,26 @@ class GuardiansParallelEnv(ParallelEnv):
         return {a: (guardian_obs if self._is_guardian(a) else intruder_obs)[self._index[a]]
                 for a in agents}
 
-    def _info(self, agent: str, final: bool) -> dict[str, Any]:
-        b, i = self._batch, self._index[agent]
-        info: dict[str, Any] = {"time": float(b.time[0])}
-        if self._is_guardian(agent):
-            info.update(locked=bool(b.lock[0, i].any()), alert=bool(b.alert_sent[0, i]),
-                        retired=bool(b.retired[0, i]))
-        else:
-            info.update(active=bool(b.present[0, i]), intruded=bool(b.intruded[0, i]))
-        if final:
-            info["metrics"] = episode_summary(b, 0)
-        return info
+    def _infos(self, agents: list[str], final: bool) -> dict[str, dict[str, Any]]:
+        """Per agent: ``time``; guardians ``locked``, ``alert``, ``retired``; intruders
+        ``active``, ``intruded``; and, at the end of the episode, ``metrics``."""
+        b = self._batch
+        time = float(b.time[0])
+        locked, alert = b.lock[0].any(axis=1).tolist(), b.alert_sent[0].tolist()
+        retired = b.retired[0].tolist()
+        active, intruded = b.present[0].tolist(), b.intruded[0].tolist()
+        metrics = episode_summary(b, 0) if final else None
+        infos = {}
+        for agent in agents:
+            i = self._index[agent]
+            if self._is_guardian(agent):
+                info = {"time": time, "locked": locked[i], "alert": alert[i], "retired": retired[i]}
+            else:
+                info = {"time": time, "active": active[i], "intruded": intruded[i]}
+            if metrics is not None:
+                info["metrics"] = metrics
+            infos[agent] = info
+        return infos
 
 
 def episode_summary(batch: GuardiansBatch, env: int) -> dict[str, Any]:
