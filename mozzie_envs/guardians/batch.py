@@ -296,6 +296,9 @@ class GuardiansBatch:
     def _book(self, previous: np.ndarray, t_before: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         cfg, NP, rec = self.config, self.n_guardians, self._records
         present = self.present
+        if not present.any():  # e.g. the warm-up: nothing can happen, and every update is masked
+            zero = np.zeros(self.num_envs)
+            return zero, zero.copy()
         t = self.time[:, None]
         dist = self.dist[:, :, NP:]  # (B, N_P, N_T)
         rel_speed = norm(self.rel[:, :, NP:, 2:4])

@@ -22,10 +22,11 @@ def disc_entry(start: np.ndarray, end: np.ndarray, radius: float
                ) -> tuple[np.ndarray, np.ndarray]:
     """Whether the segments start → end (…, 2) enter the disc of ``radius`` around O, and the
     fraction (0–1) of the segment at which they first do (0 if they start inside)."""
-    step = end - start
-    a = np.einsum("...i,...i->...", step, step)
-    b = 2 * np.einsum("...i,...i->...", start, step)
-    c = np.einsum("...i,...i->...", start, start) - radius**2
+    sx, sy = start[..., 0], start[..., 1]
+    dx, dy = end[..., 0] - sx, end[..., 1] - sy
+    a = dx * dx + dy * dy
+    b = 2 * (sx * dx + sy * dy)
+    c = sx * sx + sy * sy - radius**2
     disc = b * b - 4 * a * c
     root = (-b - np.sqrt(np.maximum(disc, 0.0))) / (2 * np.maximum(a, 1e-300))
     inside = c <= 0
