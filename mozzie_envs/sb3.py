@@ -1,0 +1,506 @@
+"""Stable-Baselines3 face: one batched core as a parameter-shared ``VecEnv``.
+
+``SharedVecEnv(config, B)`` shows B environments × N agents of one team as B·N SB3
+sub-environments ("rows"): row ``b·N + i`` is agent i of environment b. All rows share one
+policy (parameter sharing) and every ``step`` is ONE call of the batched core
+(:class:`~mozzie_envs.guardians.batch.GuardiansBatch` or
+:class:`~mozzie_envs.pursuit.batch.PursuitBatch`), with no subprocesses and no loop over
+environments or agents in the physics (the only per-row Python work is building the list of info
+dicts that SB3's API requires).
+
+Teams (``team=``):
+
+* :class:`~mozzie_envs.guardians.config.GuardiansConfig`: ``"guardians"`` (default; N = N_P,
+  reward = the guardians' team reward) or ``"intruders"`` (N = N_T, reward = the intruders'
+  team reward; needs ``intruders="agents"``).
+* :class:`~mozzie_envs.pursuit.config.PursuitConfig`: ``"pursuer"`` (default) or ``"target"``
+  (needs ``target="agent"``); N = 1.
+
+``opponent`` plays the other team when that team is learnable (``intruders="agents"``,
+``target="agent"``, or always for ``team="intruders"``/``"target"``): any callable from the
+other team's batch observations to its batch actions — guardians/intruders (B, n, D) → (B, n, A),
+pursuer/target (B, 5) → (B, 2) — or an SB3 model (anything with ``predict``, wrapped in
+:class:`FrozenPolicy`). If it has ``bind(config)`` (the guardian policies of ``baselines``) it is
+bound once; if it has ``reset(seed=...)`` it is reset at every :meth:`SharedVecEnv.reset`.
+When the other team is scripted inside the core, ``opponent`` must be None.
+
+SB3 contract (as :class:`~stable_baselines3.common.vec_env.DummyVecEnv`):
+
+* ``reset()`` → obs (B·N, D) float32; seeds from :meth:`SharedVecEnv.seed` (or the ``seed``
+  argument) apply at that next reset only: ``seed(s)`` gives environment b the seed s + b, exactly
+  as ``core.reset(seed=s)``. Reset options are not supported (the cores take none): a non-empty
+  ``set_options`` raises ``ValueError`` at the next reset.
+* ``step`` autoresets every environment that ended, in the same call; each done row's info has
+  ``"terminal_observation"`` (its real last observation) and ``"TimeLimit.truncated"``
+  (truncated and not terminated); every info has ``"TimeLimit.truncated"`` and ``"alive"``.
+* rewards are float32, the row's team reward of that step; dones are bool.
+
+Agents that leave mid-episode (a guardian that captured is ``retired``; a learning intruder
+that is ``resolved``, i.e. captured or gone) follow one rule, since SB3 needs a fixed number of
+rows: on the step it leaves, its row reports ``done=True`` with its ``terminal_observation``
+(``TimeLimit.truncated=False``: it terminated), ``info["left"] = True`` and that step's team
+reward. From then until its environment resets the row is *absent*: observation zeros, reward
+0, ``done=False``, ``info["alive"] = False`` (its actions are ignored by the core). When the
+environment ends, an absent row does not report ``done`` again (its episode already ended); it
+simply gets the first observation of the new episode. ``info["alive"]`` is True when the row's
+agent took part in this step (its action counted, its reward is real); mask transitions with it.
+So at the end of an episode every row still in the game is done on the same step. Under
+``VecMonitor``, episode returns are exact; the absent steps count towards the length of the
+row's next monitored episode.
+
+Episode info: the rows done because their environment ended carry ``info["metrics"]``, that
+environment's summary (guardians: :func:`~mozzie_envs.guardians.parallel.episode_summary`;
+pursuit: :func:`~mozzie_envs.pursuit.parallel.episode_metrics`). The rows of one environment
+share one dict: treat it as read-only, and count an environment once with row // N.
+
+Attributes: ``get_attr(name)`` returns the batched core's attribute (e.g. ``"config"``,
+``"retired"``, ``"time"``), else this VecEnv's own (e.g. ``"team"``, ``"render_mode"``), the same
+object for every requested index; ``set_attr`` sets it on the core (all rows at once: it
+refuses a strict subset of indices); ``env_method(name, ...)`` calls the core's method ONCE
+and returns its result for every requested index (``reset``/``step`` are refused: use the
+VecEnv's own, which keep the row bookkeeping); ``env_is_wrapped`` is False everywhere (no Gym
+wrappers); ``render`` returns None.
+
+Example::
+
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecMonitor
+    from mozzie_envs.guardians import GuardiansConfig
+    from mozzie_envs.sb3 import SharedVecEnv
+
+    venv = VecMonitor(SharedVecEnv(GuardiansConfig(), num_envs=32, seed=0))
+    PPO("MlpPolicy", venv, n_steps=64).learn(20_000)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from stable_baselines3.common.vec_env.base_vec_env import (
+    VecEnv,
+    VecEnvIndices,
+    VecEnvObs,
+    VecEnvStepReturn,
+)
+
+from mozzie_envs.guardians import layout
+from mozzie_envs.guardians.batch import GuardiansBatch
+from mozzie_envs.guardians.config import GuardiansConfig
+from mozzie_envs.guardians.parallel import episode_summary
+from mozzie_envs.pursuit.batch import ACT_DIM, OBS_DIM, PURSUER, TARGET, PursuitBatch
+from mozzie_envs.pursuit.config import PursuitConfig
+from mozzie_envs.pursuit.parallel import episode_metrics
+
+GUARDIAN_TEAMS = ("guardians", "intruders")
+PURSUIT_TEAMS = ("pursuer", "target")
+
+BatchPolicy = Callable[[np.ndarray], np.ndarray]
+_ALIVE = {"alive": True, "TimeLimit.truncated": False}
+_ABSENT = {"alive": False, "TimeLimit.truncated": False}
+
+
+class FrozenPolicy:
+    """A trained SB3 model as a batch policy: obs (..., D) → actions (..., A).
+
+    Wraps anything with ``predict(obs, deterministic=...)`` (an SB3 algorithm or policy); the
+    leading axes are flattened for ``predict`` and restored afterwards.
+    """
+
+    def __init__(self, model: Any, deterministic: bool = True):
+        if not callable(getattr(model, "predict", None)):
+            raise ValueError(f"model={model!r} must have a predict(obs, deterministic) method")
+        self.model = model
+        self.deterministic = deterministic
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        obs = np.asarray(obs, dtype=np.float32)
+        actions, _ = self.model.predict(obs.reshape(-1, obs.shape[-1]),
+                                        deterministic=self.deterministic)
+        return np.asarray(actions, dtype=np.float64).reshape(obs.shape[:-1] + (-1,))
+
+    def __repr__(self) -> str:
+        return f"FrozenPolicy({type(self.model).__name__})"
+
+
+# ----------------------------------------------------------------------------- core adapters
+class _GuardiansCore:
+    """The guardians core seen from one team: its rows' observations, rewards, presence."""
+
+    def __init__(self, config: GuardiansConfig, num_envs: int, team: str):
+        self.batch = b = GuardiansBatch(config, num_envs)
+        self.team = team
+        learning_intruders = config.intruders == "agents"
+        self.opponent_learnable = team == "intruders" or learning_intruders
+        if team == "guardians":
+            self.n_agents, self.obs_size, self.act_size = b.n_guardians, b.obs_size, b.act_size
+            self.opponent_shape = (num_envs, b.n_intruders, layout.INTRUDER_ACT_SIZE)
+        else:
+            self.n_agents, self.obs_size = b.n_intruders, b.intruder_obs_size
+            self.act_size = layout.INTRUDER_ACT_SIZE
+            self.opponent_shape = (num_envs, b.n_guardians, b.act_size)
+        # Guardian observations come with every step/reset; intruder ones are built on demand,
+        # at most once per step (they cost a sensing pass).
+        self._guardian_obs: np.ndarray | None = None
+        self._intruder_obs: np.ndarray | None = None
+
+    def reset(self, seed: Any, envs: np.ndarray | None = None) -> None:
+        self._guardian_obs = self.batch.reset(seed=seed, envs=envs)
+        self._intruder_obs = None
+
+    def step(self, actions: np.ndarray, opponent: np.ndarray | None):
+        if self.team == "guardians":
+            r = self.batch.step(actions, opponent)
+            reward = r.reward
+        else:
+            r = self.batch.step(opponent, actions)
+            reward = r.intruder_reward
+        self._guardian_obs, self._intruder_obs = r.obs, None
+        return reward, r.terminated, r.truncated
+
+    def _guardians(self) -> np.ndarray:
+        if self._guardian_obs is None:
+            self._guardian_obs = self.batch.observations()
+        return self._guardian_obs
+
+    def _intruders(self) -> np.ndarray:
+        if self._intruder_obs is None:
+            self._intruder_obs = self.batch.intruder_observations()
+        return self._intruder_obs
+
+    def observations(self) -> np.ndarray:
+        return self._guardians() if self.team == "guardians" else self._intruders()
+
+    def opponent_observations(self) -> np.ndarray:
+        return self._intruders() if self.team == "guardians" else self._guardians()
+
+    def alive(self) -> np.ndarray:
+        return ~(self.batch.retired if self.team == "guardians" else self.batch.resolved)
+
+    def summaries(self, envs: np.ndarray) -> dict[int, dict[str, Any]]:
+        # One metrics() copy for all finished envs (episode_summary would copy once per env).
+        snapshot = _MetricsSnapshot(self.batch.metrics(), self.batch.config)
+        return {int(b): episode_summary(snapshot, int(b)) for b in envs}
+
+
+class _MetricsSnapshot:
+    """Stands in for a batch in :func:`episode_summary`: metrics read once, before a reset."""
+
+    def __init__(self, metrics: dict[str, np.ndarray], config: GuardiansConfig):
+        self._metrics, self.config = metrics, config
+
+    def metrics(self) -> dict[str, np.ndarray]:
+        return self._metrics
+
+
+class _PursuitCore:
+    """The pursuit core seen from the pursuer or the target (one row per environment)."""
+
+    def __init__(self, config: PursuitConfig, num_envs: int, team: str):
+        self.batch = PursuitBatch(config, num_envs)
+        self.team = team
+        self.index = PURSUER if team == "pursuer" else TARGET
+        self.opponent_learnable = team == "target" or config.target == "agent"
+        self.n_agents, self.obs_size, self.act_size = 1, OBS_DIM, ACT_DIM
+        self.opponent_shape = (num_envs, ACT_DIM)
+        self._obs = np.zeros((num_envs, 2, OBS_DIM))
+        self._alive = np.ones((num_envs, 1), bool)
+
+    def reset(self, seed: Any, envs: np.ndarray | None = None) -> None:
+        self._obs = self.batch.reset(seed=seed, envs=envs)
+
+    def step(self, actions: np.ndarray, opponent: np.ndarray | None):
+        own = actions[:, 0]
+        r = (self.batch.step(own, opponent) if self.team == "pursuer"
+             else self.batch.step(opponent, own))
+        self._obs = r.obs
+        return r.reward[:, self.index], r.terminated, r.truncated
+
+    def observations(self) -> np.ndarray:
+        return self._obs[:, self.index:self.index + 1]
+
+    def opponent_observations(self) -> np.ndarray:
+        return self._obs[:, 1 - self.index]
+
+    def alive(self) -> np.ndarray:
+        return self._alive
+
+    def summaries(self, envs: np.ndarray) -> dict[int, dict[str, Any]]:
+        return {int(b): episode_metrics(self.batch, int(b)) for b in envs}
+
+
+# --------------------------------------------------------------------------------- the VecEnv
+class SharedVecEnv(VecEnv):
+    """B environments × N agents of one team as a B·N-row SB3 ``VecEnv`` (one core call/step).
+
+    See the module docstring for teams, the opponent, the leaving-agent rule and the attribute
+    semantics. ``seed`` (optional) is applied at the first :meth:`reset`, like :meth:`seed`.
+    """
+
+    def __init__(self, config: GuardiansConfig | PursuitConfig, num_envs: int,
+                 team: str | None = None, opponent: BatchPolicy | Any | None = None,
+                 seed: int | None = None):
+        if (not isinstance(num_envs, (int, np.integer)) or isinstance(num_envs, bool)
+                or num_envs < 1):
+            raise ValueError(f"num_envs={num_envs!r} must be an integer >= 1")
+        num_envs = int(num_envs)
+        self._core = _make_core(config, num_envs, team)
+        self.team = self._core.team
+        self.batch = self._core.batch
+        self.num_batch_envs = num_envs
+        self.agents_per_env = self._core.n_agents
+        self.opponent = self._check_opponent(opponent, config)
+        self.render_mode = None  # read by VecEnv.__init__ through get_attr
+        obs_space = spaces.Box(-np.inf, np.inf, (self._core.obs_size,), np.float32)
+        act_space = spaces.Box(-1.0, 1.0, (self._core.act_size,), np.float32)
+        super().__init__(num_envs * self.agents_per_env, obs_space, act_space)
+        self._alive = np.ones((num_envs, self.agents_per_env), bool)
+        self._actions: np.ndarray | None = None
+        self._was_reset = False
+        self._opponent_seeds: np.random.Generator | None = None
+        if seed is not None:
+            self.seed(seed)
+
+    @property
+    def config(self) -> GuardiansConfig | PursuitConfig:
+        """The core's configuration (``get_attr("config")`` gives the same object)."""
+        return self.batch.config
+
+    def _check_opponent(self, opponent: Any, config: Any) -> BatchPolicy | None:
+        other = {"guardians": "intruders", "intruders": "guardians", "pursuer": "target",
+                 "target": "pursuer"}[self.team]
+        if not self._core.opponent_learnable:
+            if opponent is not None:
+                raise ValueError(f"opponent={opponent!r} must be None: the {other} are scripted "
+                                 "inside the core for this config")
+            return None
+        if opponent is None:
+            raise ValueError(f"opponent=None: the {other} are learnable agents in this config, so "
+                             f"team={self.team!r} needs an opponent policy for them (a callable "
+                             "batch-obs -> batch-actions, or an SB3 model)")
+        if callable(getattr(opponent, "predict", None)) and not isinstance(opponent, FrozenPolicy):
+            opponent = FrozenPolicy(opponent)
+        elif not callable(opponent):
+            raise ValueError(f"opponent={opponent!r} must be a callable batch-obs -> "
+                             "batch-actions or have a predict(obs, deterministic) method")
+        bind = getattr(opponent, "bind", None)
+        if callable(bind):  # the scripted guardian policies of baselines/ need the config
+            bound = bind(config)
+            opponent = bound if callable(bound) else opponent
+        return opponent
+
+    # -------------------------------------------------------------------------- seeding/reset
+    def seed(self, seed: int | None = None) -> list[int | None]:
+        """Seeds for the next reset: environment b (rows b·N … b·N + N − 1) gets seed + b."""
+        if seed is None:
+            # As VecEnv.seed: the global RNG (so SB3's set_random_seed governs it) draws one.
+            seed = int(np.random.randint(0, np.iinfo(np.uint32).max, dtype=np.uint32))  # noqa: NPY002
+        n = self.agents_per_env
+        self._seeds = [int(seed) + row // n for row in range(self.num_envs)]
+        return list(self._seeds)
+
+    def reset(self) -> VecEnvObs:
+        """Reset every environment; returns observations (B·N, D) float32."""
+        # The seed of environment b is the one of its first row, b·N.
+        env_seeds = list(self._seeds[::self.agents_per_env])
+        options = [opt for opt in self._options if opt]
+        self._reset_seeds()
+        self._reset_options()
+        if options:
+            raise ValueError(f"options={options[0]!r}: reset options are not supported by the "
+                             "batched cores (set them in the config instead)")
+        seeds = (None if all(s is None for s in env_seeds)
+                 else [None if s is None else int(s) for s in env_seeds])
+        self._core.reset(seeds)
+        self._reset_opponent(env_seeds)
+        self._alive = self._core.alive().copy()
+        self._actions = None
+        self._was_reset = True
+        self.reset_infos = [{"alive": True} for _ in range(self.num_envs)]
+        return self._core.observations().astype(np.float32).reshape(self.num_envs, -1)
+
+    def _reset_opponent(self, env_seeds: list[int | None]) -> None:
+        reset = getattr(self.opponent, "reset", None)
+        if not callable(reset):
+            return
+        given = [s for s in env_seeds if s is not None]
+        if given:
+            seed = int(given[0])
+            self._opponent_seeds = np.random.default_rng(seed)
+        elif self._opponent_seeds is not None:  # later unseeded resets stay reproducible
+            seed = int(self._opponent_seeds.integers(2**31))
+        else:
+            seed = None
+        reset(seed=seed)
+
+    # ---------------------------------------------------------------------------------- step
+    def step_async(self, actions: np.ndarray) -> None:
+        """Store the actions (B·N, A) of the next step."""
+        arr = np.asarray(actions, dtype=np.float64)
+        shape = (self.num_envs, self._core.act_size)
+        if arr.shape != shape:
+            if arr.size == self.num_envs * self._core.act_size:
+                arr = arr.reshape(shape)  # e.g. (B·N,) for a one-dimensional action
+            else:
+                raise ValueError(f"actions have shape {arr.shape}, but should have shape {shape}")
+        if not np.isfinite(arr).all():
+            raise ValueError("actions contain NaN or inf")
+        self._actions = arr
+
+    def step_wait(self) -> VecEnvStepReturn:
+        """One core step for all rows, autoreset of finished environments, SB3 infos."""
+        if not self._was_reset:
+            raise RuntimeError("step() called before reset(); call reset() first")
+        if self._actions is None:
+            raise RuntimeError("step_wait() called without step_async()")
+        core, n_envs, n = self._core, self.num_batch_envs, self.agents_per_env
+        actions, self._actions = self._actions.reshape(n_envs, n, -1), None
+        reward, terminated, truncated = core.step(actions, self._opponent_actions_for_step())
+
+        before = self._alive
+        after = core.alive()
+        env_done = terminated | truncated
+        left = before & ~after
+        done = left | (before & env_done[:, None])
+        rewards = np.where(before, reward[:, None], 0.0).astype(np.float32).reshape(-1)
+        obs = core.observations().astype(np.float32)  # a fresh array: safe to edit below
+        # Copying two template dicts is the cheapest way to build SB3's list of B·N dicts.
+        infos = [_ALIVE.copy() if a else _ABSENT.copy() for a in before.reshape(-1).tolist()]
+        if done.any():
+            self._finish_rows(infos, obs, done, left, terminated, env_done)
+        if not after.all():
+            obs[~after] = 0.0  # absent rows (including those that left in this step)
+        if env_done.any():
+            core.reset(None, envs=env_done)  # no seed: each env continues its own streams
+            obs[env_done] = core.observations()[env_done]
+            after = core.alive()
+            for row in np.flatnonzero(np.repeat(env_done, n)).tolist():
+                self.reset_infos[row] = {"alive": True}
+        self._alive = after.copy()
+        return obs.reshape(self.num_envs, -1), rewards, done.reshape(-1), infos
+
+    def _finish_rows(self, infos: list[dict[str, Any]], obs: np.ndarray, done: np.ndarray,
+                     left: np.ndarray, terminated: np.ndarray, env_done: np.ndarray) -> None:
+        """Terminal observation, truncation flag and metrics for the done rows (before reset)."""
+        n = self.agents_per_env
+        rows = np.flatnonzero(done)
+        terminal = obs.reshape(self.num_envs, -1)[rows]  # a copy: later zeroing/reset won't touch
+        row_terminated = (left | terminated[:, None]).reshape(-1)[rows].tolist()
+        row_left = left.reshape(-1)[rows].tolist()
+        summaries = self._core.summaries(np.flatnonzero(env_done))
+        for k, row in enumerate(rows.tolist()):
+            info = infos[row]
+            info["terminal_observation"] = terminal[k]
+            info["TimeLimit.truncated"] = not row_terminated[k]
+            if row_left[k]:
+                info["left"] = True
+            summary = summaries.get(row // n)
+            if summary is not None:
+                info["metrics"] = summary
+
+    def _opponent_actions_for_step(self) -> np.ndarray | None:
+        if self.opponent is None:
+            return None
+        actions = np.asarray(self.opponent(self._core.opponent_observations()), dtype=np.float64)
+        shape = self._core.opponent_shape
+        if actions.shape != shape:
+            raise ValueError(f"opponent returned actions shaped {actions.shape}, but the other "
+                             f"team needs {shape}")
+        if not np.isfinite(actions).all():
+            raise ValueError("opponent returned NaN or inf actions")
+        return actions
+
+    # ------------------------------------------------------------------------- SB3 plumbing
+    def close(self) -> None:
+        """Nothing to release: the core lives in this process."""
+
+    def render(self, mode: str | None = None) -> np.ndarray | None:
+        """Not supported: returns None (use the PettingZoo/Gymnasium faces to render)."""
+        return None
+
+    def get_images(self) -> list[np.ndarray | None]:
+        """No images: one None per row."""
+        return [None] * self.num_envs
+
+    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
+        """The core's attribute (else this VecEnv's), the same object for each index."""
+        rows = self._rows(indices)
+        if hasattr(self.batch, attr_name):
+            value = getattr(self.batch, attr_name)
+        elif attr_name in self.__dict__ or hasattr(type(self), attr_name):
+            value = getattr(self, attr_name)
+        else:
+            raise AttributeError(f"neither the batched core nor SharedVecEnv has {attr_name!r}")
+        return [value] * len(rows)
+
+    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
+        """Set an attribute of the core; all rows share it, so indices must cover every row."""
+        rows = self._rows(indices)
+        if len(set(rows)) != self.num_envs:
+            raise ValueError(f"indices={indices!r}: all {self.num_envs} rows share one batched "
+                             "core, so set_attr can only set an attribute for all of them")
+        if attr_name == "render_mode" or (attr_name in self.__dict__
+                                          and not hasattr(self.batch, attr_name)):
+            setattr(self, attr_name, value)
+        else:
+            setattr(self.batch, attr_name, value)
+
+    def env_method(self, method_name: str, *method_args: Any, indices: VecEnvIndices = None,
+                   **method_kwargs: Any) -> list[Any]:
+        """Call a method of the core once; its result is returned for every requested index."""
+        rows = self._rows(indices)
+        if method_name in ("reset", "step"):
+            raise ValueError(f"method_name={method_name!r}: call the VecEnv's own {method_name}() "
+                             "so that the rows' bookkeeping stays consistent")
+        method = getattr(self.batch, method_name, None)
+        if not callable(method):
+            raise AttributeError(f"the batched core has no method {method_name!r}")
+        result = method(*method_args, **method_kwargs)
+        return [result] * len(rows)
+
+    def env_is_wrapped(self, wrapper_class: type[gym.Wrapper],
+                       indices: VecEnvIndices = None) -> list[bool]:
+        """No Gymnasium wrappers are involved: False for each index."""
+        return [False] * len(self._rows(indices))
+
+    def _rows(self, indices: VecEnvIndices) -> list[int]:
+        if indices is None:
+            return list(range(self.num_envs))
+        items: Iterable[Any] = ([indices] if isinstance(indices, (int, np.integer))
+                                else indices)
+        rows = [int(i) for i in items]
+        bad = [i for i in rows if not 0 <= i < self.num_envs]
+        if bad:
+            raise ValueError(f"indices={indices!r} must lie in [0, {self.num_envs}); got {bad}")
+        return rows
+
+    def __repr__(self) -> str:
+        return (f"SharedVecEnv(team={self.team!r}, num_envs={self.num_batch_envs} x "
+                f"{self.agents_per_env} agents = {self.num_envs} rows)")
+
+
+def _make_core(config: Any, num_envs: int, team: str | None) -> _GuardiansCore | _PursuitCore:
+    if isinstance(config, GuardiansConfig):
+        team = "guardians" if team is None else team
+        if team not in GUARDIAN_TEAMS:
+            raise ValueError(f"team={team!r} must be one of {GUARDIAN_TEAMS} for a "
+                             "GuardiansConfig")
+        if team == "intruders" and config.intruders != "agents":
+            raise ValueError(f"team='intruders' needs learning intruders (intruders='agents'), "
+                             f"but the config has intruders={config.intruders!r}")
+        return _GuardiansCore(config, num_envs, team)
+    if isinstance(config, PursuitConfig):
+        team = "pursuer" if team is None else team
+        if team not in PURSUIT_TEAMS:
+            raise ValueError(f"team={team!r} must be one of {PURSUIT_TEAMS} for a PursuitConfig")
+        if team == "target" and config.target != "agent":
+            raise ValueError(f"team='target' needs a learning target (target='agent'), but the "
+                             f"config has target={config.target!r}")
+        return _PursuitCore(config, num_envs, team)
+    raise ValueError(f"config={config!r} must be a GuardiansConfig or a PursuitConfig")
+
+
+__all__ = ["FrozenPolicy", "SharedVecEnv"]
