@@ -1,10 +1,13 @@
-"""Steps per second of the batched pursuit and guardians tasks, with a batched peer for scale.
+"""Steps per second of the batched pursuit and guardians tasks, against peers, with the targets.
 
 Usage::
 
     python -m eval.throughput [--out results] [--envs pursuit guardians] [--sizes 1 32 1024 8192]
                               [--steps 500] [--guardians-steps 100] [--repeats 5]
-                              [--noise none|hovercraft] [--no-peer] [--no-face]
+                              [--noise none|hovercraft] [--no-peer] [--no-face] [--quick]
+                              [--no-mpe] [--mpe-steps N] [--no-memory] [--memory-envs 8192]
+                              [--ppo | --no-ppo] [--ppo-envs 8] [--ppo-timesteps 20000]
+                              [--ppo-repeats 5] [--torch-threads 1]
 
 For each batch size B, ``PursuitBatch.step`` is timed on pre-generated random normalised actions
 (so no policy is timed): a warm-up repetition, then ``--repeats`` timed repetitions of ``--steps``
@@ -23,6 +26,32 @@ timed at B = 1 the same way, unless ``--no-face``. Each repetition is ``--guardi
 (default: ``min(--steps, 100)``; one step at B = 8192 takes of the order of 0.1 s). Writes
 ``<out>/throughput/guardians.json``.
 
+With the guardians, in the same run (each part skips with a message when its packages are
+missing; ``pip install -e ".[bench]"`` has them all):
+
+* the peer: PettingZoo MPE ``simple_tag_v3`` of ``mpe2`` (10 adversaries, 1 good agent, no
+  obstacles, continuous actions; parallel API, pre-sampled random actions; 11 agents/step), timed
+  as the face, ``--mpe-steps`` steps a repetition (default ``--steps``), unless ``--no-mpe``;
+* memory: the resident-memory growth of a fresh subprocess that builds
+  ``GuardiansBatch(GuardiansConfig(alert=True), --memory-envs)``, resets it and steps it
+  ``--memory-steps`` times (peak and final RSS over the RSS after imports), unless
+  ``--no-memory``;
+* PPO training throughput (``--ppo``, default on when stable-baselines3 is importable): the same
+  SB3 PPO (:data:`PPO_HYPERPARAMETERS`, ``--ppo-timesteps`` a repetition, repetitions of the two
+  backends interleaved) on the guardians task (:func:`ppo_config`) through our
+  ``mozzie_envs.sb3.SharedVecEnv`` and through SuperSuit (``pettingzoo_env_to_vec_env_v1`` of
+  ``black_death_v3(guardians_v0.parallel_env())`` — black death because a guardian that captures
+  leaves the game — concatenated ``--ppo-envs`` times with ``concat_vec_envs_v1``), both B·N_P
+  rows; samples/s of each, their ratio, and each VecEnv's own step rate on random actions.
+  Torch runs ``--torch-threads`` intra-op threads (default 1: on this 2-core machine under load,
+  two spinning OpenMP threads made the same PPO 100× slower, ~600 against ~56,000 samples/s).
+
+Then the project's targets are checked on these numbers (:func:`evaluate_targets`; PASS, FAIL or
+SKIP per target, printed with the numbers) and everything — machine, library versions, settings,
+all rows, targets — goes to ``<out>/throughput/summary.json``. ``--quick`` shrinks the defaults
+(sizes 1 1024, 100 steps, 3 repeats, 5,120 PPO timesteps × 2): about 10 s on 2 cores, against
+about 70 s for the default run.
+
 :func:`measure_throughput` and :class:`Bench` are the reusable part: any batched environment (or
 face) becomes a benchmark by wrapping its reset and step.
 """
@@ -31,9 +60,14 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import importlib.metadata
+import importlib.util
+import json
 import os
 import platform
 import statistics
+import subprocess
+import sys
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -51,6 +85,31 @@ DEFAULT_SIZES = (1, 32, 1024, 8192)
 ENVS = ("pursuit", "guardians")
 #: Distinct pre-generated guardian actions, cycled (see :class:`CyclicActions`).
 ACTION_POOL = 16
+#: Options whose defaults ``--quick`` shrinks: name → (full default, quick default).
+SIZED_DEFAULTS: dict[str, tuple[Any, Any]] = {
+    "sizes": (list(DEFAULT_SIZES), [1, 1024]), "steps": (500, 100), "repeats": (5, 3),
+    "ppo_timesteps": (20_000, 5_120), "ppo_repeats": (5, 2),
+}
+#: Distributions whose versions are recorded with the machine.
+LIBRARIES = ("numpy", "gymnasium", "pettingzoo", "mpe2", "supersuit", "stable-baselines3",
+             "torch")
+#: The peer: MPE simple_tag_v3 with 10 adversaries chasing 1 good agent, no obstacles.
+MPE_TAG = {"num_adversaries": 10, "num_good": 1, "num_obstacles": 0}
+#: The PPO of the training-throughput comparison (the same for both VecEnvs).
+PPO_HYPERPARAMETERS = {"policy": "MlpPolicy", "n_steps": 64, "batch_size": 256, "n_epochs": 1,
+                       "device": "cpu"}
+GIB = 2**30
+# The project's targets (checked by :func:`evaluate_targets`).
+#: "Batched" means B >= this.
+BATCHED_MIN_ENVS = 1024
+#: Guardians batch agent-steps/s over MPE simple_tag agent-steps/s.
+GUARDIANS_VS_MPE = 300.0
+#: Guardians parallel_env (B = 1, dictionaries) agent-steps/s over MPE's.
+FACE_VS_MPE = 10.0
+#: Pursuit batch env-steps/s.
+PURSUIT_ENV_STEPS = 500_000.0
+#: Resident memory of a guardians batch at B = MEMORY_ENVS, GiB (upper bound).
+MEMORY_ENVS, MEMORY_GIB = 8192, 1.0
 
 
 @dataclass
@@ -204,8 +263,19 @@ def guardians_face_bench(config, seed: int = 0) -> Callable[[int], Bench]:
     return make
 
 
+def library_versions() -> dict[str, str | None]:
+    """Installed versions of the libraries the numbers depend on (None: not installed)."""
+    versions: dict[str, str | None] = {}
+    for name in LIBRARIES:
+        try:
+            versions[name] = importlib.metadata.version(name)
+        except importlib.metadata.PackageNotFoundError:
+            versions[name] = None
+    return versions
+
+
 def machine_info() -> dict[str, Any]:
-    """Where the numbers come from: cores, CPU model, Python and numpy versions."""
+    """Where the numbers come from: cores, CPU model, Python, numpy and library versions."""
     model = platform.processor() or platform.machine()
     try:
         with open("/proc/cpuinfo", encoding="utf-8") as handle:
@@ -218,7 +288,17 @@ def machine_info() -> dict[str, Any]:
     usable = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     return {"cpu_model": model, "cpu_count": os.cpu_count(), "usable_cores": usable,
             "platform": platform.platform(), "python": platform.python_version(),
-            "numpy": np.__version__, "mozzie_envs": mozzie_envs.__version__}
+            "numpy": np.__version__, "mozzie_envs": mozzie_envs.__version__,
+            "libraries": library_versions()}
+
+
+def format_table(header: Sequence[str], lines: Sequence[Sequence[str]]) -> str:
+    """Right-aligned fixed-width table with a dashed rule under the header."""
+    lines = [list(header)] + [list(line) for line in lines]
+    widths = [max(len(line[i]) for line in lines) for i in range(len(header))]
+    text = ["  ".join(c.rjust(w) for c, w in zip(line, widths, strict=True)) for line in lines]
+    text.insert(1, "  ".join("-" * w for w in widths))
+    return "\n".join(text)
 
 
 def format_rows(rows: list[dict[str, Any]], peer: list[dict[str, Any]] | None) -> str:
@@ -226,7 +306,7 @@ def format_rows(rows: list[dict[str, Any]], peer: list[dict[str, Any]] | None) -
     header = ["B", "µs/step", "env-steps/s", "agent-steps/s"]
     if peer:
         header += ["CartPole env-steps/s", "ratio"]
-    lines = [header]
+    lines = []
     for i, row in enumerate(rows):
         cells = [str(row["num_envs"]), f"{row['step_us']:.1f}", f"{row['env_steps_per_s']:,.0f}",
                  f"{row['agent_steps_per_s']:,.0f}"]
@@ -234,24 +314,402 @@ def format_rows(rows: list[dict[str, Any]], peer: list[dict[str, Any]] | None) -
             other = peer[i]["env_steps_per_s"]
             cells += [f"{other:,.0f}", f"{row['env_steps_per_s'] / other:.2f}"]
         lines.append(cells)
-    widths = [max(len(line[i]) for line in lines) for i in range(len(header))]
-    text = ["  ".join(c.rjust(w) for c, w in zip(line, widths, strict=True)) for line in lines]
-    text.insert(1, "  ".join("-" * w for w in widths))
-    return "\n".join(text)
+    return format_table(header, lines)
 
 
+# ------------------------------------------------------------------------------ the MPE peer
+def mpe_bench(max_cycles: int, seed: int = 0) -> Callable[[int], Bench]:
+    """Benchmark factory for the peer, MPE ``simple_tag_v3`` of ``mpe2`` (B = 1 only): the
+    parallel API, :data:`MPE_TAG` agents (11 per step), continuous actions uniform in their
+    boxes, pre-sampled as agent-name dictionaries. ``max_cycles`` should cover a repetition."""
+    from mpe2 import simple_tag_v3
+
+    def make(num_envs: int) -> Bench:
+        if num_envs != 1:
+            raise ValueError(f"the simple_tag_v3 parallel_env is one environment, not {num_envs}")
+        env = simple_tag_v3.parallel_env(**MPE_TAG, continuous_actions=True,
+                                         max_cycles=max_cycles)
+        env.reset(seed=seed)
+        spaces = {agent: env.action_space(agent) for agent in env.possible_agents}
+
+        def sample(rng: np.random.Generator, steps: int) -> list[dict[str, np.ndarray]]:
+            return [{a: rng.uniform(s.low, s.high).astype(s.dtype) for a, s in spaces.items()}
+                    for _ in range(steps)]
+
+        def step(actions: dict[str, np.ndarray]):
+            if not env.agents:  # truncated at max_cycles
+                env.reset()
+            return env.step(actions)
+
+        return Bench(num_envs=1, agents_per_env=len(spaces),
+                     reset=lambda: env.reset(seed=seed), step=step, sample=sample)
+
+    return make
+
+
+def run_mpe(args: argparse.Namespace) -> dict[str, Any]:
+    """Time the MPE peer at B = 1 and print it; ``{"skipped": reason}`` when not measured."""
+    if args.no_mpe:
+        return {"skipped": "--no-mpe"}
+    if importlib.util.find_spec("mpe2") is None:
+        reason = 'mpe2 is not installed (pip install -e ".[bench]")'
+        print(f"MPE simple_tag_v3 peer skipped: {reason}")
+        return {"skipped": reason}
+    steps = args.mpe_steps
+    rows = measure_throughput(mpe_bench(max_cycles=steps), [1], steps=steps,
+                              repeats=args.repeats, warmup=args.warmup)
+    print(f"MPE simple_tag_v3 (mpe2 {importlib.metadata.version('mpe2')}, PettingZoo parallel, "
+          f"{MPE_TAG['num_adversaries']} adversaries + {MPE_TAG['num_good']} good, no obstacles, "
+          f"continuous), B = 1, {steps} steps × {args.repeats} repeats (median), random actions; "
+          "agent-steps count all 11 agents")
+    print(format_rows(rows, None))
+    return {"name": "mpe2 simple_tag_v3 parallel_env",
+            "config": {**MPE_TAG, "continuous_actions": True, "max_cycles": steps}, "rows": rows}
+
+
+# ------------------------------------------------------------------------------------ memory
+def _rss_kib() -> tuple[int, int]:
+    """(current, peak) resident set size of this process in KiB."""
+    values = {}
+    try:
+        with open("/proc/self/status", encoding="utf-8") as handle:
+            for line in handle:
+                if line.startswith(("VmRSS:", "VmHWM:")):
+                    values[line[:5]] = int(line.split()[1])
+    except OSError:
+        pass
+    if len(values) == 2:
+        return values["VmRSS"], values["VmHWM"]
+    import resource  # not Linux: only the peak is known (bytes on macOS, KiB elsewhere)
+
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    peak = peak // 1024 if sys.platform == "darwin" else peak
+    return peak, peak
+
+
+def memory_child(num_envs: int, steps: int) -> None:
+    """Body of the memory subprocess: print the RSS growth (JSON) of building
+    ``GuardiansBatch(GuardiansConfig(alert=True), num_envs)``, resetting and stepping it."""
+    from mozzie_envs.guardians import layout
+    from mozzie_envs.guardians.batch import GuardiansBatch
+    from mozzie_envs.guardians.config import GuardiansConfig
+
+    config = GuardiansConfig(alert=True)
+    actions = np.random.default_rng(0).uniform(
+        -1.0, 1.0, (num_envs, config.n_guardians, layout.action_size(config.alert)))
+    try:  # reset the peak to the current RSS (Linux), so that import peaks do not count
+        with open("/proc/self/clear_refs", "w", encoding="ascii") as handle:
+            handle.write("5")
+    except OSError:
+        pass
+    base, _ = _rss_kib()
+    start = time.perf_counter()
+    batch = GuardiansBatch(config, num_envs)
+    batch.reset(seed=0)
+    for _ in range(steps):
+        batch.step(actions)
+    seconds = time.perf_counter() - start
+    current, peak = _rss_kib()
+    print(json.dumps({"num_envs": num_envs, "steps": steps, "seconds": seconds,
+                      "baseline_bytes": base * 1024, "final_growth_bytes": (current - base) * 1024,
+                      "peak_growth_bytes": (peak - base) * 1024}))
+
+
+def measure_memory(num_envs: int, steps: int, timeout: float = 600.0) -> dict[str, Any]:
+    """Run :func:`memory_child` in a fresh interpreter; its result, or ``{"skipped": reason}``."""
+    root = Path(__file__).resolve().parent.parent
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(root), env.get("PYTHONPATH")]))
+    code = f"from eval.throughput import memory_child; memory_child({num_envs}, {steps})"
+    try:
+        proc = subprocess.run([sys.executable, "-c", code], cwd=root, env=env, text=True,
+                              capture_output=True, timeout=timeout, check=False)
+    except subprocess.TimeoutExpired:
+        return {"skipped": f"memory probe ran past {timeout:.0f} s"}
+    if proc.returncode != 0:
+        tail = proc.stderr.strip().splitlines()[-1:] or ["no output"]
+        return {"skipped": f"memory probe failed (exit {proc.returncode}): {tail[0]}"}
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def run_memory(args: argparse.Namespace) -> dict[str, Any]:
+    """Measure and print the guardians batch's memory at ``--memory-envs``."""
+    if args.no_memory:
+        return {"skipped": "--no-memory"}
+    result = measure_memory(args.memory_envs, args.memory_steps)
+    if "skipped" in result:
+        print(f"memory skipped: {result['skipped']}")
+    else:
+        print(f"GuardiansBatch(GuardiansConfig(alert=True), {result['num_envs']}), reset + "
+              f"{result['steps']} steps in a fresh process: RSS growth peak "
+              f"{result['peak_growth_bytes'] / 2**20:,.0f} MiB, final "
+              f"{result['final_growth_bytes'] / 2**20:,.0f} MiB "
+              f"(over {result['baseline_bytes'] / 2**20:,.0f} MiB after imports)")
+    return result
+
+
+# --------------------------------------------------------------------------------------- PPO
+def ppo_config():
+    """The PPO task: the guardians with N_P = 10, K = 10, one scripted intruder, alert on
+    (Table 5.1 otherwise; episodes end and autoreset while training)."""
+    from mozzie_envs.guardians.config import GuardiansConfig
+
+    return GuardiansConfig(n_guardians=10, k_neighbors=10, n_intruders=1, alert=True)
+
+
+def make_shared_vec_env(config, num_envs: int, seed: int):
+    """Our VecEnv: one batched core, B·N_P parameter-shared rows."""
+    from mozzie_envs.sb3 import SharedVecEnv
+
+    return SharedVecEnv(config, num_envs, team="guardians", seed=seed)
+
+
+def make_supersuit_vec_env(config, num_envs: int, seed: int):
+    """The usual PettingZoo route: SuperSuit's Markov vector env of ``guardians_v0``
+    (black death: a capturing guardian leaves), concatenated B times, SB3 base class."""
+    import supersuit
+
+    from mozzie_envs import guardians_v0
+
+    parallel = supersuit.black_death_v3(guardians_v0.parallel_env(config=config))
+    vec = supersuit.concat_vec_envs_v1(supersuit.pettingzoo_env_to_vec_env_v1(parallel),
+                                       num_vec_envs=num_envs, num_cpus=0,
+                                       base_class="stable_baselines3")
+    vec.venv.reset(seed=seed)  # copy i gets seed + i; SB3 itself resets without a seed
+    return vec
+
+
+#: name → (label, factory(config, num_envs, seed) → SB3 VecEnv of B·N_P rows).
+PPO_BACKENDS: dict[str, tuple[str, Callable[..., Any]]] = {
+    "shared_vec_env": ("SharedVecEnv", make_shared_vec_env),
+    "supersuit": ("SuperSuit", make_supersuit_vec_env),
+}
+
+
+def vec_env_bench(vec, agents_per_env: int) -> Callable[[int], Bench]:
+    """Benchmark factory stepping an already built SB3 VecEnv on random actions (cycled pool);
+    ``num_envs`` is the number of environments behind its rows."""
+
+    def make(num_envs: int) -> Bench:
+        shape = (vec.num_envs,) + vec.action_space.shape
+
+        def sample(rng: np.random.Generator, steps: int) -> CyclicActions:
+            pool = rng.uniform(-1.0, 1.0, (min(steps, ACTION_POOL),) + shape)
+            return CyclicActions(pool.astype(np.float32), steps)
+
+        return Bench(num_envs=num_envs, agents_per_env=agents_per_env, reset=vec.reset,
+                     step=vec.step, sample=sample)
+
+    return make
+
+
+def make_ppo(vec, seed: int = 0):
+    """SB3 PPO with :data:`PPO_HYPERPARAMETERS` on ``vec``, global seeds set first (SuperSuit's
+    VecEnv has no ``seed``, so PPO's own ``seed=`` cannot be used)."""
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.utils import set_random_seed
+
+    set_random_seed(seed)
+    kwargs = dict(PPO_HYPERPARAMETERS)
+    return PPO(kwargs.pop("policy"), vec, verbose=0, **kwargs)
+
+
+def time_ppo(models: dict[str, Any], timesteps: int, repeats: int,
+             warmup: int) -> dict[str, dict[str, Any]]:
+    """Median samples/s of ``model.learn(timesteps)`` per model, repetitions interleaved across
+    models (so drifting machine load hits all alike); warm-up learns one rollout each."""
+    results = {name: {"seconds": [], "timesteps": []} for name in models}
+    for _ in range(warmup):
+        for model in models.values():
+            model.learn(total_timesteps=model.n_steps * model.n_envs)
+    for _ in range(repeats):
+        for name, model in models.items():
+            start = time.perf_counter()
+            model.learn(total_timesteps=timesteps, reset_num_timesteps=True)
+            results[name]["seconds"].append(time.perf_counter() - start)
+            results[name]["timesteps"].append(model.num_timesteps)
+    for result in results.values():
+        result["samples_per_s"] = statistics.median(
+            n / t for n, t in zip(result["timesteps"], result["seconds"], strict=True))
+    return results
+
+
+def _ratio(results: dict[str, dict[str, Any]], key: str) -> float | None:
+    """SharedVecEnv ÷ SuperSuit of ``key``, when both were measured."""
+    ours, theirs = results.get("shared_vec_env", {}), results.get("supersuit", {})
+    if key in ours and key in theirs:
+        return ours[key] / theirs[key]
+    return None
+
+
+def format_ppo(results: dict[str, dict[str, Any]], rows: int) -> str:
+    """Table of PPO samples/s and VecEnv rows/s per backend, with the ratio line."""
+    lines = []
+    for name, (label, _) in PPO_BACKENDS.items():
+        result = results[name]
+        if "skipped" in result:
+            lines.append([label, "skipped", "skipped", "-"])
+        else:
+            lines.append([label, f"{result['samples_per_s']:,.0f}",
+                          f"{result['vec_env_rows_per_s']:,.0f}", str(rows)])
+    ratios = [_ratio(results, "samples_per_s"), _ratio(results, "vec_env_rows_per_s")]
+    lines.append(["ratio"] + ["-" if r is None else f"{r:.2f}×" for r in ratios] + [""])
+    return format_table(["backend", "PPO samples/s", "VecEnv rows/s (random)", "rows"], lines)
+
+
+def run_ppo(args: argparse.Namespace) -> dict[str, Any]:
+    """PPO training throughput through :data:`PPO_BACKENDS`, printed; a skip when unavailable."""
+    if not args.ppo:
+        return {"skipped": "--no-ppo"}
+    if importlib.util.find_spec("stable_baselines3") is None:
+        reason = 'stable-baselines3 is not installed (pip install -e ".[bench]")'
+        print(f"PPO throughput skipped: {reason}")
+        return {"skipped": reason}
+    import torch
+
+    threads = torch.get_num_threads()
+    torch.set_num_threads(args.torch_threads)
+    try:
+        return _run_ppo(args, torch.get_num_threads())
+    finally:
+        torch.set_num_threads(threads)
+
+
+def _run_ppo(args: argparse.Namespace, torch_threads: int) -> dict[str, Any]:
+    """Body of :func:`run_ppo`, with torch's threads set."""
+    config, num_envs = ppo_config(), args.ppo_envs
+    rows = num_envs * config.n_guardians
+    results: dict[str, dict[str, Any]] = {}
+    vecs, models = {}, {}
+    for name, (label, make) in PPO_BACKENDS.items():
+        try:
+            vecs[name] = make(config, num_envs, seed=0)
+        except Exception as exc:  # missing package or a VecEnv still being written: skip it
+            results[name] = {"skipped": f"{label} unavailable: {type(exc).__name__}: {exc}"}
+            print(f"PPO backend {label} skipped: {results[name]['skipped']}")
+            continue
+        timing = {"steps": args.guardians_steps, "repeats": args.repeats, "warmup": args.warmup}
+        row = measure_throughput(vec_env_bench(vecs[name], config.n_guardians), [num_envs],
+                                 **timing)[0]
+        results[name] = {"label": label, "vec_env": row,
+                         "vec_env_rows_per_s": row["agent_steps_per_s"]}
+        models[name] = make_ppo(vecs[name])
+    if models:
+        for name, timed in time_ppo(models, args.ppo_timesteps, args.ppo_repeats,
+                                    args.warmup).items():
+            results[name].update(timed)
+    for vec in vecs.values():
+        vec.close()
+    report = {"config": config.to_dict(), "hyperparameters": PPO_HYPERPARAMETERS,
+              "num_envs": num_envs, "rows": rows, "timesteps": args.ppo_timesteps,
+              "repeats": args.ppo_repeats, "torch_threads": torch_threads,
+              "backends": results, "ratio": _ratio(results, "samples_per_s"),
+              "vec_env_ratio": _ratio(results, "vec_env_rows_per_s")}
+    hyper = ", ".join(f"{k}={v}" for k, v in PPO_HYPERPARAMETERS.items())
+    print(f"SB3 PPO ({hyper}, torch threads: {report['torch_threads']}) on the guardians "
+          f"(N_P=10, K=10, alert on), B={num_envs} ({rows} rows), {args.ppo_timesteps:,} "
+          f"timesteps × {args.ppo_repeats} (median); VecEnv alone: {args.guardians_steps} steps "
+          f"× {args.repeats}")
+    print(format_ppo(results, rows))
+    return report
+
+
+# ----------------------------------------------------------------------------------- targets
+def best_row(rows: list[dict[str, Any]] | None, key: str,
+             min_envs: int = 1) -> dict[str, Any] | None:
+    """The row with the largest ``key`` among those with B ≥ ``min_envs`` (None: no such row)."""
+    rows = [row for row in rows or [] if row["num_envs"] >= min_envs]
+    return max(rows, key=lambda row: row[key]) if rows else None
+
+
+def _target(name: str, value: float | None, threshold: float, unit: str, higher: bool,
+            detail: str) -> dict[str, Any]:
+    """One checked target: PASS/FAIL against ``threshold`` (SKIP when ``value`` is None)."""
+    if value is None:
+        status = "SKIP"
+    else:
+        status = "PASS" if (value >= threshold if higher else value < threshold) else "FAIL"
+    return {"name": name, "value": value, "threshold": threshold, "unit": unit,
+            "rule": ">=" if higher else "<", "status": status, "detail": detail}
+
+
+def evaluate_targets(pursuit: list[dict[str, Any]] | None,
+                     guardians: list[dict[str, Any]] | None,
+                     face: list[dict[str, Any]] | None, mpe: dict[str, Any] | None,
+                     memory: dict[str, Any] | None) -> list[dict[str, Any]]:
+    """The project's throughput and memory targets, checked on one run's measurements.
+
+    ``pursuit``/``guardians``/``face`` are :func:`measure_throughput` rows, ``mpe`` the
+    :func:`run_mpe` report and ``memory`` the :func:`measure_memory` result (any may be None).
+    """
+    mpe_row = (mpe or {}).get("rows", [None])[0]
+    mpe_rate = mpe_row["agent_steps_per_s"] if mpe_row else None
+    targets = []
+    core = best_row(guardians, "agent_steps_per_s", BATCHED_MIN_ENVS)
+    face_row = best_row(face, "agent_steps_per_s")
+    for name, row, threshold in (
+            (f"guardians batch (B >= {BATCHED_MIN_ENVS}) / MPE simple_tag, agent-steps/s", core,
+             GUARDIANS_VS_MPE),
+            ("guardians parallel_env (B = 1, dicts) / MPE simple_tag, agent-steps/s", face_row,
+             FACE_VS_MPE)):
+        if row is None or mpe_rate is None:
+            missing = "MPE peer" if mpe_rate is None else "such measurement"
+            targets.append(_target(name, None, threshold, "x", True, f"no {missing} in this run"))
+            continue
+        detail = (f"{row['agent_steps_per_s']:,.0f} at B = {row['num_envs']} vs "
+                  f"{mpe_rate:,.0f} agent-steps/s")
+        targets.append(_target(name, row["agent_steps_per_s"] / mpe_rate, threshold, "x", True,
+                               detail))
+    row = best_row(pursuit, "env_steps_per_s", BATCHED_MIN_ENVS)
+    targets.append(_target(
+        f"pursuit batch (B >= {BATCHED_MIN_ENVS}), env-steps/s",
+        row["env_steps_per_s"] if row else None, PURSUIT_ENV_STEPS, "env-steps/s", True,
+        f"at B = {row['num_envs']}" if row else f"no B >= {BATCHED_MIN_ENVS} in this run"))
+    memory = memory or {"skipped": "not measured"}
+    value = None
+    if "peak_growth_bytes" not in memory:
+        detail = memory.get("skipped", "not measured")
+    elif memory["num_envs"] < MEMORY_ENVS:
+        detail = f"measured at B = {memory['num_envs']}, the target is at B = {MEMORY_ENVS}"
+    else:
+        value = memory["peak_growth_bytes"] / GIB
+        detail = (f"peak RSS growth at B = {memory['num_envs']} "
+                  f"(final {memory['final_growth_bytes'] / GIB:.3f} GiB)")
+    targets.append(_target(f"guardians batch memory at B = {MEMORY_ENVS:,}, GiB", value,
+                           MEMORY_GIB, "GiB", False, detail))
+    return targets
+
+
+def format_targets(targets: list[dict[str, Any]]) -> str:
+    """One ``PASS|FAIL|SKIP  name: value (target rule threshold) — detail`` line per target."""
+    lines = []
+    for t in targets:
+        unit = "×" if t["unit"] == "x" else f" {t['unit']}"
+        rule = "≥" if t["rule"] == ">=" else "<"
+        digits = {"GiB": 3, "x": 1}.get(t["unit"], 0)
+        value = "-" if t["value"] is None else f"{t['value']:,.{digits}f}"
+        lines.append(f"{t['status']}  {t['name']}: {value}{'' if t['value'] is None else unit} "
+                     f"(target {rule} {t['threshold']:,g}{unit}) — {t['detail']}")
+    return "\n".join(lines)
+
+
+# --------------------------------------------------------------------------------------- CLI
 def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(prog="python -m eval.throughput",
                                      description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", type=Path, default=Path("results"),
-                        help="results folder; writes <out>/throughput/<env>.json")
+                        help="results folder; writes <out>/throughput/<env>.json and summary.json")
     parser.add_argument("--envs", nargs="+", choices=ENVS, default=list(ENVS),
                         help="environments to time (default: pursuit guardians)")
-    parser.add_argument("--sizes", type=int, nargs="+", default=list(DEFAULT_SIZES),
+    parser.add_argument("--quick", action="store_true",
+                        help="smaller defaults: sizes 1 1024, 100 steps, 3 repeats, "
+                             "5,120 PPO timesteps × 2")
+    parser.add_argument("--sizes", type=int, nargs="+", default=None,
                         help="batch sizes B (default: 1 32 1024 8192)")
-    parser.add_argument("--steps", type=int, default=500,
+    parser.add_argument("--steps", type=int, default=None,
                         help="steps per repetition (default: 500)")
-    parser.add_argument("--repeats", type=int, default=5, help="timed repetitions (median)")
+    parser.add_argument("--repeats", type=int, default=None,
+                        help="timed repetitions (median; default 5)")
     parser.add_argument("--warmup", type=int, default=1, help="untimed repetitions first")
     parser.add_argument("--noise", default="none", choices=("none", "hovercraft"),
                         help="measurement noise of the timed configuration")
@@ -260,14 +718,43 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
                         help="steps per guardians repetition (default: min(--steps, 100))")
     parser.add_argument("--no-face", action="store_true",
                         help="skip the guardians PettingZoo parallel_env at B = 1")
+    parser.add_argument("--no-mpe", action="store_true", help="skip the MPE simple_tag peer")
+    parser.add_argument("--mpe-steps", type=int, default=None,
+                        help="steps per MPE repetition (default: --steps)")
+    parser.add_argument("--no-memory", action="store_true", help="skip the memory subprocess")
+    parser.add_argument("--memory-envs", type=int, default=MEMORY_ENVS,
+                        help=f"B of the memory measurement (default: {MEMORY_ENVS})")
+    parser.add_argument("--memory-steps", type=int, default=5,
+                        help="steps after the reset in the memory measurement (default: 5)")
+    parser.add_argument("--ppo", action=argparse.BooleanOptionalAction, default=None,
+                        help="time SB3 PPO through SharedVecEnv and SuperSuit "
+                             "(default: on when stable-baselines3 is importable)")
+    parser.add_argument("--ppo-envs", type=int, default=8,
+                        help="environments B behind the PPO VecEnvs (B·N_P rows; default: 8)")
+    parser.add_argument("--ppo-timesteps", type=int, default=None,
+                        help="timesteps per PPO repetition (default: 20000)")
+    parser.add_argument("--ppo-repeats", type=int, default=None,
+                        help="timed PPO repetitions per backend (default: 5)")
+    parser.add_argument("--torch-threads", type=int, default=1,
+                        help="torch intra-op threads while timing PPO (default: 1; the MLP is "
+                             "too small to gain from more, and on a loaded machine spinning "
+                             "OpenMP threads slowed PPO 100x here)")
     args = parser.parse_args(argv)
+    for name, (full, quick) in SIZED_DEFAULTS.items():
+        if getattr(args, name) is None:
+            setattr(args, name, quick if args.quick else full)
     if args.guardians_steps is None:
         args.guardians_steps = min(args.steps, 100)
-    for name in ("steps", "repeats", "guardians_steps"):
+    if args.mpe_steps is None:
+        args.mpe_steps = args.steps
+    if args.ppo is None:
+        args.ppo = importlib.util.find_spec("stable_baselines3") is not None
+    for name in ("steps", "repeats", "guardians_steps", "mpe_steps", "memory_envs", "ppo_envs",
+                 "ppo_timesteps", "ppo_repeats", "torch_threads"):
         if getattr(args, name) < 1:
             parser.error(f"--{name.replace('_', '-')}={getattr(args, name)} must be >= 1")
-    if args.warmup < 0 or min(args.sizes) < 1:
-        parser.error("--warmup must be >= 0 and every --sizes value >= 1")
+    if args.warmup < 0 or args.memory_steps < 0 or min(args.sizes) < 1:
+        parser.error("--warmup and --memory-steps must be >= 0 and every --sizes value >= 1")
     return args
 
 
@@ -325,20 +812,56 @@ def run_guardians(args: argparse.Namespace, machine: dict[str, Any]) -> dict[str
     return report
 
 
-def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
-    """Time the chosen environments, print their tables, write their JSON files.
+def run_summary(args: argparse.Namespace, out: dict[str, Any]) -> dict[str, Any]:
+    """Check the targets on this run's numbers, print them, write summary.json; returns it."""
+    pursuit, guardians = out["pursuit"] or {}, out["guardians"] or {}
+    targets = evaluate_targets(pursuit.get("pursuit"), guardians.get("guardians"),
+                               guardians.get("parallel_env"), out["mpe"], out["memory"])
+    print("targets (all numbers from this run):")
+    print(format_targets(targets))
+    summary = {
+        "script": "eval.throughput",
+        "version": mozzie_envs.__version__,
+        "machine": out["machine"],
+        "settings": vars(args),
+        "pursuit": pursuit.get("pursuit"),
+        "cartpole_peer": pursuit.get("peer"),
+        "guardians": guardians.get("guardians"),
+        "parallel_env": guardians.get("parallel_env"),
+        "guardians_config": guardians.get("config"),
+        "mpe": out["mpe"],
+        "memory": out["memory"],
+        "ppo": out["ppo"],
+        "targets": targets,
+    }
+    path = write_json_atomic(args.out / "throughput" / "summary.json", summary)
+    print(f"wrote {path}")
+    return summary
 
-    Returns ``{"machine": ..., "pursuit": report or None, "guardians": report or None}``.
+
+def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
+    """Time the chosen environments (and, with the guardians, the MPE peer, the memory and PPO),
+    print their tables and the targets, write their JSON files and summary.json.
+
+    Returns ``{"machine", "pursuit", "guardians", "mpe", "memory", "ppo", "summary"}`` (the
+    reports; None for parts not run with these ``--envs``).
     """
     args = parse_args(argv)
     machine = machine_info()
     print(f"machine: {machine['cpu_model']}, {machine['usable_cores']} usable cores "
           f"({machine['cpu_count']} total); Python {machine['python']}, numpy {machine['numpy']}")
-    out: dict[str, Any] = {"machine": machine, "pursuit": None, "guardians": None}
+    print("libraries: " + ", ".join(f"{name} {version or '(not installed)'}"
+                                    for name, version in machine["libraries"].items()))
+    out: dict[str, Any] = {"machine": machine, "pursuit": None, "guardians": None, "mpe": None,
+                           "memory": None, "ppo": None}
     if "pursuit" in args.envs:
         out["pursuit"] = run_pursuit(args, machine)
     if "guardians" in args.envs:
         out["guardians"] = run_guardians(args, machine)
+        out["mpe"] = run_mpe(args)
+        out["memory"] = run_memory(args)
+        out["ppo"] = run_ppo(args)
+    out["summary"] = run_summary(args, out)
     return out
 
 

@@ -199,7 +199,8 @@ def test_region_boundaries_match_the_closed_forms():
 # ---------------------------------------------------------------------------------- throughput
 def test_throughput_guardians_at_tiny_size(tmp_path, capsys):
     report = throughput.main(["--envs", "guardians", "--sizes", "1", "3", "--guardians-steps",
-                              "5", "--repeats", "2", "--out", str(tmp_path)])
+                              "5", "--repeats", "2", "--out", str(tmp_path), "--no-mpe",
+                              "--no-memory", "--no-ppo"])
     assert report["pursuit"] is None and not (tmp_path / "throughput" / "pursuit.json").exists()
     saved = json.loads((tmp_path / "throughput" / "guardians.json").read_text(encoding="utf-8"))
     assert [row["num_envs"] for row in saved["guardians"]] == [1, 3]
@@ -208,3 +209,49 @@ def test_throughput_guardians_at_tiny_size(tmp_path, capsys):
         assert row["agent_steps_per_s"] == pytest.approx(10 * row["env_steps_per_s"])
     assert saved["config"]["alert"] and saved["config"]["n_guardians"] == 10
     assert "parallel_env" in capsys.readouterr().out
+
+
+def test_throughput_ppo_at_tiny_size(tmp_path, capsys):
+    """The PPO comparison at a few hundred timesteps: SharedVecEnv (when written) and SuperSuit
+    (when installed) each measured or skipped with a reason, the ratio when both ran."""
+    pytest.importorskip("stable_baselines3")
+    report = throughput.main(["--envs", "guardians", "--sizes", "1", "--guardians-steps", "3",
+                              "--repeats", "1", "--warmup", "0", "--no-face", "--no-mpe",
+                              "--no-memory", "--ppo", "--ppo-envs", "2", "--ppo-timesteps",
+                              "200", "--ppo-repeats", "1", "--out", str(tmp_path)])
+    saved = json.loads((tmp_path / "throughput" / "summary.json").read_text(encoding="utf-8"))
+    ppo = saved["ppo"]
+    assert ppo == json.loads(json.dumps(to_jsonable(report["ppo"])))
+    assert ppo["rows"] == 20 and ppo["hyperparameters"]["n_steps"] == 64
+    measured = [b for b in ppo["backends"].values() if "skipped" not in b]
+    for backend in measured:
+        # One rollout: 64 steps × 20 rows, whatever the 200 timesteps asked for.
+        assert backend["timesteps"] == [1280] and backend["samples_per_s"] > 0
+        assert backend["vec_env"]["num_envs"] == 2 and backend["vec_env_rows_per_s"] > 0
+    assert (ppo["ratio"] is None) == (len(measured) < 2)
+    assert "PPO samples/s" in capsys.readouterr().out
+
+
+
+def test_throughput_missing_peers_skip_with_a_reason(monkeypatch, capsys):
+    """Without mpe2, or with VecEnvs that cannot be built (mozzie_envs.sb3 not written yet,
+    SuperSuit missing), those parts are skipped with a message instead of failing the run."""
+    import importlib.util
+
+    real_find_spec = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec",
+                        lambda name, *a: None if name == "mpe2" else real_find_spec(name, *a))
+    args = throughput.parse_args(["--no-memory", "--repeats", "1"])
+    assert "mpe2 is not installed" in throughput.run_mpe(args)["skipped"]
+
+    def missing(config, num_envs, seed):
+        raise ModuleNotFoundError("No module named 'mozzie_envs.sb3'")
+
+    for name in list(throughput.PPO_BACKENDS):
+        monkeypatch.setitem(throughput.PPO_BACKENDS, name, (name, missing))
+    if args.ppo:  # stable-baselines3 importable
+        ppo = throughput.run_ppo(args)
+        assert ppo["ratio"] is None and all("ModuleNotFoundError" in b["skipped"]
+                                            for b in ppo["backends"].values())
+    out = capsys.readouterr().out
+    assert "MPE simple_tag_v3 peer skipped" in out

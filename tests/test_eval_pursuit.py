@@ -133,8 +133,11 @@ def test_table_summary_handles_no_capture():
 
 # ---------------------------------------------------------------------------------- throughput
 def test_throughput_smoke(tmp_path, capsys):
+    """Both envs at tiny sizes, with the MPE peer (when installed), the memory subprocess and the
+    summary; PPO has its own test (tests/test_eval_guardians.py)."""
     report = throughput.main(["--out", str(tmp_path), "--sizes", "1", "4", "--steps", "5",
-                              "--repeats", "2"])
+                              "--repeats", "2", "--mpe-steps", "5", "--memory-envs", "8",
+                              "--no-ppo"])
     saved = json.loads((tmp_path / "throughput" / "pursuit.json").read_text(encoding="utf-8"))
     assert [row["num_envs"] for row in saved["pursuit"]] == [1, 4]
     for row in saved["pursuit"]:
@@ -142,7 +145,64 @@ def test_throughput_smoke(tmp_path, capsys):
         assert row["agent_steps_per_s"] == pytest.approx(2 * row["env_steps_per_s"])
     assert [row["num_envs"] for row in saved["peer"]["rows"]] == [1, 4]
     assert saved["machine"]["numpy"] == np.__version__ and report["machine"]["cpu_count"] >= 1
-    assert "env-steps/s" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "env-steps/s" in out and "targets" in out
+
+    summary = json.loads((tmp_path / "throughput" / "summary.json").read_text(encoding="utf-8"))
+    assert summary == json.loads(json.dumps(to_jsonable(report["summary"])))
+    assert summary["machine"]["libraries"]["numpy"] == np.__version__
+    assert summary["settings"]["sizes"] == [1, 4] and summary["ppo"] == {"skipped": "--no-ppo"}
+    assert [row["num_envs"] for row in summary["pursuit"]] == [1, 4]
+    memory = summary["memory"]
+    assert memory["num_envs"] == 8 and 0 <= memory["final_growth_bytes"] <= memory[
+        "peak_growth_bytes"]
+    names = [t["name"] for t in summary["targets"]]
+    assert len(names) == 4 and {t["status"] for t in summary["targets"]} <= {"PASS", "FAIL", "SKIP"}
+    # Tiny sizes: nothing batched (B >= 1024) and memory not at B = 8192, so those are skipped.
+    assert [t["status"] for t in summary["targets"] if "B >= 1024" in t["name"]] == ["SKIP"] * 2
+    assert summary["targets"][-1]["status"] == "SKIP" and "B = 8" in summary["targets"][-1][
+        "detail"]
+    face = summary["targets"][1]
+    if summary["machine"]["libraries"]["mpe2"] is None:
+        assert "skipped" in summary["mpe"] and face["status"] == "SKIP"
+    else:
+        (mpe,) = summary["mpe"]["rows"]
+        assert mpe["steps"] == 5 and mpe["agent_steps_per_s"] == pytest.approx(
+            11 * mpe["env_steps_per_s"])
+        assert face["status"] in ("PASS", "FAIL") and face["value"] == pytest.approx(
+            summary["parallel_env"][0]["agent_steps_per_s"] / mpe["agent_steps_per_s"])
+
+
+def test_throughput_targets_are_checked_on_one_runs_numbers():
+    def rows(**rates):
+        return [{"num_envs": int(b[1:]), "env_steps_per_s": r, "agent_steps_per_s": 10 * r}
+                for b, r in rates.items()]
+
+    mpe = {"rows": [{"num_envs": 1, "env_steps_per_s": 500.0, "agent_steps_per_s": 5_500.0}]}
+    memory = {"num_envs": 8192, "peak_growth_bytes": 2**29, "final_growth_bytes": 2**28}
+    targets = throughput.evaluate_targets(
+        rows(b32=9e6, b1024=6e5, b8192=4e5), rows(b1=1e4, b1024=2e5, b8192=1e5),
+        rows(b1=3e3), mpe, memory)
+    assert [t["status"] for t in targets] == ["PASS", "FAIL", "PASS", "PASS"]
+    assert targets[0]["value"] == pytest.approx(2e6 / 5_500) and "B = 1024" in targets[0]["detail"]
+    assert targets[1]["value"] == pytest.approx(3e4 / 5_500)
+    assert targets[2]["value"] == 6e5  # the best B >= 1024, not the B = 32 row
+    assert targets[3]["value"] == 0.5
+    failing = throughput.evaluate_targets(rows(b1024=4e5), None, None, None,
+                                          {**memory, "peak_growth_bytes": 2**30})
+    assert [t["status"] for t in failing] == ["SKIP", "SKIP", "FAIL", "FAIL"]
+    text = throughput.format_targets(targets + failing)
+    assert text.count("PASS") == 3 and "target ≥ 300×" in text and "target < 1 GiB" in text
+
+
+def test_throughput_quick_shrinks_only_defaults():
+    quick = throughput.parse_args(["--quick", "--steps", "7", "--no-ppo"])
+    assert quick.sizes == [1, 1024] and quick.steps == 7 and quick.mpe_steps == 7
+    assert quick.repeats == 3 and quick.guardians_steps == 7 and not quick.ppo
+    full = throughput.parse_args([])
+    assert full.sizes == [1, 32, 1024, 8192] and full.steps == 500 and full.ppo_timesteps == 20_000
+    with pytest.raises(SystemExit):
+        throughput.parse_args(["--ppo-envs", "0"])
 
 
 # ------------------------------------------------------------------------------------------ io
