@@ -45,3 +45,13 @@ def test_guardians_episodes_are_identical_on_both_backends(monkeypatch):
         runs.append(trace)
     for a, b in zip(*runs, strict=True):
         np.testing.assert_array_equal(a, b)
+
+
+@needs_numba
+def test_relative_states_kernel_equals_numpy():
+    rng = np.random.default_rng(0)
+    pos, vel = rng.normal(size=(2, 6, 11, 2)) * 3
+    rel, dist = kernels._relative_states_kernel(pos, vel, 4)
+    ref_rel, ref_dist = kernels.relative_states_numpy(pos, vel, 4)
+    np.testing.assert_array_equal(rel, ref_rel)
+    np.testing.assert_allclose(dist, ref_dist, rtol=1e-15, atol=0)

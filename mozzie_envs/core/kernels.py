@@ -1,10 +1,11 @@
 """Optional compiled kernels (numba) for the hot spots, with the plain NumPy versions beside.
 
-``nearest_slots`` gathers the K nearest visible agents of every observer. The compiled kernel
-does the selection with an insertion sort per observer instead of a full ``argsort`` and
-writes straight into the observation; the NumPy version is the reference. Both are stable
-(ties keep agent order), so they produce identical observations (``tests/test_kernels.py``).
-Set ``MOZZIE_KERNELS=numpy`` to force the reference path.
+``relative_states`` computes every observer's relative positions, velocities and distances to
+all agents in one pass; ``nearest_slots`` gathers the K nearest visible agents of every
+observer, with an insertion sort per observer instead of a full ``argsort``, straight into the
+observation. The NumPy versions are the reference; both are stable (ties keep agent order) and
+agree to rounding (``tests/test_kernels.py``). Set ``MOZZIE_KERNELS=numpy`` to force the
+reference path.
 """
 
 from __future__ import annotations
@@ -83,6 +84,45 @@ if numba is not None:
                     else:
                         for c in range(SLOT_SIZE):
                             out[b, i, base + c] = 0.0
+
+
+def relative_states_numpy(pos: np.ndarray, vel: np.ndarray, observers: int
+                          ) -> tuple[np.ndarray, np.ndarray]:
+    """Reference: rel (B, M, N, 4) = (r_j − r_i, v_j − v_i) for the first M = ``observers``
+    agents i and all agents j, and dist (B, M, N) = ‖r_j − r_i‖."""
+    state = np.concatenate([pos, vel], axis=-1)
+    rel = state[:, None, :, :] - state[:, :observers, None, :]
+    dist = np.sqrt(rel[..., 0] * rel[..., 0] + rel[..., 1] * rel[..., 1])
+    return rel, dist
+
+
+if numba is not None:
+
+    @numba.njit(cache=True, nogil=True)
+    def _relative_states_kernel(pos, vel, observers):  # pragma: no cover
+        B, N = pos.shape[0], pos.shape[1]
+        rel = np.empty((B, observers, N, 4))
+        dist = np.empty((B, observers, N))
+        for b in range(B):
+            for i in range(observers):
+                for j in range(N):
+                    dx = pos[b, j, 0] - pos[b, i, 0]
+                    dy = pos[b, j, 1] - pos[b, i, 1]
+                    rel[b, i, j, 0] = dx
+                    rel[b, i, j, 1] = dy
+                    rel[b, i, j, 2] = vel[b, j, 0] - vel[b, i, 0]
+                    rel[b, i, j, 3] = vel[b, j, 1] - vel[b, i, 1]
+                    dist[b, i, j] = np.sqrt(dx * dx + dy * dy)
+        return rel, dist
+
+
+def relative_states(pos: np.ndarray, vel: np.ndarray, observers: int
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """Relative states and distances of the first ``observers`` agents to all agents (see
+    :func:`relative_states_numpy`), compiled when numba is available."""
+    if BACKEND == "numba":
+        return _relative_states_kernel(pos, vel, observers)
+    return relative_states_numpy(pos, vel, observers)
 
 
 def nearest_slots(out: np.ndarray, visible: np.ndarray, dist: np.ndarray, rel: np.ndarray,

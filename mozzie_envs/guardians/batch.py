@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mozzie_envs.core import kernels
 from mozzie_envs.core.dynamics import integrate_zoh, saturate_norm
 from mozzie_envs.core.latency import LatencyBuffer
 from mozzie_envs.core.streams import ChunkedStream
@@ -267,10 +268,8 @@ class GuardiansBatch:
     def _sense(self) -> None:
         """Relative states between all agents, guardians' perception masks and locks (A2, A3)."""
         cfg, NP = self.config, self.n_guardians
-        state = np.concatenate([self.pos, self.vel], axis=-1)
         # (B, N_P, N, 4): [i, j] = (r_j − r_i, v_j − v_i) for every guardian i and agent j.
-        self.rel = state[:, None, :, :] - state[:, :NP, None, :]
-        self.dist = norm(self.rel[..., 0:2])
+        self.rel, self.dist = kernels.relative_states(self.pos, self.vel, NP)
         present = self.present
         exists = np.concatenate([~self.retired, present], axis=1)
         in_range = True if cfg.full_observation else self.dist <= cfg.rho_s

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from mozzie_envs.core.kernels import nearest_slots
+from mozzie_envs.core.kernels import nearest_slots, relative_states
 from mozzie_envs.guardians import layout
 
 
@@ -27,9 +27,9 @@ def intruder_observations(batch) -> np.ndarray:
     NP, NT, B = batch.n_guardians, batch.n_intruders, batch.num_envs
     N = batch.pos.shape[1]
     cfg = batch.config
-    state = np.concatenate([batch.pos, batch.vel], axis=-1)
-    rel = state[:, None, :, :] - state[:, NP:, None, :]  # (B, N_T, N, 4)
-    dist = np.sqrt(np.einsum("bijd,bijd->bij", rel[..., 0:2], rel[..., 0:2]))
+    # Intruders come after the guardians: reverse the agent axis so they are the first observers.
+    rel, dist = relative_states(batch.pos[:, ::-1], batch.vel[:, ::-1], NT)
+    rel, dist = rel[:, ::-1, ::-1], dist[:, ::-1, ::-1]
     active = batch.present
     exists = np.concatenate([~batch.retired, active], axis=1)  # (B, N)
     not_self = ~np.eye(NT, N, k=NP, dtype=bool)
