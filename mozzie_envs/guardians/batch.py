@@ -293,16 +293,37 @@ class GuardiansBatch:
 
     # ------------------------------------------------------------- bookkeeping
     def _book(self, previous: np.ndarray, t_before: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        cfg, NP, rec = self.config, self.n_guardians, self._records
+        """Book this step's events and return the (guardian, intruder) team rewards.
+
+        Each kind of event is looked at only where it can happen (a guardian close, an intruder
+        near O, a lock, an intruder past O): the updates are masked by the same conditions, so
+        skipping an empty case changes nothing but the time it takes.
+        """
+        cfg, NP = self.config, self.n_guardians
         present = self.present
-        if not present.any():  # e.g. the warm-up: nothing can happen, and every update is masked
+        none = np.zeros((self.num_envs, self.n_intruders), bool)
+        if not present.any():  # e.g. the warm-up
             zero = np.zeros(self.num_envs)
             return zero, zero.copy()
         t = self.time[:, None]
         dist = self.dist[:, :, NP:]  # (B, N_P, N_T)
-        rel_speed = norm(self.rel[:, :, NP:, 2:4])
-
         close = (dist < cfg.rho_p) & ~self.retired[..., None]
+        rel_speed = norm(self.rel[:, :, NP:, 2:4]) if close.any() or self.lock.any() else None
+        new_encounter = (self._book_encounters(present, close, dist, rel_speed, t)
+                         if close.any() else none)
+        new_intrusion, value = self._book_intrusions(present, previous, t_before)
+        if self.lock.any():
+            new_capture = self._book_captures(present, dist, rel_speed, t)
+        else:
+            new_capture = none
+            if cfg.capture == "hold":
+                self._hold_since.fill(np.nan)
+        self._book_departures(present, new_capture, t)
+        return payoff.team_rewards(cfg, new_capture, new_encounter, new_intrusion, value)
+
+    def _book_encounters(self, present, close, dist, rel_speed, t) -> np.ndarray:
+        """First close encounters (< ρ_p): P_enctr, and P_align from each guardian's own."""
+        rec, v0 = self._records, self.config.v0
         new_encounter = present & (rec["encounter"] == 0) & close.any(axis=1)
         nearest = np.argmin(np.where(close, dist, np.inf), axis=1)  # (B, N_T)
         speed_at = np.take_along_axis(rel_speed, nearest[:, None, :], axis=1)[:, 0]
@@ -313,19 +334,32 @@ class GuardiansBatch:
         first_meeting = close & ~self._met & present[:, None, :]
         self._met |= first_meeting
         rec["encounters"] += first_meeting.sum(axis=1)
-        aligned_now = (first_meeting & (rel_speed <= cfg.v0)).any(axis=1)
+        aligned_now = (first_meeting & (rel_speed <= v0)).any(axis=1)
         rec["aligned"] = np.where(aligned_now, 1.0, rec["aligned"])
+        return new_encounter
 
-        # Intrusion: the path over this step entered the disc of intrusion_radius around O.
+    def _book_intrusions(self, present, previous, t_before) -> tuple[np.ndarray, np.ndarray]:
+        """Intrusion: the path over this step entered the disc of intrusion_radius around O."""
+        cfg, NP, rec = self.config, self.n_guardians, self._records
+        value = np.zeros((self.num_envs, self.n_intruders))
+        reach = cfg.intrusion_radius + cfg.intruder_speed * cfg.dt  # farthest start that can hit
+        candidates = present & ~self.intruded & (norm(previous) <= reach)
+        if not candidates.any():
+            return candidates, value
         hits, fraction = payoff.disc_entry(previous, self.pos[:, NP:], cfg.intrusion_radius)
-        new_intrusion = present & ~self.intruded & hits
+        new_intrusion = candidates & hits
         when = t_before[:, None] + fraction * cfg.dt
         value = payoff.intrusion_value(when, cfg.warmup, cfg.payoff_tau)  # (6.2)
         self.intruded |= new_intrusion
         rec["intruded"] = self.intruded.astype(float)
         rec["intrusion_time"] = np.where(new_intrusion, when, rec["intrusion_time"])
         rec["payoff_intrusion"] = np.where(new_intrusion, value, rec["payoff_intrusion"])
+        rec["payoff"] = rec["payoff_intrusion"] + rec["payoff_capture"]  # Fig. 6.1
+        return new_intrusion, value
 
+    def _book_captures(self, present, dist, rel_speed, t) -> np.ndarray:
+        """Capture by a guardian that has the intruder locked; the capturer leaves the swarm."""
+        cfg, rec = self.config, self._records
         if cfg.capture == "energy":  # certificate of Prop. 5.2's proof, used in §5.3.3
             score = 0.5 * dist**2 + rel_speed**2 / (2 * cfg.certificate_gain)
             holds = self.lock & (score < 0.5 * cfg.rho_s**2)
@@ -334,6 +368,8 @@ class GuardiansBatch:
             score = self._hold_since
             holds = self.lock & (t[:, None] - self._hold_since >= cfg.hold_time - 1e-9)
         new_capture = present & holds.any(axis=1)
+        if not new_capture.any():
+            return new_capture
         capturer = np.argmin(np.where(holds, score, np.inf), axis=1)
         rec["capturer"] = np.where(new_capture, capturer, rec["capturer"])
         rec["capture_time"] = np.where(new_capture, t, rec["capture_time"])
@@ -347,15 +383,20 @@ class GuardiansBatch:
         # The capturer leaves the swarm to keep tracking its intruder (§5.3.4).
         b_idx, j_idx = np.nonzero(new_capture)
         self.retired[b_idx, capturer[b_idx, j_idx]] = True
-
-        # An intruder no guardian holds has left once it is past O and beyond the area.
-        radius = norm(self.pos[:, NP:])
-        left = (present & ~new_capture & ~self.lock.any(axis=1) & (t > self.arrival_time)
-                & (radius > cfg.intruder_distance))
-        rec["gone"] = np.where(left, 1.0, rec["gone"])
-        self.lock &= ~(new_capture | left)[:, None, :]
+        self.lock &= ~new_capture[:, None, :]
         self.lock &= ~self.retired[..., None]
-        return payoff.team_rewards(cfg, new_capture, new_encounter, new_intrusion, value)
+        return new_capture
+
+    def _book_departures(self, present, new_capture, t) -> None:
+        """An intruder no guardian holds has left once it is past O and beyond the area."""
+        cfg, NP = self.config, self.n_guardians
+        past = present & ~new_capture & (t > self.arrival_time)
+        if not past.any():
+            return
+        left = (past & ~self.lock.any(axis=1)
+                & (norm(self.pos[:, NP:]) > cfg.intruder_distance))
+        self._records["gone"] = np.where(left, 1.0, self._records["gone"])
+        self.lock &= ~left[:, None, :]
 
     def metrics(self) -> dict[str, np.ndarray]:
         """Per-intruder records (B, N_T).

@@ -71,9 +71,9 @@ class GuardiansParallelEnv(ParallelEnv):
 
     def reset(self, seed: int | None = None, options: dict | None = None):
         """Start an episode; returns (observations, infos) keyed by agent."""
-        self._batch.reset(seed=seed)
+        guardian_obs = self._batch.reset(seed=seed)
         self.agents = list(self.possible_agents)
-        return self._observations(self.agents), self._infos(self.agents, False)
+        return self._observations(self.agents, guardian_obs), self._infos(self.agents, False)
 
     def step(self, actions: dict[str, Any]):
         """Apply one action per live agent; returns the five PettingZoo dictionaries."""
@@ -101,7 +101,7 @@ class GuardiansParallelEnv(ParallelEnv):
         result = b.step(guardian_actions, intruder_actions)
         ended = bool(result.terminated[0] or result.truncated[0])
         agents = self.agents
-        obs = self._observations(agents)
+        obs = self._observations(agents, result.obs)
         rewards = {a: float(result.reward[0] if self._is_guardian(a) else result.intruder_reward[0])
                    for a in agents}
         left = self._left(agents)
@@ -136,8 +136,9 @@ class GuardiansParallelEnv(ParallelEnv):
         retired, resolved = self._batch.retired[0].tolist(), self._batch.resolved[0].tolist()
         return {a: (retired if self._is_guardian(a) else resolved)[self._index[a]] for a in agents}
 
-    def _observations(self, agents: list[str]) -> dict[str, np.ndarray]:
-        guardian_obs = self._batch.observations()[0].astype(np.float32)
+    def _observations(self, agents: list[str], guardian_obs: np.ndarray
+                      ) -> dict[str, np.ndarray]:
+        guardian_obs = guardian_obs[0].astype(np.float32)
         intruder_obs = (self._batch.intruder_observations()[0].astype(np.float32)
                         if self.intruders else None)
         return {a: (guardian_obs if self._is_guardian(a) else intruder_obs)[self._index[a]]
