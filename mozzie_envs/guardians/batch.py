@@ -84,6 +84,7 @@ class GuardiansBatch:
         self._hold_since = np.full((B, NP, NT), np.nan)
         self._met = np.zeros((B, NP, NT), bool)  # guardian i has had its close encounter with j
         self._records = {name: np.zeros((B, NT)) for name in METRICS}
+        self._resolved = np.zeros((B, NT), bool)  # captured or gone, kept beside the records
         self._latency = LatencyBuffer(cfg.delay, (B, NP, 2))
         self._alert_queue = np.zeros((cfg.alert_delay, B, NP, NP), bool)
         self._alert_head = 0
@@ -111,7 +112,7 @@ class GuardiansBatch:
         self._draw_initial_states(idx)
         self.steps[idx] = 0
         for array in (self.lock, self.retired, self.intruded, self.alert_sent, self.received,
-                      self._met):
+                      self._met, self._resolved):
             array[idx] = False
         self._alert_queue[:, idx] = False
         self._hold_since[idx] = np.nan
@@ -199,29 +200,37 @@ class GuardiansBatch:
         t_before = self.time.copy()
         self.steps += 1
         self._spawn(t_before, np.ones(self.num_envs, bool))
-        self._sense()
-        reward, intruder_reward = self._book(previous, t_before)
+        present = self.present
+        self._sense(present)
+        reward, intruder_reward = self._book(previous, t_before, present)
         resolved = self.resolved
         terminated = resolved.all(axis=1)
         truncated = (self.steps >= cfg.max_steps) & ~terminated
         return StepResult(self.observations(), reward, terminated, truncated, intruder_reward)
 
-    def _intruder_acceleration(self, intruder_actions: np.ndarray | None) -> np.ndarray:
+    def _intruder_acceleration(self, intruder_actions: np.ndarray | None) -> np.ndarray | None:
+        """The intruders' accelerations (B, N_T, 2), or None when they all fly straight."""
         cfg = self.config
         if self._flight is None:
             if intruder_actions is None:
                 raise ValueError("intruders='agents' needs intruder actions every step")
             act = np.asarray(intruder_actions, dtype=float)
         elif getattr(self._flight, "blind", False):
-            act = np.zeros((self.num_envs, self.n_intruders, 2))
+            return None
         else:
             act = self._flight(self.intruder_observations())
         scaled = np.clip(act, -1.0, 1.0) * cfg.intruder_accel_limit
         return saturate_norm(scaled, cfg.intruder_accel_limit)
 
-    def _fly_intruders(self, accel: np.ndarray, moving: np.ndarray) -> None:
-        """Integrate the intruders in the game; their speed is limited to v_T."""
+    def _fly_intruders(self, accel: np.ndarray | None, moving: np.ndarray) -> None:
+        """Integrate the intruders in the game; their speed is limited to v_T.
+
+        ``accel=None`` means none accelerates (straight flight): positions advance by v·dt.
+        """
         NP, v_max = self.n_guardians, self.config.intruder_speed
+        if accel is None:
+            self.pos[:, NP:] += self.vel[:, NP:] * (self.config.dt * moving[..., None])
+            return
         pos, vel = self.pos[:, NP:].copy(), self.vel[:, NP:].copy()
         integrate_zoh(pos, vel, accel, self.config.dt)
         speed = norm(vel)[..., None]
@@ -235,6 +244,8 @@ class GuardiansBatch:
         due = (envs[:, None] & (self.appear_time <= t)
                & ((self.appear_time > t_before[:, None]) | (t_before[:, None] == 0)
                   & (self.steps[:, None] == 0)))
+        if not due.any():
+            return
         elapsed = (t - self.appear_time)[..., None]
         self.pos[:, NP:] = np.where(due[..., None], self.intruder_start
                                     + self.intruder_velocity * elapsed, self.pos[:, NP:])
@@ -265,12 +276,12 @@ class GuardiansBatch:
             self._alert_head = (self._alert_head + 1) % cfg.alert_delay
 
     # ---------------------------------------------------------------- sensing
-    def _sense(self) -> None:
+    def _sense(self, present: np.ndarray | None = None) -> None:
         """Relative states between all agents, guardians' perception masks and locks (A2, A3)."""
         cfg, NP = self.config, self.n_guardians
+        present = self.present if present is None else present
         # (B, N_P, N, 4): [i, j] = (r_j − r_i, v_j − v_i) for every guardian i and agent j.
         self.rel, self.dist = kernels.relative_states(self.pos, self.vel, NP)
-        present = self.present
         exists = np.concatenate([~self.retired, present], axis=1)
         in_range = True if cfg.full_observation else self.dist <= cfg.rho_s
         self.visible = in_range & exists[:, None, :] & self._not_self & ~self.retired[..., None]
@@ -284,7 +295,7 @@ class GuardiansBatch:
     @property
     def resolved(self) -> np.ndarray:
         """(B, N_T): the intruder is out of the game (captured or gone)."""
-        return (self._records["captured"] + self._records["gone"]) > 0
+        return self._resolved
 
     @property
     def present(self) -> np.ndarray:
@@ -292,7 +303,8 @@ class GuardiansBatch:
         return (self.time[:, None] >= self.appear_time) & ~self.resolved
 
     # ------------------------------------------------------------- bookkeeping
-    def _book(self, previous: np.ndarray, t_before: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _book(self, previous: np.ndarray, t_before: np.ndarray, present: np.ndarray
+              ) -> tuple[np.ndarray, np.ndarray]:
         """Book this step's events and return the (guardian, intruder) team rewards.
 
         Each kind of event is looked at only where it can happen (a guardian close, an intruder
@@ -300,7 +312,6 @@ class GuardiansBatch:
         skipping an empty case changes nothing but the time it takes.
         """
         cfg, NP = self.config, self.n_guardians
-        present = self.present
         none = np.zeros((self.num_envs, self.n_intruders), bool)
         if not present.any():  # e.g. the warm-up
             zero = np.zeros(self.num_envs)
@@ -374,6 +385,7 @@ class GuardiansBatch:
         rec["capturer"] = np.where(new_capture, capturer, rec["capturer"])
         rec["capture_time"] = np.where(new_capture, t, rec["capture_time"])
         rec["captured"] = np.where(new_capture, 1.0, rec["captured"])
+        self._resolved |= new_capture
         # Within one step an intrusion is booked before a capture (it happened mid-step).
         rec["captured_after"] = np.where(new_capture & self.intruded, 1.0, rec["captured_after"])
         rec["captured_before"] = np.where(new_capture & ~self.intruded, 1.0,
@@ -396,6 +408,7 @@ class GuardiansBatch:
         left = (past & ~self.lock.any(axis=1)
                 & (norm(self.pos[:, NP:]) > cfg.intruder_distance))
         self._records["gone"] = np.where(left, 1.0, self._records["gone"])
+        self._resolved |= left
         self.lock &= ~left[:, None, :]
 
     def metrics(self) -> dict[str, np.ndarray]:

@@ -52,6 +52,7 @@ class GuardiansParallelEnv(ParallelEnv):
         self.action_spaces = {a: guardian_act for a in self.guardians}
         self.action_spaces.update({a: intruder_act for a in self.intruders})
         self.state_space = spaces.Box(-np.inf, np.inf, (4 * cfg.n_agents,), np.float32)
+        self._guardian_set = frozenset(self.guardians)
         self._index = {a: i for i, a in enumerate(self.guardians)}
         self._index.update({a: j for j, a in enumerate(self.intruders)})
         self.render_mode = render_mode
@@ -87,8 +88,8 @@ class GuardiansParallelEnv(ParallelEnv):
         missing = [a for a in self.agents if a not in actions]
         if missing:
             raise ValueError(f"no action given for agent {missing[0]!r}")
-        live_guardians = [a for a in self.agents if a.startswith("guardian_")]
-        live_intruders = [a for a in self.agents if not a.startswith("guardian_")]
+        live_guardians = [a for a in self.agents if a in self._guardian_set]
+        live_intruders = [a for a in self.agents if a not in self._guardian_set]
         guardian_actions = np.zeros((1, b.n_guardians, b.act_size))
         guardian_actions[0, [self._index[a] for a in live_guardians]] = stack_actions(
             actions, live_guardians, (b.act_size,))
@@ -130,7 +131,7 @@ class GuardiansParallelEnv(ParallelEnv):
             self._renderer.close()
 
     def _is_guardian(self, agent: str) -> bool:
-        return agent.startswith("guardian_")
+        return agent in self._guardian_set
 
     def _left(self, agents: list[str]) -> dict[str, bool]:
         retired, resolved = self._batch.retired[0].tolist(), self._batch.resolved[0].tolist()
