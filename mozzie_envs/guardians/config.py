@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from mozzie_envs import analysis
-from mozzie_envs.core.latency import delay_steps
+from mozzie_envs.core.config_base import EnvConfig
 from mozzie_envs.core.validation import (
     check_known_keys,
     require,
@@ -99,7 +99,7 @@ class GuardianInit:
 
 
 @dataclass(frozen=True)
-class GuardiansConfig:
+class GuardiansConfig(EnvConfig):
     """Parameters of the guardian-swarm task. Defaults are the nominal values of Table 5.1.
 
     Every field is also a keyword of ``guardians_v0.parallel_env(...)``.
@@ -273,13 +273,6 @@ class GuardiansConfig:
 
     # ---------------------------------------------------------------- constructors
     @classmethod
-    def from_kwargs(cls, config: GuardiansConfig | None = None, **kwargs: Any) -> GuardiansConfig:
-        """Build a config from keywords (over ``config`` if given); unknown keys raise."""
-        check_known_keys(kwargs, cls.field_names(), cls.__name__)
-        base = config if config is not None else cls()
-        return dataclasses.replace(base, **kwargs) if kwargs else base
-
-    @classmethod
     def from_nondimensional(cls, gamma: float, alpha: float, n_guardians: int = 10,
                             rho_s: float = 1.0, intruder_speed: float = 3.0,
                             **kwargs: Any) -> GuardiansConfig:
@@ -292,11 +285,6 @@ class GuardiansConfig:
         return cls.from_kwargs(n_guardians=n_guardians, rho_s=rho_s, rho_p=float(rho_p),
                                intruder_speed=intruder_speed, accel_limit=float(accel_limit),
                                **kwargs)
-
-    @classmethod
-    def field_names(cls) -> tuple[str, ...]:
-        """The names accepted as keywords."""
-        return tuple(f.name for f in dataclasses.fields(cls))
 
     # ------------------------------------------------------------------ derived
     @property
@@ -326,16 +314,6 @@ class GuardiansConfig:
         return self.accel_limit / self.rho_s if self.capture_gain is None else self.capture_gain
 
     @property
-    def delay(self) -> int:
-        """Actuation delay d in steps."""
-        return delay_steps(self.latency, self.dt)
-
-    @property
-    def effective_latency(self) -> float:
-        """The delay actually applied, d·dt (s)."""
-        return self.delay * self.dt
-
-    @property
     def horizon(self) -> float:
         """The episode horizon in seconds (``max_time`` or its default)."""
         if self.max_time is not None:
@@ -344,11 +322,6 @@ class GuardiansConfig:
         last = (max(self.intruder_schedule.arrival_times) if self.intruder_schedule is not None
                 else self.warmup + self.arrival_spread)
         return last + 2 * self.intruder_distance / self.intruder_speed + hold + 5.0
-
-    @property
-    def max_steps(self) -> int:
-        """Steps per episode before truncation."""
-        return int(math.ceil(self.horizon / self.dt - 1e-9))
 
     @property
     def sense_range(self) -> float:

@@ -10,8 +10,8 @@ from typing import Any
 
 import numpy as np
 
+from mozzie_envs.core.config_base import EnvConfig
 from mozzie_envs.core.dynamics import SATURATION_MODES
-from mozzie_envs.core.latency import delay_steps
 from mozzie_envs.core.noise import GaussianNoise, resolve_noise
 from mozzie_envs.core.validation import (
     check_known_keys,
@@ -65,7 +65,7 @@ FIG_4_6_INITIAL_STATE = InitialState(positions=((0.0, 0.0), (2.0, 0.0)),
 
 
 @dataclass(frozen=True)
-class PursuitConfig:
+class PursuitConfig(EnvConfig):
     """Parameters of the single-pursuer task. Defaults follow §4.2.4 and Table 4.1.
 
     Every field is also a keyword of ``pursuit_v0.parallel_env(...)`` and ``gymnasium.make(...)``.
@@ -134,32 +134,10 @@ class PursuitConfig:
         for name in ("energy_weight", "range_weight", "capture_reward"):
             require_finite(name, getattr(self, name))
 
-    @classmethod
-    def from_kwargs(cls, config: PursuitConfig | None = None, **kwargs: Any) -> PursuitConfig:
-        """Build a config from keywords (over ``config`` if given); unknown keys raise."""
-        check_known_keys(kwargs, cls.field_names(), cls.__name__)
-        base = config if config is not None else cls()
-        return dataclasses.replace(base, **kwargs) if kwargs else base
-
-    @classmethod
-    def field_names(cls) -> tuple[str, ...]:
-        """The names accepted as keywords."""
-        return tuple(f.name for f in dataclasses.fields(cls) if f.init)
-
     @property
-    def delay(self) -> int:
-        """Actuation delay d in steps."""
-        return delay_steps(self.latency, self.dt)
-
-    @property
-    def effective_latency(self) -> float:
-        """The delay actually applied, d·dt (s)."""
-        return self.delay * self.dt
-
-    @property
-    def max_steps(self) -> int:
-        """Steps per episode before truncation."""
-        return int(math.ceil(self.max_time / self.dt - 1e-9))
+    def horizon(self) -> float:
+        """The episode horizon in seconds (``max_time``)."""
+        return self.max_time
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-friendly description of the configuration, written beside results."""
