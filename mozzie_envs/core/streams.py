@@ -16,6 +16,30 @@ import numpy as np
 DEFAULT_CHUNK = 128
 
 
+def env_generators(seed: int | Sequence[int | None] | None, envs: np.ndarray, num_envs: int,
+                   seeded: Sequence[bool], streams: int
+                   ) -> tuple[np.ndarray, list[list[np.random.Generator]]]:
+    """New random generators for the environments ``envs`` of a batch at reset.
+
+    An integer ``seed`` gives environment b the seed ``seed + b`` (Gymnasium's vector
+    convention); a sequence gives one seed per environment (None: keep its streams). Without a
+    seed an environment keeps its streams, and one never seeded (``seeded[b]`` False) draws fresh
+    entropy. Each seeded environment's ``SeedSequence`` spawns ``streams`` independent children.
+    Returns the environments that got new generators and, per stream, their generators.
+    """
+    if seed is None or isinstance(seed, (int, np.integer)):
+        per_env = {int(b): None if seed is None else int(seed) + int(b) for b in envs}
+    else:
+        if len(seed) != num_envs:
+            raise ValueError(f"seed has {len(seed)} entries but there are {num_envs} envs")
+        per_env = {int(b): seed[b] for b in envs}
+    todo = [b for b, s in per_env.items() if s is not None or not seeded[b]]
+    children = [np.random.SeedSequence(None if per_env[b] is None else int(per_env[b]))
+                .spawn(streams) for b in todo]
+    generators = [[np.random.default_rng(c[k]) for c in children] for k in range(streams)]
+    return np.array(todo, dtype=np.int64), generators
+
+
 class ChunkedStream:
     """Standard-normal or uniform[0, 1) draws of shape ``dim`` for each environment of a batch."""
 

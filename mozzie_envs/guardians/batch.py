@@ -28,7 +28,7 @@ import numpy as np
 from mozzie_envs.core import kernels
 from mozzie_envs.core.dynamics import integrate_zoh, saturate_norm
 from mozzie_envs.core.latency import LatencyBuffer
-from mozzie_envs.core.streams import ChunkedStream
+from mozzie_envs.core.streams import ChunkedStream, env_generators
 from mozzie_envs.core.vectors import norm, unit
 from mozzie_envs.guardians import intruders, layout, payoff, sensing
 from mozzie_envs.guardians.config import GuardiansConfig
@@ -126,20 +126,12 @@ class GuardiansBatch:
         return self.observations()
 
     def _seed(self, seed, idx: np.ndarray) -> None:
-        if seed is None or isinstance(seed, (int, np.integer)):
-            per_env = {int(b): None if seed is None else int(seed) + int(b) for b in idx}
-        else:
-            if len(seed) != self.num_envs:
-                raise ValueError(f"seed has {len(seed)} entries but there are {self.num_envs} envs")
-            per_env = {int(b): seed[b] for b in idx}
-        todo = [b for b, s in per_env.items() if s is not None or self._init_rng[b] is None]
-        if not todo:
-            return
-        children = [np.random.SeedSequence(per_env[b]).spawn(2) for b in todo]
-        for b, (init, _) in zip(todo, children, strict=True):
-            self._init_rng[b] = np.random.default_rng(init)
-        if self._drops is not None:
-            self._drops.seed([np.random.default_rng(c[1]) for c in children], np.array(todo))
+        seeded = [rng is not None for rng in self._init_rng]
+        todo, (init, drops) = env_generators(seed, idx, self.num_envs, seeded, 2)
+        for b, rng in zip(todo, init, strict=True):
+            self._init_rng[b] = rng
+        if todo.size and self._drops is not None:
+            self._drops.seed(drops, todo)
 
     def _draw_initial_states(self, idx: np.ndarray) -> None:
         cfg, NP, NT = self.config, self.n_guardians, self.n_intruders

@@ -24,7 +24,7 @@ import numpy as np
 from mozzie_envs.core.dynamics import integrate_zoh, saturate, saturate_norm
 from mozzie_envs.core.latency import LatencyBuffer
 from mozzie_envs.core.los import inertial_to_los, los_state, los_to_inertial
-from mozzie_envs.core.streams import ChunkedStream
+from mozzie_envs.core.streams import ChunkedStream, env_generators
 from mozzie_envs.pursuit import targets
 from mozzie_envs.pursuit.config import PursuitConfig
 
@@ -107,26 +107,14 @@ class PursuitBatch:
         return self.observations()
 
     def _seed(self, seed: int | Sequence[int | None] | None, idx: np.ndarray) -> None:
-        if seed is None or isinstance(seed, (int, np.integer)):
-            per_env = {int(b): None if seed is None else int(seed) + int(b) for b in idx}
-        else:
-            if len(seed) != self.num_envs:
-                raise ValueError(f"seed has {len(seed)} entries but there are {self.num_envs} envs")
-            per_env = {int(b): seed[b] for b in idx}
-        # An environment without a seed keeps its streams; a never-seeded one draws fresh entropy.
-        todo = [b for b, s in per_env.items() if s is not None or self._init_rng[b] is None]
-        if not todo:
-            return
-        idx = np.array(todo, dtype=np.int64)
-        sequences = [np.random.SeedSequence(None if per_env[b] is None else int(per_env[b]))
-                     for b in todo]
-        children = [ss.spawn(3) for ss in sequences]
-        for b, (init, _, _) in zip(idx, children, strict=True):
-            self._init_rng[b] = np.random.default_rng(init)
-        if self._noise is not None:
-            self._noise.seed([np.random.default_rng(c[1]) for c in children], idx)
-        if self._maneuver_stream is not None:
-            self._maneuver_stream.seed([np.random.default_rng(c[2]) for c in children], idx)
+        seeded = [rng is not None for rng in self._init_rng]
+        todo, (init, noise, maneuver) = env_generators(seed, idx, self.num_envs, seeded, 3)
+        for b, rng in zip(todo, init, strict=True):
+            self._init_rng[b] = rng
+        if todo.size and self._noise is not None:
+            self._noise.seed(noise, todo)
+        if todo.size and self._maneuver_stream is not None:
+            self._maneuver_stream.seed(maneuver, todo)
 
     def _draw_initial_states(self, idx: np.ndarray) -> None:
         cfg = self.config
