@@ -8,10 +8,11 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from gymnasium import logger, spaces
+from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
 from mozzie_envs.core.validation import stack_actions
+from mozzie_envs.faces import StatefulFace
 from mozzie_envs.guardians import layout
 from mozzie_envs.guardians.batch import GuardiansBatch
 from mozzie_envs.guardians.config import GuardiansConfig
@@ -19,7 +20,7 @@ from mozzie_envs.guardians.config import GuardiansConfig
 RENDER_FPS = 25
 
 
-class GuardiansParallelEnv(ParallelEnv):
+class GuardiansParallelEnv(StatefulFace, ParallelEnv):
     """Guardians defending O against faster intruders (Chapters 5–6), acting simultaneously.
 
     Agents: ``guardian_i`` and, with ``intruders="agents"``, ``intruder_j``. An agent that leaves
@@ -112,23 +113,6 @@ class GuardiansParallelEnv(ParallelEnv):
         infos = self._infos(agents, ended)
         self.agents = [] if ended else [a for a in agents if not left[a]]
         return obs, rewards, terminated, truncated, infos
-
-    def state(self) -> np.ndarray:
-        """Global state: positions then velocities of every guardian and intruder (m, m/s)."""
-        b = self._batch
-        return np.concatenate([b.pos[0].ravel(), b.vel[0].ravel()]).astype(np.float32)
-
-    def render(self):
-        """An RGB frame in "rgb_array" mode, a window in "human" mode."""
-        if self._renderer is None:
-            logger.warn("render() called without a render_mode; pass render_mode='rgb_array'")
-            return None
-        return self._renderer.render(self._batch)
-
-    def close(self) -> None:
-        """Close the render window, if any."""
-        if self._renderer is not None:
-            self._renderer.close()
 
     def _is_guardian(self, agent: str) -> bool:
         return agent in self._guardian_set

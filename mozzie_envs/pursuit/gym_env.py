@@ -15,6 +15,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from mozzie_envs.core.validation import check_action
+from mozzie_envs.faces import RenderedFace
 from mozzie_envs.pursuit import spaces
 from mozzie_envs.pursuit.batch import ACT_DIM, PURSUER, PursuitBatch
 from mozzie_envs.pursuit.config import PursuitConfig
@@ -30,7 +31,7 @@ def _single_agent_config(config: PursuitConfig | None, kwargs: dict[str, Any]) -
     return cfg
 
 
-class PursuitEnv(gym.Env):
+class PursuitEnv(RenderedFace, gym.Env):
     """The pursuer's single-agent task against a scripted target (Chapter 4)."""
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": RENDER_FPS}
@@ -64,18 +65,6 @@ class PursuitEnv(gym.Env):
         info = pursuit_info(self._batch, 0, "pursuer", terminated or truncated)
         return (r.obs[0, PURSUER].astype(np.float32), float(r.reward[0, PURSUER]),
                 terminated, truncated, info)
-
-    def render(self):
-        """An RGB frame in "rgb_array" mode, a window in "human" mode."""
-        if self._renderer is None:
-            gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array'")
-            return None
-        return self._renderer.render()
-
-    def close(self) -> None:
-        """Close the render window, if any."""
-        if self._renderer is not None:
-            self._renderer.close()
 
 
 class PursuitVectorEnv(VectorEnv):

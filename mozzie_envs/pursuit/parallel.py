@@ -8,10 +8,10 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from gymnasium import logger
 from pettingzoo import ParallelEnv
 
 from mozzie_envs.core.validation import check_action
+from mozzie_envs.faces import StatefulFace
 from mozzie_envs.pursuit import spaces
 from mozzie_envs.pursuit.batch import ACT_DIM, PURSUER, TARGET, PursuitBatch
 from mozzie_envs.pursuit.config import PursuitConfig
@@ -21,7 +21,7 @@ AGENT_INDEX = {"pursuer": PURSUER, "target": TARGET}
 RENDER_FPS = 25
 
 
-class PursuitParallelEnv(ParallelEnv):
+class PursuitParallelEnv(StatefulFace, ParallelEnv):
     """One pursuer against one target (Chapter 4), both acting simultaneously.
 
     Agents are ``["pursuer", "target"]`` when ``target="agent"`` (the default of this face) and
@@ -101,23 +101,6 @@ class PursuitParallelEnv(ParallelEnv):
         if done:
             self.agents = []
         return out
-
-    def state(self) -> np.ndarray:
-        """Global state: positions then velocities of [pursuer, target] (m, m/s)."""
-        b = self._batch
-        return np.concatenate([b.pos[0].ravel(), b.vel[0].ravel()]).astype(np.float32)
-
-    def render(self):
-        """An RGB frame in "rgb_array" mode, a window in "human" mode."""
-        if self._renderer is None:
-            logger.warn("render() called without a render_mode; pass render_mode='rgb_array'")
-            return None
-        return self._renderer.render()
-
-    def close(self) -> None:
-        """Close the render window, if any."""
-        if self._renderer is not None:
-            self._renderer.close()
 
     def _info(self, agent: str, final: bool) -> dict[str, Any]:
         return pursuit_info(self._batch, 0, agent, final)

@@ -31,8 +31,10 @@ class PursuitRenderer:
         """Remember the positions (2, 2) of [pursuer, target] for the trail."""
         self.trail.append(np.array(positions, dtype=float))
 
-    def render(self) -> np.ndarray | None:
-        """Draw the last recorded frame: an RGB array (H, W, 3), or a window in "human" mode."""
+    def render(self, batch=None) -> np.ndarray | None:
+        """Draw the last recorded frame: an RGB array (H, W, 3), or a window in "human" mode.
+
+        (``batch`` is accepted for the faces' common interface; the trail is what is drawn.)"""
         pygame = import_pygame(self.render_mode)
         surface = pygame.Surface((SIZE, SIZE))
         surface.fill((250, 250, 250))
