@@ -1,9 +1,34 @@
-"""What the single-environment faces share: rendering hooks and the global state."""
+"""What the faces share: the AEC factories, rendering hooks and the global state."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any
+
 import numpy as np
 from gymnasium import logger
+from pettingzoo.utils.conversions import parallel_to_aec_wrapper
+from pettingzoo.utils.wrappers import OrderEnforcingWrapper
+
+Factory = Callable[..., Any]
+
+
+def aec_factories(parallel_env: Factory) -> tuple[Factory, Factory]:
+    """PettingZoo's ``raw_env`` and ``env`` for a parallel-native environment factory.
+
+    ``raw_env(**kw)`` is the AEC form without wrappers (agents act in turn; the simultaneous step
+    happens after the last); ``env(**kw)`` adds the order enforcing that ``env()`` functions have.
+    """
+
+    def raw_env(**kwargs: Any) -> parallel_to_aec_wrapper:
+        """The AEC form without wrappers; keywords as for ``parallel_env``."""
+        return parallel_to_aec_wrapper(parallel_env(**kwargs))
+
+    def env(**kwargs: Any) -> OrderEnforcingWrapper:
+        """The AEC form, order-enforced; keywords as for ``parallel_env``."""
+        return OrderEnforcingWrapper(raw_env(**kwargs))
+
+    return raw_env, env
 
 
 class RenderedFace:

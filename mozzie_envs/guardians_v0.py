@@ -120,9 +120,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from pettingzoo.utils.conversions import parallel_to_aec_wrapper
-from pettingzoo.utils.wrappers import OrderEnforcingWrapper
-
+from mozzie_envs.faces import aec_factories
 from mozzie_envs.guardians.parallel import GuardiansParallelEnv
 
 
@@ -131,14 +129,6 @@ def parallel_env(**kwargs: Any) -> GuardiansParallelEnv:
     return GuardiansParallelEnv(**kwargs)
 
 
-def raw_env(**kwargs: Any) -> parallel_to_aec_wrapper:
-    """The AEC form without wrappers (guardians act in turn; the step happens after the last)."""
-    return parallel_to_aec_wrapper(parallel_env(**kwargs))
-
-
-def env(**kwargs: Any) -> OrderEnforcingWrapper:
-    """The AEC form, order-enforced, as PettingZoo's ``env()`` functions are."""
-    return OrderEnforcingWrapper(raw_env(**kwargs))
-
+raw_env, env = aec_factories(parallel_env)
 
 __all__ = ["env", "parallel_env", "raw_env", "GuardiansParallelEnv"]
