@@ -4,31 +4,8 @@ import numpy as np
 import pytest
 
 from mozzie_envs import analysis
-from mozzie_envs.core import saturate_norm
-from mozzie_envs.guardians import GuardiansBatch, GuardiansConfig, layout
-
-B_GAIN = 8.0  # an over-damped pursuit gain b (§5.2.2)
-
-
-def pursuit_policy(cfg, law="pursuit"):
-    """A guardian that waits at rest and, once it recognises the intruder, uses (5.5) with β*
-    (A.3) — or, for ``law="bang"``, full acceleration toward the intruder's velocity until it
-    is matched, the easiest case of Prop. 5.1's proof."""
-    c = cfg.certificate_gain
-
-    def act(obs):
-        view = layout.unpack(obs)
-        flagged = view.intruder > 0
-        slot = np.argmax(flagged, axis=-1)[..., None, None]
-        r = np.take_along_axis(view.rel_pos, slot, axis=-2)[..., 0, :]
-        v = np.take_along_axis(view.rel_vel, slot, axis=-2)[..., 0, :]
-        if law == "pursuit":
-            force = analysis.pursuit_force(r, v, c, B_GAIN, cfg.accel_limit)
-        else:  # match the intruder's velocity as fast as the bound allows (dead-beat)
-            force = saturate_norm(v / cfg.dt, cfg.accel_limit)
-        return np.where(flagged.any(-1)[..., None], force / cfg.accel_limit, 0.0)
-
-    return act
+from mozzie_envs.guardians import GuardiansBatch, GuardiansConfig
+from tests.waiting_pursuers import pursuit_policy
 
 
 def static_config(gamma, alpha=0.5, **kwargs):

@@ -7,25 +7,17 @@ import numpy as np
 import pytest
 from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test
 
-from mozzie_envs import analysis, guardians_vs_intruders_v0
-from mozzie_envs.guardians import GuardiansBatch, GuardiansConfig, layout
+from mozzie_envs import guardians_vs_intruders_v0
+from mozzie_envs.guardians import GuardiansBatch, GuardiansConfig
 from mozzie_envs.guardians.config import PAYOFF_PRESETS
+from tests.waiting_pursuers import pursuit_policy
 
 SHORT = {"warmup": 3.0, "arrival_spread": 1.0, "intruder_distance": 3.0}
 
 
 def pursue(cfg):
     """Guardians that wait and, once they recognise an intruder, pursue it with (5.5)."""
-    def act(obs):
-        view = layout.unpack(obs)
-        flagged = view.intruder > 0
-        slot = np.argmax(flagged, axis=-1)[..., None, None]
-        r = np.take_along_axis(view.rel_pos, slot, axis=-2)[..., 0, :]
-        v = np.take_along_axis(view.rel_vel, slot, axis=-2)[..., 0, :]
-        force = analysis.pursuit_force(r, v, cfg.certificate_gain, 8.0, cfg.accel_limit)
-        act = np.where(flagged.any(-1)[..., None], force / cfg.accel_limit, 0.0)
-        return np.concatenate([act, -np.ones(act.shape[:-1] + (1,))], -1) if cfg.alert else act
-    return act
+    return pursuit_policy(cfg)
 
 
 def play(cfg, guardian_policy=None, num_envs=1, seed=0, intruder_policy=None):

@@ -1,0 +1,34 @@
+"""A minimal guardian policy for the tests: wait, then pursue the recognised intruder."""
+
+import numpy as np
+
+from mozzie_envs import analysis
+from mozzie_envs.core import saturate_norm
+from mozzie_envs.guardians import layout
+
+B_GAIN = 8.0  # an over-damped pursuit gain b (§5.2.2)
+
+
+def pursuit_policy(cfg, law="pursuit"):
+    """Guardians that wait at rest and, once one recognises an intruder, use (5.5) with β*
+    (A.3) — or, for ``law="bang"``, full acceleration toward the intruder's velocity until it
+    is matched, the easiest case of Prop. 5.1's proof. With the alert channel on, they stay
+    silent."""
+    c = cfg.certificate_gain
+
+    def act(obs):
+        view = layout.unpack(obs)
+        flagged = view.intruder > 0
+        slot = np.argmax(flagged, axis=-1)[..., None, None]
+        r = np.take_along_axis(view.rel_pos, slot, axis=-2)[..., 0, :]
+        v = np.take_along_axis(view.rel_vel, slot, axis=-2)[..., 0, :]
+        if law == "pursuit":
+            force = analysis.pursuit_force(r, v, c, B_GAIN, cfg.accel_limit)
+        else:  # match the intruder's velocity as fast as the bound allows (dead-beat)
+            force = saturate_norm(v / cfg.dt, cfg.accel_limit)
+        action = np.where(flagged.any(-1)[..., None], force / cfg.accel_limit, 0.0)
+        if cfg.alert:
+            action = np.concatenate([action, -np.ones(action.shape[:-1] + (1,))], axis=-1)
+        return action
+
+    return act
