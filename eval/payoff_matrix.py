@@ -58,7 +58,6 @@ from __future__ import annotations
 import argparse
 import ast
 import concurrent.futures
-import copy
 import csv
 import io
 import math
@@ -71,8 +70,7 @@ import numpy as np
 
 import mozzie_envs
 from eval.io import save_figure_atomic, write_json_atomic, write_text_atomic
-from eval.sweep import Z_95, Proportion, chunk_policy_seed, default_workers, make_executor
-from mozzie_envs.guardians.batch import GuardiansBatch
+from eval.sweep import Z_95, Proportion, default_workers, make_executor, play_chunk
 from mozzie_envs.guardians.config import PAYOFF_PRESETS, GuardiansConfig
 
 DEFAULT_GUARDIANS = ("Static", "RandomSwarming", "VelocityAlignment", "Circling")
@@ -154,34 +152,11 @@ def make_config(base: GuardiansConfig, guardian: str, intruder: str) -> Guardian
 # --------------------------------------------------------------------------------- episodes
 def run_payoff_chunk(config: GuardiansConfig, policy: Any, seed: int, chunk: int, index: int,
                      size: int) -> dict[str, np.ndarray]:
-    """Episodes ``index·chunk … index·chunk + size − 1`` of one cell in one batch.
-
-    Seeded exactly as :func:`eval.sweep.run_chunk` (environments ``seed + index·chunk + b``, the
-    policy ``chunk_policy_seed(seed, index)``). Returns the :data:`RECORDS` (size, N_T), frozen
-    at the step each episode is first done, plus ``steps`` and ``truncated`` (size,).
-    """
-    batch = GuardiansBatch(config, size)
-    obs = batch.reset(seed=seed + index * chunk)
-    pol = copy.deepcopy(policy)  # inline runs share the caller's policy: never mutate it
-    pol = pol.bind(config) or pol
-    pol.reset(seed=chunk_policy_seed(seed, index))
-    done = np.zeros(size, bool)
-    truncated = np.zeros(size, bool)
-    steps = np.zeros(size, np.int64)
-    metrics = batch.metrics()
-    frozen = {name: metrics[name].copy() for name in RECORDS}
-    while not done.all():
-        res = batch.step(pol(obs))
-        obs = res.obs
-        newly = (res.terminated | res.truncated) & ~done
-        if newly.any():
-            metrics = batch.metrics()
-            for name in RECORDS:
-                frozen[name][newly] = metrics[name][newly]
-            steps[newly] = batch.steps[newly]
-            truncated[newly] = res.truncated[newly]
-            done |= newly
-    return {**frozen, "steps": steps, "truncated": truncated}
+    """Episodes ``index·chunk … index·chunk + size − 1`` of one cell in one batch, played and
+    seeded by :func:`eval.sweep.play_chunk`. Returns the :data:`RECORDS` (size, N_T), frozen at
+    the step each episode is first done, plus ``steps`` and ``truncated`` (size,)."""
+    frozen, steps, truncated = play_chunk(config, policy, seed, chunk, index, size)
+    return {**{name: frozen[name] for name in RECORDS}, "steps": steps, "truncated": truncated}
 
 
 def _run_chunk_star(args: tuple) -> dict[str, np.ndarray]:

@@ -130,14 +130,17 @@ def chunk_policy_seed(seed: int, chunk_index: int) -> int:
     return int(np.random.SeedSequence([int(seed), int(chunk_index)]).generate_state(1)[0])
 
 
-def run_chunk(config: GuardiansConfig, policy: Any, seed: int, chunk: int, index: int,
-              size: int) -> dict[str, np.ndarray]:
-    """Run trials ``index·chunk … index·chunk + size − 1`` in one batch; returns :data:`OUTCOMES`.
+def play_chunk(config: GuardiansConfig, policy: Any, seed: int, chunk: int, index: int,
+               size: int) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray]:
+    """Play episodes ``index·chunk … index·chunk + size − 1`` of ``config`` in one batch.
 
-    Each environment's records are read at the step where it is first done (terminated or
-    truncated); the batch keeps stepping the others until all are done. (The environment stops
-    booking an intruder once it is captured or gone, so the records would not change later
-    either; freezing them makes the result independent of that.)
+    Environments are seeded ``seed + index·chunk + b`` and the policy copy
+    ``chunk_policy_seed(seed, index)``, so results do not depend on how chunks are spread over
+    workers. Each environment's records (``batch.metrics()``, (size, N_T)) are read at the step
+    where it is first done; the batch keeps stepping the others until all are done. (The
+    environment stops booking an intruder once it is captured or gone, so the records would not
+    change later either; freezing them makes the result independent of that.) Returns the
+    records, the steps and whether each episode was truncated.
     """
     batch = GuardiansBatch(config, size)
     obs = batch.reset(seed=seed + index * chunk)
@@ -147,6 +150,7 @@ def run_chunk(config: GuardiansConfig, policy: Any, seed: int, chunk: int, index
     if hasattr(pol, "reset"):
         pol.reset(seed=chunk_policy_seed(seed, index))
     done = np.zeros(size, bool)
+    truncated = np.zeros(size, bool)
     steps = np.zeros(size, np.int64)
     frozen = {name: values.copy() for name, values in batch.metrics().items()}
     while not done.all():
@@ -158,7 +162,16 @@ def run_chunk(config: GuardiansConfig, policy: Any, seed: int, chunk: int, index
             for name, values in metrics.items():
                 frozen[name][newly] = values[newly]
             steps[newly] = batch.steps[newly]
+            truncated[newly] = res.truncated[newly]
             done |= newly
+    return frozen, steps, truncated
+
+
+def run_chunk(config: GuardiansConfig, policy: Any, seed: int, chunk: int, index: int,
+              size: int) -> dict[str, np.ndarray]:
+    """Run trials ``index·chunk … index·chunk + size − 1`` (see :func:`play_chunk`); returns
+    :data:`OUTCOMES`."""
+    frozen, steps, _ = play_chunk(config, policy, seed, chunk, index, size)
     return summarise_episodes(frozen, steps)
 
 
