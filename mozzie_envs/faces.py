@@ -12,6 +12,15 @@ from pettingzoo.utils.wrappers import OrderEnforcingWrapper
 
 Factory = Callable[..., Any]
 
+#: Frames per second of the "human" render mode of every face.
+RENDER_FPS = 25
+
+
+def parallel_metadata(name: str) -> dict[str, Any]:
+    """PettingZoo ``metadata`` of a parallel-native face (a fresh dict, never shared)."""
+    return {"name": name, "render_modes": ["human", "rgb_array"], "render_fps": RENDER_FPS,
+            "is_parallelizable": True}
+
 
 def aec_factories(parallel_env: Factory) -> tuple[Factory, Factory]:
     """PettingZoo's ``raw_env`` and ``env`` for a parallel-native environment factory.

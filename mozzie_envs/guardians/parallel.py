@@ -12,12 +12,10 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
 from mozzie_envs.core.validation import stack_actions
-from mozzie_envs.faces import StatefulFace
+from mozzie_envs.faces import RENDER_FPS, StatefulFace, parallel_metadata
 from mozzie_envs.guardians import layout
 from mozzie_envs.guardians.batch import GuardiansBatch
 from mozzie_envs.guardians.config import GuardiansConfig
-
-RENDER_FPS = 25
 
 
 class GuardiansParallelEnv(StatefulFace, ParallelEnv):
@@ -27,12 +25,7 @@ class GuardiansParallelEnv(StatefulFace, ParallelEnv):
     the game is removed from ``agents`` with ``terminated=True`` on that step.
     """
 
-    metadata = {
-        "name": "mozzie_guardians_v0",
-        "render_modes": ["human", "rgb_array"],
-        "render_fps": RENDER_FPS,
-        "is_parallelizable": True,
-    }
+    metadata = parallel_metadata("mozzie_guardians_v0")
 
     def __init__(self, config: GuardiansConfig | None = None, render_mode: str | None = None,
                  **kwargs: Any):

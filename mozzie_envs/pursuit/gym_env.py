@@ -15,11 +15,11 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from mozzie_envs.core.validation import check_action
-from mozzie_envs.faces import RenderedFace
+from mozzie_envs.faces import RENDER_FPS, RenderedFace
 from mozzie_envs.pursuit import spaces
 from mozzie_envs.pursuit.batch import ACT_DIM, PURSUER, PursuitBatch
 from mozzie_envs.pursuit.config import PursuitConfig
-from mozzie_envs.pursuit.parallel import RENDER_FPS, episode_metrics, pursuit_info
+from mozzie_envs.pursuit.parallel import episode_metrics, pursuit_info
 from mozzie_envs.pursuit.render import PursuitRenderer
 
 

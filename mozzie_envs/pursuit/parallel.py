@@ -11,14 +11,13 @@ import numpy as np
 from pettingzoo import ParallelEnv
 
 from mozzie_envs.core.validation import check_action
-from mozzie_envs.faces import StatefulFace
+from mozzie_envs.faces import RENDER_FPS, StatefulFace, parallel_metadata
 from mozzie_envs.pursuit import spaces
 from mozzie_envs.pursuit.batch import ACT_DIM, PURSUER, TARGET, PursuitBatch
 from mozzie_envs.pursuit.config import PursuitConfig
 from mozzie_envs.pursuit.render import PursuitRenderer
 
 AGENT_INDEX = {"pursuer": PURSUER, "target": TARGET}
-RENDER_FPS = 25
 
 
 class PursuitParallelEnv(StatefulFace, ParallelEnv):
@@ -28,12 +27,7 @@ class PursuitParallelEnv(StatefulFace, ParallelEnv):
     ``["pursuer"]`` alone when the target follows a scripted behaviour.
     """
 
-    metadata = {
-        "name": "mozzie_pursuit_v0",
-        "render_modes": ["human", "rgb_array"],
-        "render_fps": RENDER_FPS,
-        "is_parallelizable": True,
-    }
+    metadata = parallel_metadata("mozzie_pursuit_v0")
 
     def __init__(self, config: PursuitConfig | None = None, render_mode: str | None = None,
                  **kwargs: Any):
