@@ -56,7 +56,6 @@ shortened episodes, N_P = 4, 6 episodes per cell.
 from __future__ import annotations
 
 import argparse
-import ast
 import concurrent.futures
 import csv
 import io
@@ -70,6 +69,7 @@ import numpy as np
 
 import mozzie_envs
 from eval.io import save_figure_atomic, write_json_atomic, write_text_atomic
+from eval.policies import parse_spec
 from eval.sweep import Z_95, Proportion, default_workers, make_executor, play_chunk
 from mozzie_envs.guardians.config import PAYOFF_PRESETS, GuardiansConfig
 
@@ -98,21 +98,12 @@ PROBABILITIES: dict[str, tuple[str, Callable[[dict[str, np.ndarray]], np.ndarray
 # ------------------------------------------------------------------------------- strategies
 def parse_guardian(spec: str) -> tuple[str, dict[str, Any]]:
     """``"Name"`` or ``"Name:key=value,key=value"`` -> (name, keywords); values are Python
-    literals (numbers, strings, None)."""
+    literals (numbers, strings, None). The name must be a guardian strategy."""
     from baselines.guardians import GUARDIAN_POLICIES
 
-    name, _, params = spec.partition(":")
+    name, kwargs = parse_spec(spec)
     if name not in GUARDIAN_POLICIES:
         raise ValueError(f"guardian strategy {name!r} must be one of {sorted(GUARDIAN_POLICIES)}")
-    kwargs: dict[str, Any] = {}
-    for item in filter(None, (p.strip() for p in params.split(","))):
-        key, eq, value = item.partition("=")
-        if not eq:
-            raise ValueError(f"{spec!r}: keywords are written key=value, got {item!r}")
-        try:
-            kwargs[key.strip()] = ast.literal_eval(value.strip())
-        except (ValueError, SyntaxError) as err:
-            raise ValueError(f"{spec!r}: {value.strip()!r} is not a Python literal") from err
     return name, kwargs
 
 
@@ -151,11 +142,13 @@ def make_config(base: GuardiansConfig, guardian: str, intruder: str) -> Guardian
 
 # --------------------------------------------------------------------------------- episodes
 def run_payoff_chunk(config: GuardiansConfig, policy: Any, seed: int, chunk: int, index: int,
-                     size: int) -> dict[str, np.ndarray]:
+                     size: int, intruder_policy: Any = None) -> dict[str, np.ndarray]:
     """Episodes ``index·chunk … index·chunk + size − 1`` of one cell in one batch, played and
-    seeded by :func:`eval.sweep.play_chunk`. Returns the :data:`RECORDS` (size, N_T), frozen at
-    the step each episode is first done, plus ``steps`` and ``truncated`` (size,)."""
-    frozen, steps, truncated = play_chunk(config, policy, seed, chunk, index, size)
+    seeded by :func:`eval.sweep.play_chunk` (``intruder_policy`` flies learning intruders).
+    Returns the :data:`RECORDS` (size, N_T), frozen at the step each episode is first done,
+    plus ``steps`` and ``truncated`` (size,)."""
+    frozen, steps, truncated = play_chunk(config, policy, seed, chunk, index, size,
+                                          intruder_policy)
     return {**{name: frozen[name] for name in RECORDS}, "steps": steps, "truncated": truncated}
 
 
@@ -164,18 +157,22 @@ def _run_chunk_star(args: tuple) -> dict[str, np.ndarray]:
     return run_payoff_chunk(*args)
 
 
-def run_cells(cells: dict[tuple[str, str], tuple[GuardiansConfig, Any]], episodes: int,
+def run_cells(cells: dict[tuple[str, str], tuple], episodes: int,
               seed: int, chunk: int, workers: int,
               progress: Callable[[tuple[str, str], dict[str, np.ndarray]], None] | None = None,
               ) -> dict[tuple[str, str], dict[str, np.ndarray]]:
     """Run every cell's episodes; returns its records concatenated in episode order.
 
+    A cell is ``(config, guardian policy)`` or, with learning intruders,
+    ``(config, guardian policy, intruder policy)``.
+
     All (cell, chunk) jobs go to one pool so that the workers stay busy across cells;
     ``progress(cell, records)`` is called as each cell completes.
     """
     n_chunks = -(-episodes // chunk)
-    jobs = [(key, c, (config, policy, seed, chunk, c, min(chunk, episodes - c * chunk)))
-            for key, (config, policy) in cells.items() for c in range(n_chunks)]
+    jobs = [(key, c, (config, policy, seed, chunk, c, min(chunk, episodes - c * chunk),
+                      *intruder_policy))
+            for key, (config, policy, *intruder_policy) in cells.items() for c in range(n_chunks)]
     parts: dict[tuple[str, str], list[dict[str, np.ndarray] | None]] = {
         key: [None] * n_chunks for key in cells}
     results: dict[tuple[str, str], dict[str, np.ndarray]] = {}

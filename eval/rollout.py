@@ -30,11 +30,13 @@ class RolloutResult:
     ``metrics``: name → (B,) array, each read at the environment's last step (``batch.metrics``
     names: T_cap, captured, J, mu_max, U_max, E_mu, E_sigma, E_tot and the ``_applied`` ones).
     ``steps``: (B,) number of steps each environment ran.
+    ``returns``: (B,) the pursuer's undiscounted return over those steps.
     ``trace``: None unless recorded; else name → array with time first (see :func:`rollout`).
     """
 
     metrics: dict[str, np.ndarray]
     steps: np.ndarray
+    returns: np.ndarray
     trace: dict[str, np.ndarray] | None = None
 
 
@@ -61,11 +63,13 @@ def rollout(config: PursuitConfig, policy: Policy, num_envs: int = 1, seed: int 
     final = {name: values.copy() for name, values in batch.metrics.items()}
     done = np.zeros(num_envs, bool)
     steps = np.zeros(num_envs, np.int64)
+    returns = np.zeros(num_envs)
     recorder = _Recorder(batch, max_steps) if record else None
 
     for k in range(1, max_steps + 1):
         result = batch.step(policy(obs[:, PURSUER]))
         obs = result.obs
+        returns += np.where(done, 0.0, result.reward[:, PURSUER])
         newly = (result.terminated | result.truncated) & ~done
         if recorder is not None:
             recorder.record(k, batch, live=~done)
@@ -77,7 +81,7 @@ def rollout(config: PursuitConfig, policy: Policy, num_envs: int = 1, seed: int 
         if done.all():
             break
     trace = recorder.finish(int(steps.max()), steps) if recorder is not None else None
-    return RolloutResult(metrics=final, steps=steps, trace=trace)
+    return RolloutResult(metrics=final, steps=steps, returns=returns, trace=trace)
 
 
 class _Recorder:

@@ -131,30 +131,35 @@ def chunk_policy_seed(seed: int, chunk_index: int) -> int:
 
 
 def play_chunk(config: GuardiansConfig, policy: Any, seed: int, chunk: int, index: int,
-               size: int) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray]:
+               size: int, intruder_policy: Any = None
+               ) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray]:
     """Play episodes ``index·chunk … index·chunk + size − 1`` of ``config`` in one batch.
 
     Environments are seeded ``seed + index·chunk + b`` and the policy copy
     ``chunk_policy_seed(seed, index)``, so results do not depend on how chunks are spread over
-    workers. Each environment's records (``batch.metrics()``, (size, N_T)) are read at the step
-    where it is first done; the batch keeps stepping the others until all are done. (The
+    workers. With learning intruders (``intruders="agents"``) ``intruder_policy`` flies them
+    (intruder observations (B, N_T, D) → actions (B, N_T, 2)); it is copied, bound and reset
+    like ``policy``. Each environment's records (``batch.metrics()``, (size, N_T)) are read at
+    the step where it is first done; the batch keeps stepping the others until all are done. (The
     environment stops booking an intruder once it is captured or gone, so the records would not
     change later either; freezing them makes the result independent of that.) Returns the
     records, the steps and whether each episode was truncated.
     """
+    if (intruder_policy is None) != (config.intruders != "agents"):
+        raise ValueError(f"intruder_policy={intruder_policy!r}: needed exactly when "
+                         f"intruders='agents' (the config has intruders={config.intruders!r})")
     batch = GuardiansBatch(config, size)
     obs = batch.reset(seed=seed + index * chunk)
-    pol = copy.deepcopy(policy)  # never mutate the caller's policy (inline runs share it)
-    if hasattr(pol, "bind"):
-        pol = pol.bind(config) or pol
-    if hasattr(pol, "reset"):
-        pol.reset(seed=chunk_policy_seed(seed, index))
+    pol = prepare_policy(policy, config, chunk_policy_seed(seed, index))
+    intruders = (None if intruder_policy is None else
+                 prepare_policy(intruder_policy, config, chunk_policy_seed(seed + 1, index)))
     done = np.zeros(size, bool)
     truncated = np.zeros(size, bool)
     steps = np.zeros(size, np.int64)
     frozen = {name: values.copy() for name, values in batch.metrics().items()}
     while not done.all():
-        res = batch.step(pol(obs))
+        res = batch.step(pol(obs), None if intruders is None
+                         else intruders(batch.intruder_observations()))
         obs = res.obs
         newly = (res.terminated | res.truncated) & ~done
         if newly.any():
@@ -165,6 +170,17 @@ def play_chunk(config: GuardiansConfig, policy: Any, seed: int, chunk: int, inde
             truncated[newly] = res.truncated[newly]
             done |= newly
     return frozen, steps, truncated
+
+
+def prepare_policy(policy: Any, config: GuardiansConfig, seed: int) -> Any:
+    """A private copy of ``policy``, bound to ``config`` and reset with ``seed`` where it can be
+    (the caller's policy is never mutated: inline runs share it)."""
+    pol = copy.deepcopy(policy)
+    if hasattr(pol, "bind"):
+        pol = pol.bind(config) or pol
+    if hasattr(pol, "reset"):
+        pol.reset(seed=seed)
+    return pol
 
 
 def run_chunk(config: GuardiansConfig, policy: Any, seed: int, chunk: int, index: int,

@@ -122,6 +122,10 @@ class FrozenPolicy:
                                         deterministic=self.deterministic)
         return np.asarray(actions, dtype=np.float64).reshape(obs.shape[:-1] + (-1,))
 
+    def __deepcopy__(self, memo: dict) -> FrozenPolicy:
+        # Stateless: evaluation copies its policies per chunk; they can share one model.
+        return self
+
     def __repr__(self) -> str:
         return f"FrozenPolicy({type(self.model).__name__})"
 

@@ -1,0 +1,222 @@
+"""Evaluate a policy on a benchmark task under the task's protocol.
+
+Usage::
+
+    python -m eval.evaluate --task guardians-gamma0.9 --policy VelocityAlignment
+    python -m eval.evaluate --task pursuit-noisy --policy runs/pursuit-noisy/ppo_seed0/model.zip
+    python -m eval.evaluate --task guardians-vs-intruders --team intruders --policy BreakAway \\
+        --opponent RandomSwarming:k_r=0.2
+        [--episodes N] [--seed S] [--quick] [--workers N] [--out results] [--json-only]
+
+``--policy`` is a scripted spec or a saved SB3 model (see :mod:`eval.policies`); ``--team``
+picks the side of a two-team task (default: the task's first side); ``--opponent`` plays the
+other team where it learns too (default: the side's ``opponent``). Episode t is the environment
+seeded ``task.seed + t`` (``--seed`` overrides the task's), the same for every policy, so two
+policies' numbers are paired. ``--quick`` plays the task's ``quick_episodes``.
+
+Writes, atomically, ``<out>/evaluate/<task id>/<team>__<policy label>.json`` (everything) and
+``.csv`` (one row per metric). :func:`evaluate` is the same computation from Python: the CLI
+reproduces its numbers exactly.
+
+Metrics by family (proportions with 95 % Wilson intervals, means with mean ± 1.96 s/√n):
+
+- pursuit: ``p_cap`` (captured within the horizon), ``return`` (the pursuer's episode return),
+  ``T_cap`` (over captured episodes), ``E_tot`` (∫‖u‖dt of §4.2.4), ``J`` (∫r²dt of Fig. 4.7);
+- guardians: ``p_cap``, ``p_enctr``, ``p_align`` (:mod:`eval.sweep`), ``capture_time``;
+- game: ``J_G``, ``J_I`` per episode; per intruder ``p_capture_before``, ``p_capture_after``,
+  ``p_intrusion``, ``p_capture`` (:mod:`eval.payoff_matrix`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import math
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from eval.io import write_json_atomic, write_text_atomic
+from eval.payoff_matrix import PROBABILITIES, guardian_payoff, mean_interval, run_cells
+from eval.policies import make_policy, policy_label
+from eval.rollout import rollout
+from eval.sweep import Proportion, capture_probability
+from mozzie_envs.tasks import METRICS, Task, get_task
+
+#: Episodes per batch (and per worker job) for the guardian families.
+CHUNK = 100
+
+
+# ------------------------------------------------------------------------------------ metrics
+def proportion(successes: int, trials: int) -> dict[str, Any]:
+    """A proportion metric with its Wilson interval."""
+    p = Proportion.of(int(successes), int(trials))
+    return {"kind": "proportion", "estimate": p.estimate, "ci": list(p.ci), "n": p.trials,
+            "successes": p.successes}
+
+
+def mean(values: np.ndarray) -> dict[str, Any]:
+    """A mean metric with its normal-approximation interval (NaNs dropped)."""
+    values = np.asarray(values, float)
+    values = values[np.isfinite(values)]
+    m = mean_interval(values)
+    return {"kind": "mean", "estimate": m["mean"], "ci": [float(c) for c in m["ci"]],
+            "n": m["n"], "sd": m["sd"]}
+
+
+def _pursuit_metrics(task: Task, policy: Any, episodes: int, seed: int) -> dict[str, Any]:
+    result = rollout(task.config, policy, num_envs=episodes, seed=seed)
+    m = result.metrics
+    captured = m["captured"].astype(bool)
+    return {"p_cap": proportion(int(captured.sum()), episodes),
+            "return": mean(result.returns),
+            "T_cap": mean(m["T_cap"][captured]),
+            "E_tot": mean(m["E_tot"]),
+            "J": mean(m["J"])}, int(result.steps.sum())
+
+
+def _guardian_metrics(task: Task, policy: Any, episodes: int, seed: int,
+                      workers: int) -> tuple[dict[str, Any], int]:
+    result = capture_probability(task.config, policy, episodes, seed=seed, workers=workers,
+                                 chunk=CHUNK)
+    out = {name: proportion(getattr(result, name).successes, getattr(result, name).trials)
+           for name in ("p_cap", "p_enctr", "p_align")}
+    out["capture_time"] = mean(result.outcomes["capture_time"])
+    return out, result.env_steps
+
+
+def _game_metrics(task: Task, guardians: Any, intruders: Any, episodes: int, seed: int,
+                  workers: int) -> tuple[dict[str, Any], int]:
+    records = run_cells({("g", "i"): (task.config, guardians, intruders)}, episodes, seed,
+                        CHUNK, workers)["g", "i"]
+    j_g = guardian_payoff(records)
+    out = {"J_G": mean(j_g), "J_I": mean(-j_g)}
+    trials = int(records["payoff"].size)
+    for name, (_, mask) in PROBABILITIES.items():
+        out[name] = proportion(int(mask(records).sum()), trials)
+    return out, int(records["steps"].sum())
+
+
+# ------------------------------------------------------------------------------------- public
+def evaluate(task: Task | str, policy: Any, team: str | None = None, opponent: Any = None,
+             episodes: int | None = None, seed: int | None = None, workers: int = 1,
+             quick: bool = False) -> dict[str, Any]:
+    """Play ``policy`` for ``team`` on ``task``'s protocol; returns metrics with intervals.
+
+    ``policy``/``opponent``: a spec string, a model path, or a policy object (batch obs →
+    batch actions). ``episodes`` defaults to the task's (``quick_episodes`` with ``quick``);
+    ``seed`` to ``task.seed``. Learned policies are played in this process (``workers`` only
+    spreads scripted guardian episodes). The result's ``score`` is the side's metric.
+    """
+    task = get_task(task) if isinstance(task, str) else task
+    side = task.side(team)
+    episodes = int(episodes or (task.quick_episodes if quick else task.episodes))
+    if episodes < 1:
+        raise ValueError(f"episodes={episodes!r} must be >= 1")
+    seed = task.seed if seed is None else int(seed)
+    start = time.perf_counter()
+    own = make_policy(policy, side.team, task.config)
+    opponent_spec = side.opponent if opponent is None else opponent
+    workers = workers if _picklable(policy) and _picklable(opponent_spec) else 1
+    if task.family == "pursuit":
+        metrics, steps = _pursuit_metrics(task, own, episodes, seed)
+    elif task.family == "guardians":
+        metrics, steps = _guardian_metrics(task, own, episodes, seed, workers)
+    else:
+        other = "intruders" if side.team == "guardians" else "guardians"
+        theirs = make_policy(opponent_spec, other, task.config)
+        guardians, intruders = (own, theirs) if side.team == "guardians" else (theirs, own)
+        metrics, steps = _game_metrics(task, guardians, intruders, episodes, seed, workers)
+    return {
+        "task": task.id, "team": side.team, "policy": policy_label(policy),
+        "opponent": None if task.family != "game" else policy_label(opponent_spec),
+        "episodes": episodes, "seed": seed, "metric": side.metric,
+        "higher_is_better": METRICS[side.metric][1], "score": metrics[side.metric],
+        "metrics": metrics, "env_steps": steps, "seconds": time.perf_counter() - start,
+    }
+
+
+def _picklable(spec: Any) -> bool:
+    """Scripted specs run in worker processes; models and objects stay in this one."""
+    from eval.policies import is_model_path
+
+    return spec is None or (isinstance(spec, str) and not is_model_path(spec))
+
+
+def format_interval(metric: dict[str, Any], digits: int = 3) -> str:
+    """``estimate [low, high]``."""
+    def f(x: float) -> str:
+        return "nan" if not math.isfinite(x) else f"{x:.{digits}f}"
+
+    return f"{f(metric['estimate'])} [{f(metric['ci'][0])}, {f(metric['ci'][1])}]"
+
+
+def csv_text(result: dict[str, Any]) -> str:
+    """One row per metric: task, team, policy, opponent, metric, kind, estimate, CI, n."""
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(["task", "team", "policy", "opponent", "metric", "kind", "estimate",
+                     "ci_low", "ci_high", "n"])
+    for name, m in result["metrics"].items():
+        writer.writerow([result["task"], result["team"], result["policy"], result["opponent"] or "",
+                         name, m["kind"], repr(float(m["estimate"])), repr(float(m["ci"][0])),
+                         repr(float(m["ci"][1])), m["n"]])
+    return buffer.getvalue()
+
+
+def output_stem(result: dict[str, Any]) -> str:
+    """``<team>__<policy label>`` with path separators and keyword syntax made file-safe."""
+    label = result["policy"]
+    if result["opponent"]:
+        label += f"__vs__{result['opponent']}"
+    safe = "".join(c if c.isalnum() or c in "-_.=" else "_" for c in label)
+    return f"{result['team']}__{safe}"
+
+
+def write_result(result: dict[str, Any], out: Path) -> list[Path]:
+    """Write the JSON and CSV of ``result`` under ``<out>/evaluate/<task>/``, atomically."""
+    folder = Path(out) / "evaluate" / result["task"]
+    stem = output_stem(result)
+    return [write_json_atomic(folder / f"{stem}.json", result),
+            write_text_atomic(folder / f"{stem}.csv", csv_text(result))]
+
+
+def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(prog="python -m eval.evaluate", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--task", required=True, help="task name or id (mozzie_envs.tasks)")
+    parser.add_argument("--policy", required=True, help="scripted spec or SB3 model path")
+    parser.add_argument("--team", default=None, help="side of the task (default: its first)")
+    parser.add_argument("--opponent", default=None, help="the other team's policy (game)")
+    parser.add_argument("--episodes", type=int, default=None)
+    parser.add_argument("--seed", type=int, default=None, help="seed of episode 0")
+    parser.add_argument("--quick", action="store_true", help="the task's quick_episodes")
+    parser.add_argument("--workers", type=int, default=1)
+    parser.add_argument("--out", type=Path, default=Path("results"))
+    return parser.parse_args(argv)
+
+
+def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
+    """CLI entry point: evaluate, print the metrics, write JSON and CSV."""
+    args = parse_args(argv)
+    result = evaluate(args.task, args.policy, team=args.team, opponent=args.opponent,
+                      episodes=args.episodes, seed=args.seed, workers=args.workers,
+                      quick=args.quick)
+    vs = f" vs {result['opponent']}" if result["opponent"] else ""
+    print(f"{result['task']} — {result['team']}: {result['policy']}{vs}, "
+          f"{result['episodes']} episodes from seed {result['seed']} "
+          f"({result['seconds']:.1f} s)")
+    for name, metric in result["metrics"].items():
+        star = " *" if name == result["metric"] else ""
+        print(f"  {name:>18}: {format_interval(metric)}{star}")
+    for path in write_result(result, args.out):
+        print(f"wrote {path}")
+    return result
+
+
+if __name__ == "__main__":
+    main()

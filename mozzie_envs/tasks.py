@@ -1,0 +1,250 @@
+"""The benchmark task suite: named, versioned environment configurations with their protocol.
+
+A :class:`Task` fixes everything a published number depends on: the environment configuration,
+which team learns, the evaluation protocol (episodes, the seed of episode 0, the metric and its
+direction) and the scripted baselines it is compared with. Results quoted as
+``<task id>: <metric> = x [lo, hi]`` are comparable across papers as long as the id (name and
+version) matches; a change to anything a task fixes bumps its version.
+
+Usage::
+
+    from mozzie_envs.tasks import TASKS, get_task
+    task = get_task("guardians-gamma0.9")        # or "guardians-gamma0.9-v0"
+    task.config, task.team, task.metric, task.episodes
+
+Evaluation (``python -m eval.evaluate``) plays episode t of the protocol in the environment
+seeded ``task.seed + t`` — the same episodes for every policy — and reports the metric with a
+95 % interval (Wilson for proportions, normal approximation for means). The best scripted
+baseline of each task, with its interval, is computed by ``python -m eval.report`` (see
+``docs/benchmark/report.md``), never typed in here.
+
+Metrics (per episode, then averaged):
+
+- ``p_cap``: the intruder (or the target) was captured; a proportion.
+- ``return``: the learner's undiscounted episode return (the environment's reward).
+- ``J``: the pursuit cost ∫ r² dt of Fig. 4.7 over the horizon (lower is better).
+- ``J_G``: the guardians' payoff −Σ_i J_i of (6.1) (the intruders' side is ``J_I`` = −J_G).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+from dataclasses import dataclass
+from typing import Any
+
+from mozzie_envs.guardians.config import GuardiansConfig
+from mozzie_envs.pursuit.config import PursuitConfig
+
+FAMILIES = ("pursuit", "guardians", "game")
+#: metric name -> (kind, higher_is_better); "proportion" metrics get Wilson intervals.
+METRICS: dict[str, tuple[str, bool]] = {
+    "p_cap": ("proportion", True),
+    "return": ("mean", True),
+    "J": ("mean", False),
+    "J_G": ("mean", True),
+    "J_I": ("mean", True),
+}
+
+
+@dataclass(frozen=True)
+class Side:
+    """One team of a task as the learner sees it: which SB3 team, its metric, its baselines.
+
+    ``opponent`` is the scripted policy that plays the other team when this side is evaluated
+    (None when the other team is scripted inside the environment); ``opponents`` are the other
+    team's scripted policies a report crosses this side with.
+    """
+
+    team: str
+    metric: str
+    baselines: tuple[str, ...]
+    opponent: str | None = None
+    opponents: tuple[str, ...] = ()
+
+    @property
+    def higher_is_better(self) -> bool:
+        """Whether a larger value of the side's metric is better."""
+        return METRICS[self.metric][1]
+
+
+@dataclass(frozen=True)
+class Task:
+    """A benchmark task: configuration + learner side(s) + evaluation protocol.
+
+    ``sides[0]`` is the default learner. ``episodes``/``quick_episodes`` are the protocol's and
+    the smoke version's number of evaluation episodes; episode t is seeded ``seed + t``.
+    """
+
+    name: str
+    version: int
+    family: str
+    description: str
+    config: PursuitConfig | GuardiansConfig
+    sides: tuple[Side, ...]
+    episodes: int
+    quick_episodes: int
+    seed: int = 1_000_000
+
+    def __post_init__(self) -> None:
+        if self.family not in FAMILIES:
+            raise ValueError(f"family={self.family!r} must be one of {FAMILIES}")
+        for side in self.sides:
+            if side.metric not in METRICS:
+                raise ValueError(f"metric={side.metric!r} must be one of {sorted(METRICS)}")
+
+    @property
+    def id(self) -> str:
+        """The versioned name, e.g. ``guardians-gamma0.9-v0``."""
+        return f"{self.name}-v{self.version}"
+
+    @property
+    def team(self) -> str:
+        """The default learner's team."""
+        return self.sides[0].team
+
+    @property
+    def metric(self) -> str:
+        """The default learner's metric."""
+        return self.sides[0].metric
+
+    @property
+    def teams(self) -> tuple[str, ...]:
+        """Every team that can learn in this task."""
+        return tuple(side.team for side in self.sides)
+
+    def side(self, team: str | None = None) -> Side:
+        """The side of ``team`` (the default learner's for None)."""
+        if team is None:
+            return self.sides[0]
+        for side in self.sides:
+            if side.team == team:
+                return side
+        raise ValueError(f"team={team!r} must be one of {self.teams} for task {self.id}")
+
+    def with_config(self, **changes: Any) -> Task:
+        """A copy with configuration fields changed (for experiments; no longer the task)."""
+        config = type(self.config).from_kwargs(self.config, **changes)
+        return dataclasses.replace(self, config=config)
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-friendly description (written beside every result)."""
+        return {"id": self.id, "name": self.name, "version": self.version,
+                "family": self.family, "description": self.description,
+                "config": _config_dict(self.config),
+                "sides": [dataclasses.asdict(s) for s in self.sides],
+                "episodes": self.episodes, "quick_episodes": self.quick_episodes,
+                "seed": self.seed}
+
+
+def _config_dict(config: PursuitConfig | GuardiansConfig) -> dict[str, Any]:
+    to_dict = getattr(config, "to_dict", None)
+    if callable(to_dict):
+        return to_dict()
+    return {name: _plain(getattr(config, name)) for name in config.field_names()}
+
+
+def _plain(value: Any) -> Any:
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return dataclasses.asdict(value)
+    if isinstance(value, float) and value == float("inf"):
+        return "inf"
+    return value
+
+
+# ------------------------------------------------------------------------------------ the suite
+PURSUIT_BASELINES = ("BioInspired", "PartialStability", "SlidingMode", "Naive:mu_star=0.4",
+                     "PurePursuit", "ProportionalNavigation")
+GUARDIAN_BASELINES = ("Static", "RandomSwarming:k_r=0.0", "RandomSwarming:k_r=0.2",
+                      "VelocityAlignment")
+INTRUDER_BASELINES = ("Straight", "BreakAway")
+#: Guardian tasks: Table 5.1 with α = 0.5 (Figs. 5.9/5.11) and the alert channel on, so that
+#: velocity alignment works and a learner has the same one-bit channel.
+GUARDIAN_ALPHA = 0.5
+
+
+def _pursuit(**changes: Any) -> PursuitConfig:
+    return PursuitConfig(**changes)
+
+
+def _guardians(gamma: float, **changes: Any) -> GuardiansConfig:
+    return GuardiansConfig.from_nondimensional(gamma, GUARDIAN_ALPHA, 10, alert=True, **changes)
+
+
+def _pursuit_side(metric: str) -> tuple[Side, ...]:
+    return (Side(team="pursuer", metric=metric, baselines=PURSUIT_BASELINES),)
+
+
+def _guardian_side() -> tuple[Side, ...]:
+    return (Side(team="guardians", metric="p_cap", baselines=GUARDIAN_BASELINES),)
+
+
+_SUITE = (
+    Task("pursuit-intercept", 0, "pursuit",
+         "Fig. 4.6 conditions (ideal actuation and sensing, the §4.2.4 sinusoidal target with "
+         "ū_T = 0.5 m/s²) from random initial states: target 1–3 m away at any bearing, up to "
+         "1 m/s. Ends at the first close encounter r < 0.1 m or after 10 s. Metric: the "
+         "pursuer's return (−0.1∫‖u‖²dt − 0.1∫r²dt + 10 at capture), which rewards quick, "
+         "economical interception.",
+         _pursuit(), _pursuit_side("return"), episodes=500, quick_episodes=50),
+    Task("pursuit-noisy", 0, "pursuit",
+         "As pursuit-intercept with the hovercraft of §4.3: a 1 m/s² motor limit (norm "
+         "saturation) and Table 4.1's measurement noise on [r, ṙ, rθ̇]. Metric: the pursuer's "
+         "return, as in pursuit-intercept (P_cap within 10 s is reported beside it).",
+         _pursuit(accel_limit=1.0, noise="hovercraft"), _pursuit_side("return"),
+         episodes=500, quick_episodes=50),
+    Task("pursuit-tracking", 0, "pursuit",
+         "Near-miss continuation (Fig. 4.7): the saturated, noisy pursuer keeps tracking the "
+         "target for the whole 10 s instead of stopping at the first encounter. Metric: "
+         "J = ∫r²dt (lower is better).",
+         _pursuit(accel_limit=1.0, noise="hovercraft", mode="tracking"), _pursuit_side("J"),
+         episodes=500, quick_episodes=50),
+    Task("guardians-gamma0.9", 0, "guardians",
+         "Ten guardians (Table 5.1, α = 0.5) against one straight-line intruder at Γ = 0.9 "
+         "(5.2), inside the region where one guardian cannot capture head-on (Prop. 5.1); "
+         "alert channel on. Metric: P_cap.",
+         _guardians(0.9), _guardian_side(), episodes=1000, quick_episodes=100),
+    Task("guardians-gamma0.5", 0, "guardians",
+         "As guardians-gamma0.9 at Γ = 0.5, far below the static limit, where the scripted "
+         "strategies struggle (Figs. 5.9, 5.11). Metric: P_cap.",
+         _guardians(0.5), _guardian_side(), episodes=1000, quick_episodes=100),
+    Task("guardians-latency", 0, "guardians",
+         "As guardians-gamma0.9 with the actuation latency τ = 0.17 s of §5.4.1 (Γ′ of (5.28) "
+         "below Γ). Metric: P_cap.",
+         _guardians(0.9, latency=0.17), _guardian_side(), episodes=1000, quick_episodes=100),
+    Task("guardians-vs-intruders", 0, "game",
+         "The payoff game of §6.2.3: ten guardians against three learning intruders (Γ = 0.9, "
+         "α = 0.5, random arrivals), η = 0.5, τ = ∞ (the 'intermediate' preset). Both teams "
+         "learn. Metric: J_G = −Σ J_i (6.1) for the guardians, J_I for the intruders.",
+         _guardians(0.9, n_intruders=3, intruders="agents", reward="payoff", eta=0.5),
+         (Side(team="guardians", metric="J_G",
+               baselines=("Static", "RandomSwarming:k_r=0.2", "VelocityAlignment"),
+               opponent="BreakAway", opponents=INTRUDER_BASELINES),
+          Side(team="intruders", metric="J_I", baselines=INTRUDER_BASELINES,
+               opponent="VelocityAlignment",
+               opponents=("Static", "RandomSwarming:k_r=0.2", "VelocityAlignment"))),
+         episodes=300, quick_episodes=30),
+)
+
+#: Every task by name (unversioned).
+TASKS: dict[str, Task] = {task.name: task for task in _SUITE}
+
+
+def get_task(name: str) -> Task:
+    """The task called ``name`` (``"pursuit-noisy"``) or with that id (``"pursuit-noisy-v0"``).
+
+    A versioned id must match the suite's current version, so that a result is never quoted
+    against a task that has changed.
+    """
+    if name in TASKS:
+        return TASKS[name]
+    match = re.fullmatch(r"(.+)-v(\d+)", str(name))
+    if match and match.group(1) in TASKS:
+        task = TASKS[match.group(1)]
+        if int(match.group(2)) == task.version:
+            return task
+        raise ValueError(f"task {name!r}: this version of mozzie_envs has {task.id}")
+    raise ValueError(f"task={name!r} must be one of {sorted(TASKS)}")
+
+
+__all__ = ["FAMILIES", "METRICS", "Side", "TASKS", "Task", "get_task"]
