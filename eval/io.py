@@ -63,6 +63,16 @@ def write_with_atomic(path: str | os.PathLike, writer: Callable[[IO[bytes]], Any
     return Path(path)
 
 
+def new_figure(**kwargs: Any) -> Any:
+    """A matplotlib Figure on an Agg canvas: no pyplot, no display, no global backend switch."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(**kwargs)
+    FigureCanvasAgg(fig)
+    return fig
+
+
 def save_figure_atomic(fig: Any, path: str | os.PathLike, **savefig_kwargs: Any) -> Path:
     """Save a matplotlib figure atomically; the format follows the suffix of ``path``."""
     fmt = Path(path).suffix.lstrip(".") or "png"

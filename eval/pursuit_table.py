@@ -43,7 +43,7 @@ import numpy as np
 
 import mozzie_envs
 from baselines.pursuit import PURSUIT_LAWS, Naive
-from eval.io import save_figure_atomic, write_json_atomic, write_text_atomic
+from eval.io import new_figure, save_figure_atomic, write_json_atomic, write_text_atomic
 from eval.rollout import RolloutResult, rollout
 from mozzie_envs.pursuit.batch import METRICS, PURSUER, TARGET
 from mozzie_envs.pursuit.config import FIG_4_6_INITIAL_STATE, PursuitConfig
@@ -266,16 +266,6 @@ def json_report(results: dict[str, dict[str, RolloutResult]],
 
 
 # ------------------------------------------------------------------------------------- plots
-def _figure(**kwargs):
-    """A matplotlib Figure on an Agg canvas: no pyplot, no display, no global backend switch."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(**kwargs)
-    FigureCanvasAgg(fig)
-    return fig
-
-
 def _law_colors(laws: Sequence[str]) -> dict[str, Any]:
     from matplotlib import colormaps
 
@@ -283,7 +273,7 @@ def _law_colors(laws: Sequence[str]) -> dict[str, Any]:
     return {law: cmap(i % 10) for i, law in enumerate(laws)}
 
 
-def _plot_trajectories(ax, by_law: dict[str, RolloutResult], colors: dict[str, Any],
+def plot_pursuer_paths(ax, by_law: dict[str, RolloutResult], colors: dict[str, Any],
                        env: int = 0, focus: bool = False) -> None:
     """Pursuer paths of every law (dot: end of the episode) and the target's path in black.
 
@@ -314,11 +304,11 @@ def _plot_trajectories(ax, by_law: dict[str, RolloutResult], colors: dict[str, A
 def plot_trajectories(results: dict[str, dict[str, RolloutResult]], path: Path) -> Path:
     """One panel per Table 4.2 condition: all laws against the target (episode 0)."""
     conditions = [c for c in results if c != NEAR_MISS]
-    fig = _figure(figsize=(5 * len(conditions), 5), layout="constrained")
+    fig = new_figure(figsize=(5 * len(conditions), 5), layout="constrained")
     axes = fig.subplots(1, len(conditions), squeeze=False)[0]
     colors = _law_colors(list(results[conditions[0]]))
     for ax, condition in zip(axes, conditions, strict=True):
-        _plot_trajectories(ax, results[condition], colors)
+        plot_pursuer_paths(ax, results[condition], colors)
         ax.set_title(condition + (" (episode 0)" if "noise" in condition else ""))
     axes[0].legend(fontsize=7, loc="best")
     return save_figure_atomic(fig, path, dpi=120)
@@ -330,11 +320,11 @@ def plot_fig_4_6(by_law: dict[str, RolloutResult], title: str, path: Path,
 
     Commanded values solid; with ``show_applied`` the applied energies are dashed. Episode 0.
     """
-    fig = _figure(figsize=(11, 14), layout="constrained")
+    fig = new_figure(figsize=(11, 14), layout="constrained")
     grid = fig.add_gridspec(4, 2, height_ratios=[1.6, 1, 1, 1])
     colors = _law_colors(list(by_law))
     ax = fig.add_subplot(grid[0, :])
-    _plot_trajectories(ax, by_law, colors)
+    plot_pursuer_paths(ax, by_law, colors)
     ax.legend(fontsize=7, loc="best")
     ax.set_title(f"(a) {title}")
     panels = [("(b) x2 = ṙ (m/s)", "state", 1), ("(c) x3 = rθ̇ (m/s)", "state", 2),
@@ -364,10 +354,10 @@ def plot_fig_4_6(by_law: dict[str, RolloutResult], title: str, path: Path,
 def plot_fig_4_7(by_law: dict[str, RolloutResult], path: Path,
                  phase_law: str = "BioInspired") -> Path:
     """Fig. 4.7: (a) trajectories, (b) J vs t, (c) E_tot vs t, (d) x2–x3 phase portrait."""
-    fig = _figure(figsize=(11, 9), layout="constrained")
+    fig = new_figure(figsize=(11, 9), layout="constrained")
     axes = fig.subplots(2, 2)
     colors = _law_colors(list(by_law))
-    _plot_trajectories(axes[0, 0], by_law, colors, focus=True)
+    plot_pursuer_paths(axes[0, 0], by_law, colors, focus=True)
     axes[0, 0].legend(fontsize=7, loc="best")
     axes[0, 0].set_title("(a) near miss: pursuit continues to the horizon", fontsize=10)
     for ax, key, label in ((axes[0, 1], "J", "(b) J = ∫ r² dt (m²s)"),

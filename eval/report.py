@@ -1,0 +1,529 @@
+"""The benchmark report: every task's scripted baselines and trained models, side by side.
+
+Usage::
+
+    python -m eval.report --quick                 # minutes: baselines + a short PPO run
+    python -m eval.report --runs runs --out docs/benchmark   # the full protocol
+        [--tasks pursuit-noisy guardians-gamma0.9 ...] [--episodes N] [--workers N]
+        [--no-train] [--train-task pursuit-intercept] [--train-timesteps N] [--no-plots]
+
+For every task of :mod:`mozzie_envs.tasks` (or ``--tasks``) and each of its learning sides, the
+side's scripted baselines and every trained model found under ``--runs`` (a folder holding
+``<task id>/<run>/model.zip`` beside the ``run.json`` that :mod:`train.sb3` writes) are
+evaluated with :func:`eval.evaluate.evaluate` on the task's protocol (the same seeds for every
+policy). In the game (guardians vs intruders) every guardian policy meets every intruder policy
+(scripted and trained) in a J_G matrix. ``--episodes`` caps the protocol's episode count.
+
+Plots (PNG): learning curves of the runs (validation score against timesteps, 95 % band);
+P_cap against K_r (random swarming, Γ of guardians-gamma0.9) and against Γ (the baselines and
+the learned guardian policies, each task's configuration at other Γ); pursuit trajectories of
+episode 0 of pursuit-intercept; the game's J_G heat map. ``report.md`` collects the tables, the
+plots and a short summary (the best scripted baseline of each task with its interval, the
+learned policies against it, and the headline: learned guardians' P_cap next to velocity
+alignment and random swarming at Γ = 0.9 and 0.5); ``report.json`` holds every number.
+
+``--quick`` (the README's main job) plays each task's ``quick_episodes``, a coarse sweep grid,
+and first trains PPO on ``--train-task`` (default pursuit-intercept) for ``--train-timesteps``
+(default 50,000) into ``<out>/runs`` so that the report has a learned policy and a learning
+curve to show. Default ``--out``: ``results/report`` (``results/report_quick`` with --quick).
+
+Resumable: each evaluation is cached in ``<out>/cache.json`` under a key of everything it
+depends on (task id, team, policy, the model file's SHA-256, opponent, episodes, seed), rewritten
+atomically after each one; a rerun reuses finished evaluations, so an interrupted report
+continues where it stopped. Every file is written atomically.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import hashlib
+import json
+import math
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from eval.evaluate import evaluate, format_interval
+from eval.io import new_figure, save_figure_atomic, write_json_atomic, write_text_atomic
+from eval.policies import is_model_path, make_policy
+from eval.sweep import default_workers
+from mozzie_envs import analysis
+from mozzie_envs.guardians.config import GuardiansConfig
+from mozzie_envs.tasks import TASKS, Task, get_task
+
+QUICK_TRAIN_TIMESTEPS = 50_000
+DEFAULT_TRAIN_TASK = "pursuit-intercept"
+#: P_cap sweeps: K_r of random swarming at the Γ of guardians-gamma0.9, and Γ for every policy.
+SWEEP_KR = (0.0, 0.1, 0.2, 0.3, 0.5, 0.7, 0.9)
+SWEEP_GAMMA = (0.5, 0.7, 0.9, 1.1)
+QUICK_SWEEP_KR = (0.0, 0.2, 0.5, 0.9)
+QUICK_SWEEP_GAMMA = (0.5, 0.9)
+SWEEP_TASK = "guardians-gamma0.9"
+#: The headline: learned guardians against these two at Γ = 0.9 and 0.5.
+HEADLINE_TASKS = ("guardians-gamma0.9", "guardians-gamma0.5")
+HEADLINE_BASELINES = ("VelocityAlignment", "RandomSwarming:k_r=0.2")
+
+
+# ------------------------------------------------------------------------------------- runs
+@dataclasses.dataclass(frozen=True)
+class Run:
+    """A trained model found on disk: its task, team, algorithm, seed and files."""
+
+    task: str
+    team: str
+    algo: str
+    seed: int
+    model: Path
+    folder: Path
+    timesteps: int | None
+
+    @property
+    def label(self) -> str:
+        """The policy's name in tables: ``<algo> seed<S> (<run folder>)``."""
+        return f"{self.algo.upper()} seed{self.seed} ({self.folder.name})"
+
+    def evaluations(self) -> list[dict[str, Any]]:
+        """The run's learning curve (``evaluations.json``), [] if it has none."""
+        path = self.folder / "evaluations.json"
+        if not path.is_file():
+            return []
+        data = json.loads(path.read_text())
+        return data.get("evaluations", data) if isinstance(data, dict) else data
+
+
+def find_runs(folders: Sequence[Path]) -> list[Run]:
+    """Every ``model.zip`` with a ``run.json`` beside it under ``folders``, sorted by path."""
+    runs = []
+    for folder in folders:
+        for meta in sorted(Path(folder).glob("**/run.json")):
+            model = meta.parent / "model.zip"
+            if not model.is_file():
+                continue
+            info = json.loads(meta.read_text())
+            task = info.get("task", {})
+            task_id = task.get("id") if isinstance(task, dict) else str(task)
+            runs.append(Run(task=str(task_id), team=str(info.get("team")),
+                            algo=str(info.get("algo", "?")), seed=int(info.get("seed", 0)),
+                            model=model, folder=meta.parent,
+                            timesteps=info.get("num_timesteps") or info.get("timesteps")))
+    return runs
+
+
+# ------------------------------------------------------------------------------------ cache
+class Cache:
+    """Finished evaluations by key, persisted atomically after each one (resumable reports)."""
+
+    def __init__(self, path: Path):
+        self.path = path
+        self.entries: dict[str, Any] = (json.loads(path.read_text()) if path.is_file() else {})
+
+    def get_or_run(self, key: str, compute: Callable[[], dict[str, Any]]) -> dict[str, Any]:
+        """The cached result of ``key``, else ``compute()`` stored under it."""
+        if key not in self.entries:
+            self.entries[key] = json.loads(json.dumps(compute(), default=_jsonable))
+            write_json_atomic(self.path, self.entries)
+        return self.entries[key]
+
+
+def _jsonable(value: Any) -> Any:
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    return str(value)
+
+
+def _fingerprint(spec: Any) -> str:
+    """A spec's identity for the cache: the file's SHA-256 for a model, else the spec."""
+    if isinstance(spec, (str, Path)) and is_model_path(spec) and Path(spec).is_file():
+        return hashlib.sha256(Path(spec).read_bytes()).hexdigest()[:16]
+    return str(spec)
+
+
+class Evaluator:
+    """:func:`eval.evaluate.evaluate` through the cache, with the report's episode budget."""
+
+    def __init__(self, cache: Cache, quick: bool, episodes: int | None, workers: int):
+        self.cache, self.quick, self.episodes, self.workers = cache, quick, episodes, workers
+
+    def episodes_for(self, task: Task) -> int:
+        """The protocol's episodes (quick ones with --quick), capped by --episodes."""
+        n = task.quick_episodes if self.quick else task.episodes
+        return min(n, self.episodes) if self.episodes else n
+
+    def __call__(self, task: Task, spec: Any, team: str, opponent: Any = None,
+                 label: str | None = None) -> dict[str, Any]:
+        episodes = self.episodes_for(task)
+        key = json.dumps([task.id, team, _fingerprint(spec), _fingerprint(opponent), episodes,
+                          task.seed, _config_key(task)])
+        result = self.cache.get_or_run(key, lambda: evaluate(
+            task, spec, team=team, opponent=opponent, episodes=episodes,
+            workers=self.workers))
+        return {**result, "policy": label or result["policy"]}
+
+
+def _config_key(task: Task) -> str:
+    """A short hash of the task's configuration (sweeps evaluate tasks at other Γ, K_r)."""
+    text = json.dumps(task.to_dict()["config"], sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:12]
+
+
+# ---------------------------------------------------------------------------------- sections
+def side_rows(task: Task, team: str, runs: list[Run], evaluator: Evaluator
+              ) -> list[dict[str, Any]]:
+    """Evaluations of the side's scripted baselines, then of its trained models."""
+    side = task.side(team)
+    rows = [{**evaluator(task, spec, team), "kind": "scripted"} for spec in side.baselines]
+    for run in runs:
+        if run.task == task.id and run.team == team:
+            rows.append({**evaluator(task, str(run.model), team, label=run.label),
+                         "kind": "learned", "run": str(run.folder)})
+    return rows
+
+
+def best(rows: list[dict[str, Any]], kind: str) -> dict[str, Any] | None:
+    """The row of ``kind`` with the best score (by the metric's direction), None if none."""
+    candidates = [r for r in rows if r["kind"] == kind and math.isfinite(r["score"]["estimate"])]
+    if not candidates:
+        return None
+    sign = 1 if candidates[0]["higher_is_better"] else -1
+    return max(candidates, key=lambda r: sign * r["score"]["estimate"])
+
+
+def side_table(task: Task, rows: list[dict[str, Any]]) -> list[str]:
+    """Markdown table: policy, the side's metric (bold: best), then the other metrics."""
+    if not rows:
+        return []
+    metric = rows[0]["metric"]
+    others = [m for m in rows[0]["metrics"] if m != metric]
+    arrow = "↑" if rows[0]["higher_is_better"] else "↓"
+    lines = ["| policy | kind | " + f"**{metric}** {arrow} | " + " | ".join(others) + " |",
+             "|---" * (len(others) + 3) + "|"]
+    top = {id(best(rows, "scripted")), id(best(rows, "learned"))}
+    for row in rows:
+        score = format_interval(row["score"])
+        score = f"**{score}**" if id(row) in top else score
+        cells = [format_interval(row["metrics"][m]) for m in others]
+        lines.append(f"| {row['policy']} | {row['kind']} | {score} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def game_matrix(task: Task, runs: list[Run], evaluator: Evaluator) -> dict[str, Any]:
+    """J_G of every guardian policy (scripted + learned) against every intruder policy."""
+    def policies(team: str) -> dict[str, Any]:
+        side = task.side(team)
+        scripted = {spec: spec for spec in side.baselines}
+        learned = {run.label: str(run.model) for run in runs
+                   if run.task == task.id and run.team == team}
+        return {**scripted, **learned}
+
+    guardians, intruders = policies("guardians"), policies("intruders")
+    cells = {g: {i: evaluator(task, gspec, "guardians", opponent=ispec)
+                 for i, ispec in intruders.items()} for g, gspec in guardians.items()}
+    return {"guardians": list(guardians), "intruders": list(intruders), "cells": cells}
+
+
+def game_table(matrix: dict[str, Any]) -> list[str]:
+    """Markdown J_G matrix; each row's best response (lowest J_G) in bold, maximin row named."""
+    g_names, i_names, cells = matrix["guardians"], matrix["intruders"], matrix["cells"]
+    lines = ["| guardians \\ intruders | " + " | ".join(i_names) + " | worst case |",
+             "|---" * (len(i_names) + 2) + "|"]
+    worst = {}
+    for g in g_names:
+        means = [cells[g][i]["score"]["estimate"] for i in i_names]
+        low = min(means)
+        worst[g] = low
+        row = [(f"**{format_interval(cells[g][i]['score'])}**" if m == low
+                else format_interval(cells[g][i]["score"])) for i, m in zip(i_names, means,
+                                                                             strict=True)]
+        lines.append(f"| {g} | " + " | ".join(row) + f" | {low:.3f} |")
+    maximin = max(worst, key=worst.get)
+    lines += ["", f"Guardians' maximin policy among these: **{maximin}** (worst case "
+              f"J_G = {worst[maximin]:.3f}); bold: each row's best response of the intruders."]
+    return lines
+
+
+# ------------------------------------------------------------------------------------ sweeps
+def task_at(task: Task, gamma: float | None = None) -> Task:
+    """The task's configuration at another Γ (ū_P and ρ_p solved from (5.2), α and the rest
+    kept); not a benchmark task any more, so only for sweeps."""
+    if gamma is None:
+        return task
+    config = task.config
+    accel, rho_p = analysis.dimensional_from_nondimensional(
+        gamma, config.alpha, rho_s=config.rho_s, intruder_speed=config.intruder_speed)
+    return dataclasses.replace(task, config=GuardiansConfig.from_kwargs(
+        config, accel_limit=float(accel), rho_p=float(rho_p)))
+
+
+def sweeps(runs: list[Run], evaluator: Evaluator, quick: bool) -> dict[str, Any]:
+    """P_cap against K_r (random swarming) and against Γ (baselines and learned guardians)."""
+    task = get_task(SWEEP_TASK)
+    krs = QUICK_SWEEP_KR if quick else SWEEP_KR
+    gammas = QUICK_SWEEP_GAMMA if quick else SWEEP_GAMMA
+    kr = [evaluator(task, f"RandomSwarming:k_r={k}", "guardians") for k in krs]
+    policies = {spec: spec for spec in HEADLINE_BASELINES}
+    policies.update({f"{run.label} [{run.task}]": str(run.model) for run in runs
+                     if run.team == "guardians" and run.task in
+                     {t.id for t in TASKS.values() if t.family == "guardians"}})
+    by_gamma = {name: [evaluator(task_at(task, g), spec, "guardians") for g in gammas]
+                for name, spec in policies.items()}
+    return {"k_r": list(krs), "k_r_results": kr, "gamma": list(gammas),
+            "gamma_results": by_gamma, "task": task.id}
+
+
+# ------------------------------------------------------------------------------------- plots
+def _band(ax, x, results, label, **style):
+    est = np.array([r["score"]["estimate"] for r in results])
+    lo = np.array([r["score"]["ci"][0] for r in results])
+    hi = np.array([r["score"]["ci"][1] for r in results])
+    line, = ax.plot(x, est, marker="o", label=label, **style)
+    ax.fill_between(x, lo, hi, color=line.get_color(), alpha=0.2)
+
+
+def plot_sweeps(data: dict[str, Any], path: Path) -> Path:
+    """(a) P_cap against K_r of random swarming; (b) P_cap against Γ for every policy."""
+    fig = new_figure(figsize=(11, 4.2), layout="constrained")
+    ax_kr, ax_g = fig.subplots(1, 2, sharey=True)
+    _band(ax_kr, data["k_r"], data["k_r_results"], "RandomSwarming")
+    ax_kr.set_xlabel("K_r")
+    ax_kr.set_ylabel("P_cap (95 % Wilson band)")
+    ax_kr.set_title(f"(a) random swarming, {data['task']}")
+    for name, results in data["gamma_results"].items():
+        _band(ax_g, data["gamma"], results, name)
+    ax_g.set_xlabel("Γ (5.2)")
+    ax_g.set_title("(b) P_cap against Γ (α = 0.5, N_P = 10)")
+    ax_g.legend(fontsize=7)
+    for ax in (ax_kr, ax_g):
+        ax.set_ylim(-0.02, 1.02)
+        ax.grid(alpha=0.3)
+    return save_figure_atomic(fig, path, dpi=120)
+
+
+def plot_learning_curves(runs: list[Run], path: Path) -> Path | None:
+    """Validation score against timesteps for every run with evaluations, one panel per task."""
+    curves = [(run, run.evaluations()) for run in runs]
+    curves = [(run, ev) for run, ev in curves if ev]
+    if not curves:
+        return None
+    keys = sorted({(run.task, run.team) for run, _ in curves})
+    fig = new_figure(figsize=(5.2 * len(keys), 4), layout="constrained")
+    axes = fig.subplots(1, len(keys), squeeze=False)[0]
+    for ax, (task_id, team) in zip(axes, keys, strict=True):
+        for run, ev in curves:
+            if (run.task, run.team) != (task_id, team):
+                continue
+            x = np.array([e["timesteps"] for e in ev], float)
+            y = np.array([e["score"] for e in ev], float)
+            lo = np.array([e.get("ci_low", np.nan) for e in ev], float)
+            hi = np.array([e.get("ci_high", np.nan) for e in ev], float)
+            line, = ax.plot(x, y, marker=".", label=run.label)
+            ax.fill_between(x, lo, hi, color=line.get_color(), alpha=0.2)
+        metric = get_task(task_id).side(team).metric
+        ax.set_title(f"{task_id} ({team})", fontsize=9)
+        ax.set_xlabel("timesteps (SB3 rows × steps)")
+        ax.set_ylabel(f"validation {metric}")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    return save_figure_atomic(fig, path, dpi=120)
+
+
+def plot_pursuit_paths(runs: list[Run], path: Path) -> Path:
+    """Episode 0 of pursuit-intercept (the protocol's first seed): every policy's path."""
+    from eval.pursuit_table import _law_colors, plot_pursuer_paths
+    from eval.rollout import rollout
+
+    task = get_task("pursuit-intercept")
+    specs = {spec: spec for spec in task.side().baselines}
+    specs.update({run.label: str(run.model) for run in runs if run.task == task.id})
+    by_policy = {name: rollout(task.config, make_policy(spec, "pursuer", task.config),
+                               num_envs=1, seed=task.seed, record=True)
+                 for name, spec in specs.items()}
+    fig = new_figure(figsize=(6, 6), layout="constrained")
+    ax = fig.subplots()
+    plot_pursuer_paths(ax, by_policy, _law_colors(list(by_policy)))
+    ax.set_title(f"{task.id}, episode 0 (seed {task.seed})")
+    ax.legend(fontsize=7)
+    return save_figure_atomic(fig, path, dpi=120)
+
+
+def plot_game(matrix: dict[str, Any], path: Path) -> Path:
+    """Heat map of the game's mean J_G (rows: guardians, columns: intruders)."""
+    g_names, i_names, cells = matrix["guardians"], matrix["intruders"], matrix["cells"]
+    mean = np.array([[cells[g][i]["score"]["estimate"] for i in i_names] for g in g_names])
+    fig = new_figure(figsize=(2.2 * len(i_names) + 3.5, 0.7 * len(g_names) + 2.2),
+                     layout="constrained")
+    ax = fig.subplots()
+    image = ax.imshow(mean, cmap="RdYlGn", aspect="auto")
+    for r in range(len(g_names)):
+        for c in range(len(i_names)):
+            ax.text(c, r, f"{mean[r, c]:.2f}", ha="center", va="center", fontsize=8)
+    ax.set_xticks(range(len(i_names)), i_names, fontsize=7, rotation=15)
+    ax.set_yticks(range(len(g_names)), g_names, fontsize=7)
+    ax.set_xlabel("intruder policy")
+    ax.set_ylabel("guardian policy")
+    fig.colorbar(image, ax=ax, label="mean J_G")
+    return save_figure_atomic(fig, path, dpi=120)
+
+
+# ----------------------------------------------------------------------------------- summary
+def summary_lines(sections: dict[str, Any]) -> list[str]:
+    """The text summary: best scripted vs best learned per task side, and the headline."""
+    lines = []
+    for key, rows in sections.items():
+        if key.endswith("/game"):
+            continue
+        scripted, learned = best(rows, "scripted"), best(rows, "learned")
+        if scripted is None:
+            continue
+        text = (f"- **{key}** ({scripted['metric']}): best scripted {scripted['policy']} "
+                f"{format_interval(scripted['score'])}")
+        if learned is not None:
+            verdict = _compare(learned, scripted)
+            text += f"; best learned {learned['policy']} {format_interval(learned['score'])} "
+            text += f"({verdict})"
+        else:
+            text += "; no trained model found"
+        lines.append(text)
+    head = []
+    for task_id in HEADLINE_TASKS:
+        rows = sections.get(f"{get_task(task_id).id}/guardians", [])
+        named = {r["policy"]: r for r in rows}
+        parts = [f"{name} {format_interval(named[name]['score'])}" for name in HEADLINE_BASELINES
+                 if name in named]
+        learned = [r for r in rows if r["kind"] == "learned"]
+        parts += [f"{r['policy']} {format_interval(r['score'])}" for r in learned]
+        if parts:
+            head.append(f"- Γ = {get_task(task_id).config.gamma:.1f} ({task_id}): "
+                        + "; ".join(parts) + ("" if learned else "; no learned guardians yet"))
+    if head:
+        lines = ["Headline — P_cap of the guardian policies:", *head, "", *lines]
+    return lines
+
+
+def _compare(a: dict[str, Any], b: dict[str, Any]) -> str:
+    """Whether a's interval lies above, below or overlaps b's, in the metric's direction."""
+    (alo, ahi), (blo, bhi) = a["score"]["ci"], b["score"]["ci"]
+    if alo > bhi:
+        better = a["higher_is_better"]
+    elif ahi < blo:
+        better = not a["higher_is_better"]
+    else:
+        return "intervals overlap"
+    return "better than the best scripted" if better else "worse than the best scripted"
+
+
+# ------------------------------------------------------------------------------------ main
+def quick_train(task_name: str, timesteps: int, out: Path) -> Path:
+    """The quick run's short PPO training (into ``<out>/runs``); returns the run folder."""
+    from train.sb3 import default_run_dir, train
+
+    task = get_task(task_name)
+    run_dir = out / "runs" / default_run_dir(task, "ppo", 0, task.team).relative_to("runs")
+    resume = (run_dir / "checkpoint.zip").is_file()
+    result = train(task, "ppo", timesteps=timesteps, seed=0, run_dir=run_dir, resume=resume,
+                   progress_bar=False)
+    return result.run_dir
+
+
+def build_report(args: argparse.Namespace) -> dict[str, Any]:
+    """Evaluate, plot and write the report; returns everything written to report.json."""
+    start = time.perf_counter()
+    out: Path = args.out
+    tasks = [get_task(name) for name in (args.tasks or list(TASKS))]
+    evaluator = Evaluator(Cache(out / "cache.json"), args.quick, args.episodes, args.workers)
+    folders = [Path(f) for f in args.runs]
+    train_seconds = None
+    if args.quick and not args.no_train:
+        t0 = time.perf_counter()
+        print(f"training PPO on {args.train_task} for {args.train_timesteps} timesteps …",
+              flush=True)
+        quick_train(args.train_task, args.train_timesteps, out)
+        train_seconds = time.perf_counter() - t0
+        folders.append(out / "runs")
+    runs = find_runs(folders)
+    sections: dict[str, Any] = {}
+    lines = [f"# mozzie benchmark report{' (quick)' if args.quick else ''}", ""]
+    body: list[str] = []
+    for task in tasks:
+        print(f"evaluating {task.id} …", flush=True)
+        body += [f"## {task.id}", "", task.description, ""]
+        if task.family == "game":
+            matrix = game_matrix(task, runs, evaluator)
+            sections[f"{task.id}/game"] = matrix
+            body += [f"J_G (6.1) per episode, {evaluator.episodes_for(task)} episodes per cell "
+                     f"(seeds {task.seed} …), mean [95 % interval]:", "", *game_table(matrix), ""]
+            if not args.no_plots:
+                plot_game(matrix, out / f"{task.name}_jg.png")
+                body += [f"![J_G matrix]({task.name}_jg.png)", ""]
+            continue
+        for side in task.sides:
+            rows = side_rows(task, side.team, runs, evaluator)
+            sections[f"{task.id}/{side.team}"] = rows
+            body += [f"{side.team}: {evaluator.episodes_for(task)} episodes (seeds {task.seed} "
+                     f"…), metric [95 % interval]; bold: best scripted and best learned.", "",
+                     *side_table(task, rows), ""]
+    report: dict[str, Any] = {"quick": args.quick, "tasks": [t.to_dict() for t in tasks],
+                              "runs": [str(r.folder) for r in runs], "sections": sections}
+    plots = []
+    if not args.no_plots:
+        curves = plot_learning_curves(runs, out / "learning_curves.png")
+        if curves:
+            plots.append(("Learning curves (validation seeds)", curves.name))
+        if any(t.family == "guardians" for t in tasks):
+            print("sweeping P_cap against K_r and Γ …", flush=True)
+            report["sweeps"] = sweep = sweeps(runs, evaluator, args.quick)
+            plots.append(("P_cap against K_r and Γ", plot_sweeps(sweep, out / "pcap.png").name))
+        if any(t.name == "pursuit-intercept" for t in tasks):
+            plots.append(("Pursuit, episode 0",
+                          plot_pursuit_paths(runs, out / "pursuit_paths.png").name))
+    seconds = time.perf_counter() - start
+    report.update(seconds=seconds, train_seconds=train_seconds)
+    lines += ["## Summary", "", *summary_lines(sections), "",
+              f"Generated by `python -m eval.report{' --quick' if args.quick else ''}` in "
+              f"{seconds:.0f} s" + (f" (of which training {train_seconds:.0f} s)"
+                                    if train_seconds else "") + f"; {len(runs)} trained "
+              "model(s) found.", ""]
+    lines += body
+    for title, name in plots:
+        lines += [f"## {title}", "", f"![{title}]({name})", ""]
+    write_text_atomic(out / "report.md", "\n".join(lines))
+    write_json_atomic(out / "report.json", report)
+    return report
+
+
+def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(prog="python -m eval.report", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--quick", action="store_true", help="quick episodes + a short run")
+    parser.add_argument("--tasks", nargs="+", default=None, help="task names (default: all)")
+    parser.add_argument("--runs", nargs="*", default=["runs"], type=Path,
+                        help="folders searched for trained models (default: runs)")
+    parser.add_argument("--out", type=Path, default=None)
+    parser.add_argument("--episodes", type=int, default=None, help="cap on episodes per cell")
+    parser.add_argument("--workers", type=int, default=default_workers())
+    parser.add_argument("--no-train", action="store_true", help="--quick without training")
+    parser.add_argument("--train-task", default=DEFAULT_TRAIN_TASK)
+    parser.add_argument("--train-timesteps", type=int, default=QUICK_TRAIN_TIMESTEPS)
+    parser.add_argument("--no-plots", action="store_true")
+    args = parser.parse_args(argv)
+    if args.out is None:
+        args.out = Path("results") / ("report_quick" if args.quick else "report")
+    return args
+
+
+def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
+    """CLI entry point: build the report and print its summary."""
+    args = parse_args(argv)
+    report = build_report(args)
+    print("\n".join(summary_lines(report["sections"])))
+    print(f"wrote {args.out / 'report.md'} ({report['seconds']:.0f} s)")
+    return report
+
+
+if __name__ == "__main__":
+    main()
