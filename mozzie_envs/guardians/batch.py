@@ -195,6 +195,8 @@ class GuardiansBatch:
         present = self.present
         self._sense(present)
         reward, intruder_reward = self._book(previous, t_before, present)
+        if cfg.station_cost and cfg.reward == "capture":
+            reward = reward - self._station_cost()
         resolved = self.resolved
         terminated = resolved.all(axis=1)
         truncated = (self.steps >= cfg.max_steps) & ~terminated
@@ -295,6 +297,15 @@ class GuardiansBatch:
         return (self.time[:, None] >= self.appear_time) & ~self.resolved
 
     # ------------------------------------------------------------- bookkeeping
+    def _station_cost(self) -> np.ndarray:
+        """This step's shaping cost (B,): station_cost · mean_i (‖r_i‖/ρ_s)² · dt over the
+        guardians still in the swarm (a retired one has left with its intruder)."""
+        cfg, NP = self.config, self.n_guardians
+        in_swarm = ~self.retired
+        r2 = np.einsum("bij,bij->bi", self.pos[:, :NP], self.pos[:, :NP]) / cfg.rho_s**2
+        mean = (r2 * in_swarm).sum(axis=1) / np.maximum(in_swarm.sum(axis=1), 1)
+        return cfg.station_cost * cfg.dt * mean
+
     def _book(self, previous: np.ndarray, t_before: np.ndarray, present: np.ndarray
               ) -> tuple[np.ndarray, np.ndarray]:
         """Book this step's events and return the (guardian, intruder) team rewards.

@@ -190,6 +190,10 @@ class GuardiansConfig(EnvConfig):
     """"capture" reward: shared by the guardians for each capture."""
     encounter_reward: float = 0.0
     """"capture" reward: shared by the guardians for each first close encounter (< ρ_p)."""
+    station_cost: float = 0.0
+    """"capture" reward shaping (not in the text, 0 = off): the guardians pay this, per second,
+    times the mean over the swarm of (‖r_i‖/ρ_s)², their distance from the protected point O,
+    so that a learner keeps the swarm on station before any capture has been seen."""
 
     def __post_init__(self) -> None:
         _require_int("n_guardians", self.n_guardians, 1)
@@ -235,6 +239,7 @@ class GuardiansConfig(EnvConfig):
         self._check_bias()
         for name in ("capture_reward", "encounter_reward"):
             require_finite(name, getattr(self, name))
+        require_nonnegative("station_cost", self.station_cost)
         require_choice("intruders", self.intruders, INTRUDER_STRATEGIES)
         require_choice("reward", self.reward, REWARDS)
         schedule = IntruderSchedule.coerce(self.intruder_schedule)
