@@ -83,6 +83,9 @@ def model_algorithm(path: str | Path) -> str:
     for algo in ALGORITHMS:
         if f".{algo}." in f".{module}.":
             return algo
+    # PPO and A2C share the on-policy classes of common.policies; only PPO clips.
+    if module.endswith("common.policies"):
+        return "ppo" if "clip_range" in data else "a2c"
     raise ValueError(f"policy={str(path)!r}: cannot tell its algorithm from {module!r}")
 
 

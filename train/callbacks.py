@@ -1,0 +1,206 @@
+"""SB3 callbacks of :mod:`train.sb3`: validation during training and atomic checkpoints.
+
+Everything here is written atomically (a temporary file in the same folder, then ``os.replace``;
+see :mod:`eval.io`), so an interrupted run never leaves a half-written model, checkpoint or
+learning curve behind.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import time
+from pathlib import Path
+from typing import Any
+
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.callbacks import BaseCallback
+
+from eval.evaluate import evaluate
+from eval.io import to_jsonable, write_json_atomic, write_text_atomic, write_with_atomic
+from mozzie_envs.sb3 import FrozenPolicy
+from mozzie_envs.tasks import Task
+from train.runs import (
+    BEST_MODEL_ZIP,
+    CHECKPOINT_JSON,
+    CHECKPOINT_ZIP,
+    EVALUATIONS_CSV,
+    EVALUATIONS_JSON,
+    REPLAY_BUFFER,
+    now,
+)
+
+
+def save_model_atomic(model: BaseAlgorithm, path: Path) -> Path:
+    """``model.save`` to ``path`` atomically."""
+    return write_with_atomic(path, model.save)
+
+
+def save_checkpoint(model: BaseAlgorithm, run_dir: Path) -> dict[str, Any]:
+    """Write ``checkpoint.zip`` (+ ``replay_buffer.pkl`` for off-policy models), then
+    ``checkpoint.json``; returns the content of the latter.
+
+    The replay buffer goes first and ``checkpoint.json`` last, so that a crash in between
+    leaves at worst a buffer newer than the model, never a model without its buffer.
+    """
+    run_dir = Path(run_dir)
+    has_buffer = getattr(model, "replay_buffer", None) is not None
+    if has_buffer:
+        write_with_atomic(run_dir / REPLAY_BUFFER, model.save_replay_buffer)
+    save_model_atomic(model, run_dir / CHECKPOINT_ZIP)
+    info = {"num_timesteps": int(model.num_timesteps), "time": now(),
+            "replay_buffer": has_buffer}
+    write_json_atomic(run_dir / CHECKPOINT_JSON, info)
+    return info
+
+
+class _Periodic(BaseCallback):
+    """Calls :meth:`fire` whenever ``num_timesteps`` reaches the next multiple of ``freq``
+    (``freq`` 0 or None: never), and at the end of training unless it just fired.
+
+    Multiples are counted from 0, so a resumed run keeps the schedule of the original one.
+    ``done_at``: the timesteps at which the last firing happened before this callback (e.g. the
+    checkpoint a run resumed from), so that it is not repeated at the end.
+    """
+
+    def __init__(self, freq: int | None, done_at: int | None = None):
+        super().__init__()
+        self.freq = int(freq or 0)
+        self.done_at = done_at
+        self._next: int | None = None
+
+    def _after(self, timesteps: int) -> int | None:
+        return (timesteps // self.freq + 1) * self.freq if self.freq > 0 else None
+
+    def _init_callback(self) -> None:
+        self._next = self._after(self.model.num_timesteps)
+
+    def _on_step(self) -> bool:
+        if self._next is not None and self.model.num_timesteps >= self._next:
+            self._fire()
+            self._next = self._after(self.model.num_timesteps)
+        return True
+
+    def _on_training_end(self) -> None:
+        if self.done_at != self.model.num_timesteps:
+            self._fire()
+
+    def _fire(self) -> None:
+        self.fire()
+        self.done_at = self.model.num_timesteps
+
+    def fire(self) -> None:
+        """The periodic action."""
+        raise NotImplementedError
+
+
+class CheckpointCallback(_Periodic):
+    """Save :func:`save_checkpoint` every ``freq`` timesteps and at the end of training."""
+
+    def __init__(self, run_dir: Path, freq: int | None, done_at: int | None = None):
+        super().__init__(freq, done_at)
+        self.run_dir = Path(run_dir)
+
+    def fire(self) -> None:
+        save_checkpoint(self.model, self.run_dir)
+
+
+class ValidationCallback(_Periodic):
+    """Evaluate the model every ``freq`` timesteps and at the end of training.
+
+    Each evaluation plays ``episodes`` episodes of ``task`` under its protocol with
+    :func:`eval.evaluate.evaluate` (the model as a deterministic :class:`FrozenPolicy`,
+    ``opponent`` playing the other team of a game), from episode seed ``seed`` on: the caller
+    picks validation seeds disjoint from the task's test seeds. It appends a record
+    ``{"timesteps", "score", "ci_low", "ci_high", "seconds", "elapsed", <metric>: estimate, …}``
+    to :attr:`evaluations` (``seconds``: the evaluation's own time; ``elapsed``: since the
+    callback was made), logs ``eval/<metric>`` for every metric, rewrites ``evaluations.json``
+    and ``.csv``, and saves ``best_model.zip`` when the side's metric improves (in the metric's
+    direction). ``evaluations``: earlier records (a resumed run's), kept and extended.
+    """
+
+    def __init__(self, task: Task, team: str, opponent: Any, episodes: int, seed: int,
+                 freq: int | None, run_dir: Path, evaluations: list[dict[str, Any]] | None = None):
+        earlier = list(evaluations or [])
+        super().__init__(freq, earlier[-1]["timesteps"] if earlier else None)
+        self.task, self.team, self.opponent = task, team, opponent
+        self.side = task.side(team)
+        self.episodes, self.seed = int(episodes), int(seed)
+        self.run_dir = Path(run_dir)
+        self.evaluations = earlier
+        self.best: dict[str, Any] | None = None
+        for record in earlier:
+            if self._improves(record["score"]):
+                self.best = record
+        self._start = time.perf_counter()
+
+    def _improves(self, score: float | None) -> bool:
+        if score is None or not math.isfinite(score):
+            return False
+        if self.best is None:
+            return True
+        best = self.best["score"]
+        return score > best if self.side.higher_is_better else score < best
+
+    def fire(self) -> None:
+        result = evaluate(self.task, FrozenPolicy(self.model), team=self.team,
+                          opponent=self.opponent, episodes=self.episodes, seed=self.seed)
+        score = result["score"]
+        # As in the JSON file, a non-finite value (e.g. T_cap without a capture) is None.
+        record = to_jsonable({
+            "timesteps": self.model.num_timesteps, "score": score["estimate"],
+            "ci_low": score["ci"][0], "ci_high": score["ci"][1], "seconds": result["seconds"],
+            "elapsed": time.perf_counter() - self._start,
+            **{name: m["estimate"] for name, m in result["metrics"].items()}})
+        self.evaluations.append(record)
+        for name, metric in result["metrics"].items():
+            self.logger.record(f"eval/{name}", float(metric["estimate"]))
+        self.logger.record("time/total_timesteps", record["timesteps"], exclude="tensorboard")
+        # Dump now (as SB3's EvalCallback does): the final evaluation comes after the
+        # algorithm's last dump and would otherwise never reach the logs.
+        self.logger.dump(record["timesteps"])
+        if self._improves(record["score"]):
+            self.best = record
+            save_model_atomic(self.model, self.run_dir / BEST_MODEL_ZIP)
+        write_evaluations(self.run_dir, self.summary())
+
+    def summary(self) -> dict[str, Any]:
+        """The content of ``evaluations.json``: the protocol, the best record, all records."""
+        return {"task": self.task.id, "team": self.team, "metric": self.side.metric,
+                "higher_is_better": self.side.higher_is_better, "episodes": self.episodes,
+                "seed": self.seed,
+                "best": None if self.best is None else {"timesteps": self.best["timesteps"],
+                                                        "score": self.best["score"]},
+                "evaluations": self.evaluations}
+
+
+def write_evaluations(run_dir: Path, summary: dict[str, Any]) -> None:
+    """Write ``evaluations.json`` (the summary) and ``evaluations.csv`` (one row per record)."""
+    run_dir = Path(run_dir)
+    write_json_atomic(run_dir / EVALUATIONS_JSON, summary)
+    records = summary["evaluations"]
+    fields = list(dict.fromkeys(key for record in records for key in record))
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=fields, restval="", lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(records)
+    write_text_atomic(run_dir / EVALUATIONS_CSV, buffer.getvalue())
+
+
+def read_evaluations(run_dir: Path, up_to: int) -> list[dict[str, Any]]:
+    """The records of ``evaluations.json`` at ``timesteps <= up_to`` ([] without the file).
+
+    A run resumed from a checkpoint at ``up_to`` timesteps drops the evaluations made after that
+    checkpoint: the model they evaluated is gone, and the resumed run evaluates again.
+    """
+    path = Path(run_dir) / EVALUATIONS_JSON
+    if not path.exists():
+        return []
+    records = json.loads(path.read_text(encoding="utf-8")).get("evaluations", [])
+    return [record for record in records if record["timesteps"] <= up_to]
+
+
+__all__ = ["CheckpointCallback", "ValidationCallback", "read_evaluations", "save_checkpoint",
+           "save_model_atomic", "write_evaluations"]

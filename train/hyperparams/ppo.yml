@@ -1,0 +1,68 @@
+# PPO hyperparameters for the tasks of mozzie_envs.tasks, read by `python -m train.sb3`
+# (in the manner of rl-baselines3-zoo). A task's entry (its unversioned name) is merged over
+# `default`; nested mappings such as policy_kwargs are merged key by key.
+#
+# Keys train.sb3 consumes itself (the rest are keyword arguments of stable_baselines3.PPO):
+#   n_timesteps      training budget, in SB3 timesteps (see below)
+#   n_envs           batch environments of SharedVecEnv; SB3 rows = n_envs x agents per env
+#   policy           SB3 policy class name
+#   policy_kwargs    e.g. {net_arch: [64, 64], activation_fn: tanh}; activation names:
+#                    tanh, relu, elu, leaky_relu, gelu, silu (or a torch.nn class name)
+#   eval_freq        validation every this many timesteps (0: only at the end)
+#   eval_episodes    validation episodes per evaluation (default: the task's quick_episodes)
+#   checkpoint_freq  checkpoint every this many timesteps (0: only at the end)
+# learning_rate and clip_range may be `lin_<value>`: linear decay from <value> to 0.
+#
+# Timesteps count SB3 rows: one step of a guardian task with n_envs = 8 is 8 x 10 guardians =
+# 80 timesteps. One PPO rollout is n_steps x rows timesteps; batch_size is in rows too.
+# The budgets are modest starting points (a CPU core does them in tens of minutes to hours),
+# not tuned results.
+
+default:
+  n_timesteps: 300000       # pursuit: >= 300 episodes of <= 1000 steps
+  n_envs: 16                # pursuit: 1 agent per env -> 16 rows
+  policy: MlpPolicy
+  policy_kwargs: {net_arch: [64, 64], activation_fn: tanh}
+  learning_rate: 3.0e-4
+  n_steps: 128              # 16 rows x 128 = 2048 timesteps per rollout
+  batch_size: 256
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+  eval_freq: 25000
+  eval_episodes: 50         # the pursuit tasks' quick_episodes
+  checkpoint_freq: 50000
+
+# Pursuit: dt = 0.01 s, episodes <= 1000 steps (10 s). The +10 capture bonus comes after a
+# 2-3 s chase, so the horizon 1/(1 - gamma) = 200 steps (2 s) rather than 100.
+pursuit-intercept: &intercept
+  gamma: 0.995
+pursuit-noisy: *intercept
+# Tracking has no terminal bonus: the dense -r^2 cost makes a 1 s horizon enough.
+pursuit-tracking:
+  gamma: 0.99
+
+# Guardians: dt = 0.02 s, episodes of ~1270 steps (~25 s), 10 guardians per env sharing one
+# policy; the capture reward is sparse, hence gamma 0.995 (a 4 s horizon). 1M timesteps are
+# 12500 steps of 8 envs, i.e. ~80 episodes.
+guardians-gamma0.9: &guardians
+  n_timesteps: 1000000
+  n_envs: 8                 # 8 envs x 10 guardians = 80 rows
+  n_steps: 128              # 10240 timesteps per rollout, ~100 updates in 1M
+  batch_size: 1024
+  n_epochs: 5
+  gamma: 0.995
+  eval_freq: 100000
+  eval_episodes: 100        # the guardian tasks' quick_episodes
+  checkpoint_freq: 100000
+guardians-gamma0.5: *guardians
+guardians-latency: *guardians
+
+# The payoff game (either team; the intruders have 3 rows per env instead of 10).
+guardians-vs-intruders:
+  <<: *guardians
+  eval_episodes: 30         # the game's quick_episodes

@@ -1,0 +1,487 @@
+"""Train a Stable-Baselines3 agent (PPO, SAC or TD3) on a benchmark task of mozzie_envs.tasks.
+
+Usage::
+
+    python -m train.sb3 --task guardians-gamma0.9 --algo ppo
+    python -m train.sb3 --task pursuit-noisy --algo sac --timesteps 200000 --seed 1
+    python -m train.sb3 --task guardians-vs-intruders --team intruders --opponent Static
+    python -m train.sb3 --task pursuit-intercept --set n_envs=32 --set policy_kwargs.net_arch=[128]
+    python -m train.sb3 --task guardians-gamma0.9 --algo ppo --timesteps 2000000 --resume
+        [--run-dir D] [--hyperparams FILE.yml] [--eval-freq N] [--eval-episodes N]
+        [--checkpoint-freq N] [--no-progress] [--no-tensorboard] [--verbose] [--device cpu]
+
+One policy is shared by every agent of the learning team (``--team``, default the task's first
+side): the environment is :class:`~mozzie_envs.sb3.SharedVecEnv`, one batched core whose
+``n_envs`` environments × N agents are SB3's rows, under ``VecMonitor``. Timesteps count rows
+(a step of 8 guardian environments is 80 timesteps). In a two-team game the other team is
+played by ``--opponent`` (a scripted spec such as ``VelocityAlignment``, or a saved model's
+``.zip``; default: the side's ``opponent`` of the task); elsewhere it is scripted inside the
+environment and ``--opponent`` must be left out.
+
+Hyperparameters are data: ``train/hyperparams/<algo>.yml`` (its task entry merged over its
+``default``; the keys are documented in ``ppo.yml``), then ``--hyperparams FILE.yml`` (a flat
+mapping, e.g. a run's ``hyperparams.yml``), then ``--set key=value`` (YAML values; dotted keys
+reach into mappings), then the explicit flags (``--timesteps`` etc.). Mappings merge key by key.
+
+Run directory (default ``runs/<task id>/<algo>_<team>_seed<seed>/``)::
+
+    run.json            task (to_dict), algo, team, seed, timesteps target, effective
+                        hyperparameters, opponent, argv, versions, platform, git revision and
+                        dirty flag, start/end times, one entry per resume
+    hyperparams.yml     the effective hyperparameters (reusable with --hyperparams)
+    progress.csv, tb/   SB3's logs (CSV; TensorBoard unless --no-tensorboard), incl. eval/*
+    checkpoint.zip      the model every checkpoint_freq timesteps and at the end, with
+    checkpoint.json     {"num_timesteps", "time", "replay_buffer"}, and for SAC/TD3
+    replay_buffer.pkl   the replay buffer
+    evaluations.json    the learning curve: protocol, best record, one record per evaluation
+    evaluations.csv     the same records as a table
+    best_model.zip      the model with the best validation score so far
+    model.zip           the final model (``python -m eval.evaluate --policy .../model.zip``)
+
+Every file is written atomically (temporary file in the same folder, then ``os.replace``).
+
+Validation: every ``eval_freq`` timesteps and at the end, the model (deterministic actions) plays
+``eval_episodes`` episodes of the task's protocol seeded ``task.seed + 1_000_000 + t``. The test
+episodes of ``python -m eval.evaluate`` are ``task.seed + t`` for t below the task's
+``episodes`` (≤ 1000), so model selection (``best_model.zip``) never sees a test episode; the
+training environments are seeded ``seed + b`` and stay clear of both for seeds below 10⁶.
+
+Reproducibility: SB3 is seeded with ``--seed`` (Python, NumPy, PyTorch, the action space and
+the environments) and PyTorch runs on one thread (small MLPs gain nothing from more, and the
+result then does not depend on the machine's core count), so the same seed, code and machine
+give bit-identical parameters.
+
+Resume: ``--resume`` loads ``checkpoint.zip`` (and the replay buffer) from the run directory,
+checks that ``run.json`` has the same task, configuration, algorithm, team and seed, and trains
+on to ``--timesteps`` (``num_timesteps`` continues from the checkpoint). Only the budget and the
+evaluation/checkpoint settings may change at a resume. The environments restart their episodes
+and every random generator is reseeded with ``seed + checkpoint timesteps``, so a resumed run is
+reproducible but not bit-identical to an uninterrupted one; nothing saved is lost: earlier
+evaluations are kept (except those made after the checkpoint, whose model is gone), and
+``progress.csv`` and ``tb/`` are continued. Without ``--resume`` a run directory that holds a
+checkpoint is refused. Ctrl-C saves a checkpoint before stopping.
+"""
+
+from __future__ import annotations
+
+import argparse
+import inspect
+import math
+import re
+import sys
+import time
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+import yaml
+from stable_baselines3 import PPO, SAC, TD3
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.callbacks import CallbackList
+from stable_baselines3.common.noise import NormalActionNoise
+from stable_baselines3.common.utils import LinearSchedule
+from stable_baselines3.common.vec_env import VecMonitor
+
+from eval.io import to_jsonable, write_text_atomic
+from eval.policies import make_policy, policy_label
+from mozzie_envs.sb3 import SharedVecEnv
+from mozzie_envs.tasks import TASKS, Task, get_task
+from train.callbacks import (
+    CheckpointCallback,
+    ValidationCallback,
+    read_evaluations,
+    save_checkpoint,
+    save_model_atomic,
+)
+from train.runs import (
+    CHECKPOINT_ZIP,
+    HYPERPARAMS_YML,
+    MODEL_ZIP,
+    REPLAY_BUFFER,
+    TENSORBOARD_DIR,
+    check_same_run,
+    make_logger,
+    now,
+    read_run_json,
+    run_metadata,
+    write_run_json,
+)
+
+ALGORITHMS: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "sac": SAC, "td3": TD3}
+HYPERPARAMS_DIR = Path(__file__).resolve().parent / "hyperparams"
+#: Hyperparameters train() consumes itself; all others are the algorithm's keyword arguments.
+TRAIN_KEYS = ("n_timesteps", "n_envs", "policy", "policy_kwargs", "eval_freq", "eval_episodes",
+              "checkpoint_freq", "noise_std")
+#: What may change when a run is resumed (the rest is fixed by the checkpoint).
+RESUMABLE_KEYS = ("n_timesteps", "eval_freq", "eval_episodes", "checkpoint_freq")
+#: Validation episode t is seeded task.seed + VALIDATION_OFFSET + t (test episodes: task.seed + t).
+VALIDATION_OFFSET = 1_000_000
+#: Hyperparameters that may be given as ``lin_<value>`` (linear decay to 0).
+SCHEDULES = ("learning_rate", "clip_range")
+ACTIVATIONS: dict[str, type[torch.nn.Module]] = {
+    "tanh": torch.nn.Tanh, "relu": torch.nn.ReLU, "elu": torch.nn.ELU,
+    "leaky_relu": torch.nn.LeakyReLU, "gelu": torch.nn.GELU, "silu": torch.nn.SiLU}
+
+
+@dataclass
+class TrainResult:
+    """What :func:`train` returns: where the run lives and how it ended.
+
+    ``evaluations``: every validation record of the run (a resumed run's earlier ones first);
+    ``seconds``: the wall time of this call.
+    """
+
+    run_dir: Path
+    model_path: Path
+    num_timesteps: int
+    evaluations: list[dict]
+    seconds: float
+
+
+# ------------------------------------------------------------------------- hyperparameters
+class _Loader(yaml.SafeLoader):
+    """PyYAML's SafeLoader, except that ``3e-4`` is a float (YAML 1.1 wants ``3.0e-4``)."""
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*\.[0-9_]*(?:[eE][-+]?[0-9]+)?|[0-9][0-9_]*[eE][-+]?[0-9]+"
+               r"|\.[0-9_]+(?:[eE][-+]?[0-9]+)?|\.(?:inf|Inf|INF))$|^\.(?:nan|NaN|NAN)$"),
+    list("-+0123456789."))
+
+
+def parse_yaml(text: str) -> Any:
+    """YAML text (safe; ``3e-4`` is a float)."""
+    return yaml.load(text, Loader=_Loader)  # safe: _Loader is a SafeLoader
+
+
+def load_yaml(path: str | Path) -> dict[str, Any]:
+    """A YAML file holding a mapping (an empty file is an empty mapping)."""
+    data = parse_yaml(Path(path).read_text(encoding="utf-8")) or {}
+    if not isinstance(data, dict):
+        raise ValueError(f"{path}: expected a mapping of hyperparameters, not "
+                         f"{type(data).__name__}")
+    return data
+
+
+def merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
+    """``over`` merged over ``base`` (a new dict): mappings key by key, other values replaced."""
+    out = dict(base)
+    for key, value in over.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = merge(out[key], value)
+        else:
+            out[key] = value
+    return out
+
+
+def _algorithm(algo: str) -> tuple[str, type[BaseAlgorithm]]:
+    name = str(algo).lower()
+    if name not in ALGORITHMS:
+        raise ValueError(f"algo={algo!r} must be one of {tuple(ALGORITHMS)}")
+    return name, ALGORITHMS[name]
+
+
+def load_hyperparams(algo: str, task_name: str) -> dict:
+    """The hyperparameters of ``algo`` for a task: its entry in ``train/hyperparams/<algo>.yml``
+    (by unversioned name; a versioned id is accepted) merged over the file's ``default``."""
+    algo, _ = _algorithm(algo)
+    name = get_task(task_name).name
+    path = HYPERPARAMS_DIR / f"{algo}.yml"
+    entries = load_yaml(path)
+    unknown = sorted(set(entries) - {"default", *TASKS})
+    if unknown:  # a misspelt task name would silently fall back to the default
+        raise ValueError(f"{path}: entries {unknown} are not tasks; tasks: {sorted(TASKS)}")
+    return merge(entries.get("default") or {}, entries.get(name) or {})
+
+
+def set_dotted(mapping: dict[str, Any], assignment: str) -> dict[str, Any]:
+    """Apply ``"key=value"`` or ``"outer.inner=value"`` (value: YAML) to ``mapping``."""
+    key, eq, text = assignment.partition("=")
+    if not eq or not key.strip():
+        raise ValueError(f"--set {assignment!r}: write key=value")
+    *outer, last = key.strip().split(".")
+    node = mapping
+    for part in outer:
+        node = node.setdefault(part, {})
+        if not isinstance(node, dict):
+            raise ValueError(f"--set {assignment!r}: {part!r} is not a mapping")
+    node[last] = parse_yaml(text)
+    return mapping
+
+
+def _integer(hp: dict[str, Any], key: str, minimum: int, optional: bool = False) -> None:
+    value = hp.get(key)
+    if value is None and optional:
+        return
+    ok = (isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
+          and math.isfinite(value) and float(value).is_integer() and value >= minimum)
+    if not ok:
+        name = "timesteps (n_timesteps)" if key == "n_timesteps" else key
+        raise ValueError(f"{name}={value!r} must be an integer >= {minimum}")
+    hp[key] = int(value)
+
+
+def _activation(value: Any) -> type[torch.nn.Module]:
+    if isinstance(value, type) and issubclass(value, torch.nn.Module):
+        return value
+    cls = ACTIVATIONS.get(str(value).lower()) or getattr(torch.nn, str(value), None)
+    if not (isinstance(cls, type) and issubclass(cls, torch.nn.Module)):
+        raise ValueError(f"activation_fn={value!r} must be one of {sorted(ACTIVATIONS)} or a "
+                         "torch.nn class name")
+    return cls
+
+
+def _activation_name(cls: type[torch.nn.Module]) -> str:
+    return next((name for name, c in ACTIVATIONS.items() if c is cls), cls.__name__)
+
+
+def check_hyperparams(hp: dict[str, Any], algo: str) -> dict[str, Any]:
+    """Validate effective hyperparameters; returns them normalised (ints as ints, activation
+    classes as names), as they are recorded. ValueError names the offending key."""
+    algo, cls = _algorithm(algo)
+    hp = dict(hp)
+    for key in ("n_timesteps", "n_envs", "policy"):
+        if key not in hp:
+            raise ValueError(f"hyperparameter {key!r} is missing")
+    _integer(hp, "n_timesteps", 1)
+    _integer(hp, "n_envs", 1)
+    _integer(hp, "eval_episodes", 1, optional=True)
+    for key in ("eval_freq", "checkpoint_freq"):
+        _integer(hp, key, 0, optional=True)
+    hp.setdefault("eval_episodes", None)
+    kwargs = dict(hp.get("policy_kwargs") or {})
+    if "activation_fn" in kwargs:
+        kwargs["activation_fn"] = _activation_name(_activation(kwargs["activation_fn"]))
+    hp["policy_kwargs"] = kwargs
+    if "noise_std" in hp:
+        if algo == "ppo":
+            raise ValueError("noise_std: PPO explores with its stochastic policy and takes no "
+                             "action noise (SAC and TD3 do)")
+        std = hp["noise_std"]
+        if not isinstance(std, (int, float)) or isinstance(std, bool) or not std >= 0:
+            raise ValueError(f"noise_std={std!r} must be a number >= 0")
+    accepted = set(inspect.signature(cls.__init__).parameters) - {
+        "self", "policy", "env", "seed", "device", "verbose", "tensorboard_log", "policy_kwargs",
+        "action_noise", "_init_setup_model"}
+    unknown = sorted(set(hp) - set(TRAIN_KEYS) - accepted)
+    if unknown:
+        raise ValueError(f"hyperparameters {unknown} are neither train.sb3's {list(TRAIN_KEYS)} "
+                         f"nor keyword arguments of {cls.__name__}: {sorted(accepted)}")
+    return to_jsonable(hp)
+
+
+def _schedule(value: Any) -> Any:
+    if isinstance(value, str) and value.startswith("lin_"):
+        return LinearSchedule(float(value[4:]), 0.0, 1.0)
+    return value
+
+
+# -------------------------------------------------------------------------------- the model
+def _make_model(cls: type[BaseAlgorithm], hp: dict[str, Any], venv: Any, seed: int, device: str,
+                verbose: int, tensorboard_log: str | None) -> BaseAlgorithm:
+    kwargs = {key: _schedule(value) if key in SCHEDULES else value
+              for key, value in hp.items() if key not in TRAIN_KEYS}
+    policy_kwargs = dict(hp["policy_kwargs"])
+    if "activation_fn" in policy_kwargs:
+        policy_kwargs["activation_fn"] = _activation(policy_kwargs["activation_fn"])
+    if hp.get("noise_std") is not None:
+        dim = venv.action_space.shape[-1]
+        kwargs["action_noise"] = NormalActionNoise(np.zeros(dim), float(hp["noise_std"])
+                                                   * np.ones(dim))
+    return cls(hp["policy"], venv, policy_kwargs=policy_kwargs, seed=seed, device=device,
+               verbose=verbose, tensorboard_log=tensorboard_log, **kwargs)
+
+
+def _load_checkpoint(cls: type[BaseAlgorithm], run_dir: Path, venv: Any, seed: int, device: str,
+                     verbose: int, tensorboard_log: str | None) -> BaseAlgorithm:
+    model = cls.load(run_dir / CHECKPOINT_ZIP, env=venv, device=device, verbose=verbose,
+                     tensorboard_log=tensorboard_log)
+    if hasattr(model, "replay_buffer"):
+        buffer = run_dir / REPLAY_BUFFER
+        if buffer.exists():
+            model.load_replay_buffer(buffer)
+        else:
+            warnings.warn(f"{buffer} is missing: training resumes with an empty replay buffer",
+                          stacklevel=3)
+    # load() reseeds with the run's seed, which would replay the first episodes and noise.
+    model.set_random_seed(seed + model.num_timesteps)
+    return model
+
+
+def _resolve_opponent(task: Task, team: str, opponent: Any) -> tuple[Any, str | None]:
+    """The other team's policy object and its label (None where the core plays it)."""
+    if task.family != "game":
+        # SharedVecEnv refuses an opponent where the other team is scripted, and says why.
+        return opponent, None if opponent is None else policy_label(opponent)
+    spec = task.side(team).opponent if opponent is None else opponent
+    other = next(t for t in task.teams if t != team)
+    return make_policy(spec, other, task.config), policy_label(spec)
+
+
+def _effective_hyperparams(algo: str, task: Task, recorded: dict[str, Any] | None,
+                           overrides: dict[str, Any] | None,
+                           explicit: dict[str, Any]) -> dict[str, Any]:
+    """YAML entry (or a resumed run's ``recorded`` ones) <- ``overrides`` <- explicit arguments
+    (those not None), checked; a resume may change only :data:`RESUMABLE_KEYS`."""
+    base = recorded if recorded is not None else load_hyperparams(algo, task.name)
+    hp = merge(base, overrides or {})
+    hp.update({key: value for key, value in explicit.items() if value is not None})
+    hp = check_hyperparams(hp, algo)
+    if recorded is not None:
+        changed = sorted(key for key in set(hp) | set(recorded) if key not in RESUMABLE_KEYS
+                         and hp.get(key) != recorded.get(key))
+        if changed:
+            raise ValueError(f"cannot change {changed} when resuming (the checkpoint fixes "
+                             f"them; only {list(RESUMABLE_KEYS)} may change)")
+    return hp
+
+
+def default_run_dir(task: Task | str, algo: str, seed: int, team: str) -> Path:
+    """``runs/<task id>/<algo>_<team>_seed<seed>`` (relative to the working directory)."""
+    task = get_task(task) if isinstance(task, str) else task
+    return Path("runs") / task.id / f"{algo}_{team}_seed{seed}"
+
+
+# -------------------------------------------------------------------------------- training
+def train(task: Task | str, algo: str = "ppo", *, timesteps: int | None = None, seed: int = 0,
+          team: str | None = None, opponent: Any = None, run_dir: str | Path | None = None,
+          resume: bool = False, hyperparams: dict | None = None, progress_bar: bool = False,
+          tensorboard: bool = True, eval_freq: int | None = None,
+          eval_episodes: int | None = None, checkpoint_freq: int | None = None,
+          device: str = "cpu", verbose: int = 0) -> TrainResult:
+    """Train ``algo`` for ``team`` on ``task`` into ``run_dir`` (see the module docstring).
+
+    ``timesteps``/``eval_freq``/``eval_episodes``/``checkpoint_freq`` override the
+    hyperparameters' ``n_timesteps`` etc.; ``hyperparams`` is merged over the YAML entry (over
+    the run's recorded ones with ``resume``). ``opponent``: the other team of a game (a policy
+    object, a spec or a model path; None: the side's default). Sets PyTorch to one thread.
+    Raises ValueError for an unknown algo/task/team, bad hyperparameters, a run directory with a
+    checkpoint without ``resume``, or ``resume`` without one.
+    """
+    start = time.perf_counter()
+    torch.set_num_threads(1)
+    task = get_task(task) if isinstance(task, str) else task
+    algo, cls = _algorithm(algo)
+    team = task.side(team).team
+    if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool) or seed < 0:
+        raise ValueError(f"seed={seed!r} must be an integer >= 0")
+    seed = int(seed)
+    run_dir = Path(run_dir) if run_dir is not None else default_run_dir(task, algo, seed, team)
+    has_checkpoint = (run_dir / CHECKPOINT_ZIP).exists()
+    if resume and not has_checkpoint:
+        raise ValueError(f"resume: {run_dir} holds no {CHECKPOINT_ZIP} to resume from")
+    if not resume and has_checkpoint:
+        raise ValueError(f"{run_dir} already holds a run (its {CHECKPOINT_ZIP}): pass --resume "
+                         "(resume=True) to continue it, or pick another --run-dir")
+
+    meta = read_run_json(run_dir) if resume else None
+    if meta is not None:
+        check_same_run(meta, task, algo, team, seed)
+    explicit = {"n_timesteps": timesteps, "eval_freq": eval_freq, "eval_episodes": eval_episodes,
+                "checkpoint_freq": checkpoint_freq}
+    hp = _effective_hyperparams(algo, task, None if meta is None else meta["hyperparams"],
+                                hyperparams, explicit)
+
+    opponent, opponent_label = _resolve_opponent(task, team, opponent)
+    venv = VecMonitor(SharedVecEnv(task.config, hp["n_envs"], team=team, opponent=opponent,
+                                   seed=seed))
+    run_dir.mkdir(parents=True, exist_ok=True)
+    tb_dir = str(run_dir / TENSORBOARD_DIR) if tensorboard else None
+    if meta is not None:
+        model = _load_checkpoint(cls, run_dir, venv, seed, device, verbose, tb_dir)
+        evaluations = read_evaluations(run_dir, model.num_timesteps)
+        meta.setdefault("resumes", []).append({
+            "time": now(), "from_timesteps": int(model.num_timesteps),
+            "timesteps": hp["n_timesteps"], "opponent": opponent_label, "argv": list(sys.argv)})
+        meta.update(timesteps=hp["n_timesteps"], hyperparams=hp)
+    else:
+        model = _make_model(cls, hp, venv, seed, device, verbose, tb_dir)
+        evaluations = []
+        meta = run_metadata(task, algo, team, seed, hp["n_timesteps"], hp, opponent_label,
+                            device)
+    write_run_json(run_dir, meta)
+    write_text_atomic(run_dir / HYPERPARAMS_YML, yaml.safe_dump(hp, sort_keys=False))
+
+    validation = ValidationCallback(
+        task, team, opponent, hp["eval_episodes"] or task.quick_episodes,
+        task.seed + VALIDATION_OFFSET, hp.get("eval_freq"), run_dir, evaluations)
+    checkpoint = CheckpointCallback(run_dir, hp.get("checkpoint_freq"),
+                                    done_at=model.num_timesteps if resume else None)
+    logger = make_logger(run_dir, tensorboard, verbose, resume=resume)
+    model.set_logger(logger)
+    try:
+        model.learn(max(hp["n_timesteps"] - model.num_timesteps, 0),
+                    callback=CallbackList([validation, checkpoint]),
+                    reset_num_timesteps=not resume, progress_bar=progress_bar)
+    except KeyboardInterrupt:
+        save_checkpoint(model, run_dir)  # so that --resume loses at most the current rollout
+        raise
+    finally:
+        logger.close()
+    model_path = save_model_atomic(model, run_dir / MODEL_ZIP)
+    seconds = time.perf_counter() - start
+    meta.update(end_time=now(), num_timesteps=int(model.num_timesteps),
+                final_evaluation=validation.evaluations[-1] if validation.evaluations else None)
+    write_run_json(run_dir, meta)
+    return TrainResult(run_dir=run_dir, model_path=model_path,
+                       num_timesteps=int(model.num_timesteps),
+                       evaluations=validation.evaluations, seconds=seconds)
+
+
+# ------------------------------------------------------------------------------------- CLI
+def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(prog="python -m train.sb3", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--task", required=True, help="task name or id (mozzie_envs.tasks)")
+    parser.add_argument("--algo", default="ppo", choices=tuple(ALGORITHMS))
+    parser.add_argument("--timesteps", type=int, default=None, help="budget (n_timesteps)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--team", default=None, help="learning side (default: the task's first)")
+    parser.add_argument("--opponent", default=None,
+                        help="the other team of a game: scripted spec or model .zip")
+    parser.add_argument("--run-dir", type=Path, default=None)
+    parser.add_argument("--resume", action="store_true", help="continue from checkpoint.zip")
+    parser.add_argument("--hyperparams", type=Path, default=None,
+                        help="YAML mapping merged over the task's entry")
+    parser.add_argument("--set", dest="assignments", action="append", default=[],
+                        metavar="KEY=VALUE", help="override one hyperparameter (YAML value)")
+    parser.add_argument("--eval-freq", type=int, default=None)
+    parser.add_argument("--eval-episodes", type=int, default=None)
+    parser.add_argument("--checkpoint-freq", type=int, default=None)
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--no-tensorboard", action="store_true", help="no tb/ logs")
+    parser.add_argument("--verbose", action="store_true", help="SB3's logs on stdout")
+    parser.add_argument("--device", default="cpu")
+    return parser.parse_args(argv)
+
+
+def main(argv: Sequence[str] | None = None) -> TrainResult:
+    """CLI entry point: train, then print the run directory and the final validation score."""
+    args = parse_args(argv)
+    overrides = load_yaml(args.hyperparams) if args.hyperparams else {}
+    for assignment in args.assignments:
+        set_dotted(overrides, assignment)
+    result = train(args.task, args.algo, timesteps=args.timesteps, seed=args.seed,
+                   team=args.team, opponent=args.opponent, run_dir=args.run_dir,
+                   resume=args.resume, hyperparams=overrides, progress_bar=not args.no_progress,
+                   tensorboard=not args.no_tensorboard, eval_freq=args.eval_freq,
+                   eval_episodes=args.eval_episodes, checkpoint_freq=args.checkpoint_freq,
+                   device=args.device, verbose=int(args.verbose))
+    print(f"run dir: {result.run_dir}")
+    if result.evaluations:
+        last = result.evaluations[-1]
+        metric = get_task(args.task).side(args.team).metric
+        score, low, high = (f"{math.nan if v is None else v:.4g}"
+                            for v in (last["score"], last["ci_low"], last["ci_high"]))
+        print(f"final validation {metric} = {score} [{low}, {high}] at {last['timesteps']} "
+              f"timesteps ({result.seconds:.0f} s)")
+    return result
+
+
+if __name__ == "__main__":
+    main()
