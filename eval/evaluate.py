@@ -42,7 +42,7 @@ import numpy as np
 
 from eval.io import write_json_atomic, write_text_atomic
 from eval.payoff_matrix import PROBABILITIES, guardian_payoff, mean_interval, run_cells
-from eval.policies import make_policy, policy_label
+from eval.policies import policy_label, task_policy
 from eval.rollout import rollout
 from eval.sweep import Proportion, capture_probability
 from mozzie_envs.tasks import METRICS, Task, get_task
@@ -119,7 +119,7 @@ def evaluate(task: Task | str, policy: Any, team: str | None = None, opponent: A
         raise ValueError(f"episodes={episodes!r} must be >= 1")
     seed = task.seed if seed is None else int(seed)
     start = time.perf_counter()
-    own = make_policy(policy, side.team, task.config)
+    own = task_policy(policy, side.team, task)
     opponent_spec = side.opponent if opponent is None else opponent
     workers = workers if _picklable(policy) and _picklable(opponent_spec) else 1
     if task.family == "pursuit":
@@ -128,7 +128,7 @@ def evaluate(task: Task | str, policy: Any, team: str | None = None, opponent: A
         metrics, steps = _guardian_metrics(task, own, episodes, seed, workers)
     else:
         other = "intruders" if side.team == "guardians" else "guardians"
-        theirs = make_policy(opponent_spec, other, task.config)
+        theirs = task_policy(opponent_spec, other, task)
         guardians, intruders = (own, theirs) if side.team == "guardians" else (theirs, own)
         metrics, steps = _game_metrics(task, guardians, intruders, episodes, seed, workers)
     return {

@@ -97,18 +97,22 @@ def load_model(path: str | Path, device: str = "cpu") -> Any:
     return getattr(stable_baselines3, algo.upper()).load(str(path), device=device)
 
 
-def make_policy(spec: Any, team: str, config: Any = None) -> Any:
+def make_policy(spec: Any, team: str, config: Any = None, action_repeat: int = 1) -> Any:
     """The policy of ``spec`` for ``team`` (see the module docstring).
 
     Pursuit laws get the config's ``command_limit`` so that their normalisation matches the
-    environment. An object that is not a string or path (a policy already) is returned as is.
+    environment. Models (a path, or an SB3 object with ``predict``) become a
+    :class:`~mozzie_envs.sb3.FrozenPolicy` deciding every ``action_repeat`` steps, as they were
+    trained. Another object (a policy already) is returned as is.
     """
+    from mozzie_envs.sb3 import FrozenPolicy
+
     if not isinstance(spec, (str, Path)):
+        if callable(getattr(spec, "predict", None)) and not callable(spec):
+            return FrozenPolicy(spec, action_repeat=action_repeat)
         return spec
     if is_model_path(spec):
-        from mozzie_envs.sb3 import FrozenPolicy
-
-        return FrozenPolicy(load_model(spec))
+        return FrozenPolicy(load_model(spec), action_repeat=action_repeat)
     name, kwargs = parse_spec(str(spec))
     classes = scripted_policies(team)
     if name not in classes:
@@ -117,6 +121,11 @@ def make_policy(spec: Any, team: str, config: Any = None) -> Any:
     if team == "pursuer" and config is not None:
         kwargs.setdefault("command_limit", config.command_limit)
     return classes[name](**kwargs)
+
+
+def task_policy(spec: Any, team: str, task: Any) -> Any:
+    """:func:`make_policy` for a task: its configuration and its learners' action repeat."""
+    return make_policy(spec, team, task.config, task.action_repeat)
 
 
 def policy_label(spec: Any) -> str:
@@ -128,4 +137,4 @@ def policy_label(spec: Any) -> str:
 
 
 __all__ = ["INTRUDER_POLICIES", "is_model_path", "load_model", "make_policy", "model_algorithm",
-           "parse_spec", "policy_label", "scripted_policies"]
+           "parse_spec", "policy_label", "scripted_policies", "task_policy"]

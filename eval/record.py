@@ -46,7 +46,7 @@ import numpy as np
 
 from eval.evaluate import output_stem
 from eval.io import write_bytes_atomic, write_with_atomic
-from eval.policies import make_policy, policy_label
+from eval.policies import policy_label, task_policy
 from eval.sweep import prepare_policy
 from mozzie_envs.tasks import Task, get_task
 
@@ -150,7 +150,7 @@ def _teams(task: Task, env: Any, policy: Any, team: str, opponent: Any,
         spec = policy if name == team else opponent
         pol = None
         if spec is not None:
-            pol = prepare_policy(make_policy(spec, name, task.config), task.config, seed)
+            pol = prepare_policy(task_policy(spec, name, task), task.config, seed)
         elif name != "target":  # only a learning target may go without a policy (it idles)
             raise ValueError(f"team {name!r} of task {task.id} needs a policy (--opponent)")
         shape = tuple(env.action_space(agents[0]).shape)

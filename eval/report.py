@@ -49,7 +49,7 @@ import numpy as np
 
 from eval.evaluate import evaluate, format_interval
 from eval.io import new_figure, save_figure_atomic, write_json_atomic, write_text_atomic
-from eval.policies import is_model_path, make_policy
+from eval.policies import is_model_path, task_policy
 from eval.sweep import default_workers
 from mozzie_envs import analysis
 from mozzie_envs.guardians.config import GuardiansConfig
@@ -340,7 +340,7 @@ def plot_pursuit_paths(runs: list[Run], path: Path) -> Path:
     task = get_task("pursuit-intercept")
     specs = {spec: spec for spec in task.side().baselines}
     specs.update({run.label: str(run.model) for run in runs if run.task == task.id})
-    by_policy = {name: rollout(task.config, make_policy(spec, "pursuer", task.config),
+    by_policy = {name: rollout(task.config, task_policy(spec, "pursuer", task),
                                num_envs=1, seed=task.seed, record=True)
                  for name, spec in specs.items()}
     fig = new_figure(figsize=(6, 6), layout="constrained")

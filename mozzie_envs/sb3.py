@@ -107,24 +107,44 @@ class FrozenPolicy:
     """A trained SB3 model as a batch policy: obs (..., D) → actions (..., A).
 
     Wraps anything with ``predict(obs, deterministic=...)`` (an SB3 algorithm or policy); the
-    leading axes are flattened for ``predict`` and restored afterwards.
+    leading axes are flattened for ``predict`` and restored afterwards. With
+    ``action_repeat=k`` the model decides every k-th call and its action is held in between
+    (a zero-order hold, as ``SharedVecEnv(action_repeat=k)`` trains it); ``reset()`` makes the
+    next call a decision, so the batch's environments must start their episodes together (as
+    the evaluation loops do).
     """
 
-    def __init__(self, model: Any, deterministic: bool = True):
+    def __init__(self, model: Any, deterministic: bool = True, action_repeat: int = 1):
         if not callable(getattr(model, "predict", None)):
             raise ValueError(f"model={model!r} must have a predict(obs, deterministic) method")
         self.model = model
         self.deterministic = deterministic
+        self.action_repeat = _check_repeat(action_repeat)
+        self._held: np.ndarray | None = None
+        self._calls = 0
+
+    def reset(self, seed: int | None = None) -> FrozenPolicy:
+        """Start new episodes: the next call decides afresh."""
+        self._held, self._calls = None, 0
+        return self
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         obs = np.asarray(obs, dtype=np.float32)
+        decide = (self._calls % self.action_repeat == 0 or self._held is None
+                  or self._held.shape[:-1] != obs.shape[:-1])
+        self._calls += 1
+        if not decide:
+            return self._held
         actions, _ = self.model.predict(obs.reshape(-1, obs.shape[-1]),
                                         deterministic=self.deterministic)
-        return np.asarray(actions, dtype=np.float64).reshape(obs.shape[:-1] + (-1,))
+        actions = np.asarray(actions, dtype=np.float64).reshape(obs.shape[:-1] + (-1,))
+        if self.action_repeat > 1:
+            self._held = actions
+        return actions
 
     def __deepcopy__(self, memo: dict) -> FrozenPolicy:
-        # Stateless: evaluation copies its policies per chunk; they can share one model.
-        return self
+        # Evaluation copies its policies per chunk: the copies share the (read-only) model.
+        return FrozenPolicy(self.model, self.deterministic, self.action_repeat)
 
     def __repr__(self) -> str:
         return f"FrozenPolicy({type(self.model).__name__})"
@@ -246,7 +266,7 @@ class SharedVecEnv(VecEnv):
 
     def __init__(self, config: GuardiansConfig | PursuitConfig, num_envs: int,
                  team: str | None = None, opponent: BatchPolicy | Any | None = None,
-                 seed: int | None = None):
+                 seed: int | None = None, action_repeat: int = 1):
         if (not isinstance(num_envs, (int, np.integer)) or isinstance(num_envs, bool)
                 or num_envs < 1):
             raise ValueError(f"num_envs={num_envs!r} must be an integer >= 1")
@@ -257,6 +277,7 @@ class SharedVecEnv(VecEnv):
         self.num_batch_envs = num_envs
         self.agents_per_env = self._core.n_agents
         self.opponent = self._check_opponent(opponent, config)
+        self.action_repeat = _check_repeat(action_repeat)
         self.render_mode = None  # read by VecEnv.__init__ through get_attr
         obs_space = spaces.Box(-np.inf, np.inf, (self._core.obs_size,), np.float32)
         act_space = spaces.Box(-1.0, 1.0, (self._core.act_size,), np.float32)
@@ -362,39 +383,75 @@ class SharedVecEnv(VecEnv):
             raise RuntimeError("step_wait() called without step_async()")
         core, n_envs, n = self._core, self.num_batch_envs, self.agents_per_env
         actions, self._actions = self._actions.reshape(n_envs, n, -1), None
-        reward, terminated, truncated = core.step(actions, self._opponent_actions_for_step())
-
         before = self._alive
-        after = core.alive()
+        reward, terminated, truncated, left, summaries, obs = self._repeat(actions, before)
         env_done = terminated | truncated
-        left = before & ~after
         done = left | (before & env_done[:, None])
-        rewards = np.where(before, reward[:, None], 0.0).astype(np.float32).reshape(-1)
-        obs = core.observations().astype(np.float32)  # a fresh array: safe to edit below
+        rewards = np.where(before, reward, 0.0).astype(np.float32).reshape(-1)
         # Copying two template dicts is the cheapest way to build SB3's list of B·N dicts.
         infos = [_ALIVE.copy() if a else _ABSENT.copy() for a in before.reshape(-1).tolist()]
         if done.any():
-            self._finish_rows(infos, obs, done, left, terminated, env_done)
-        if not after.all():
-            obs[~after] = 0.0  # absent rows (including those that left in this step)
+            self._finish_rows(infos, obs, done, left, terminated, summaries)
+        absent = ~before | left  # including the rows that left in this step
+        if absent.any():
+            obs[absent] = 0.0
         if env_done.any():
             core.reset(None, envs=env_done)  # no seed: each env continues its own streams
             obs[env_done] = core.observations()[env_done]
-            after = core.alive()
             for row in np.flatnonzero(np.repeat(env_done, n)).tolist():
                 self.reset_infos[row] = {"alive": True}
-        self._alive = after.copy()
+        self._alive = core.alive().copy()
         return obs.reshape(self.num_envs, -1), rewards, done.reshape(-1), infos
 
+    def _repeat(self, actions: np.ndarray, before: np.ndarray):
+        """``action_repeat`` core steps with the same actions (the opponent decides each step).
+
+        A row's reward is summed while it is in the game; an environment that ends (or a row
+        that leaves) at an inner step is settled there: its terminal observation and summary are
+        read at that step and later steps do not count for it (the core keeps stepping it, as
+        a batch must, until the environment is reset after the last inner step). Returns the
+        summed rewards (B, N), terminated/truncated (B,), the rows that left (B, N), the
+        summaries of the environments that ended and the observations (B, N, D): each ended
+        environment's and each leaving row's as of its settling step.
+        """
+        core, shape = self._core, before.shape
+        reward_sum = np.zeros(shape)
+        terminated = np.zeros(shape[0], bool)
+        truncated = np.zeros(shape[0], bool)
+        left = np.zeros(shape, bool)
+        summaries: dict[int, dict[str, Any]] = {}
+        obs = None
+        for _ in range(self.action_repeat):
+            reward, term, trunc = core.step(actions, self._opponent_actions_for_step())
+            settled = terminated | truncated
+            live = before & ~left & ~settled[:, None]
+            reward_sum += np.where(live, reward[:, None], 0.0)
+            now = core.observations().astype(np.float32)  # a fresh array: safe to edit below
+            newly_left = live & ~core.alive()
+            ended = (term | trunc) & ~settled
+            if obs is None:
+                obs = now
+            else:  # only the rows still open take this step's observation
+                open_rows = ~settled[:, None] & ~left
+                obs = np.where(open_rows[..., None], now, obs)
+            terminated |= term & ~settled
+            truncated |= trunc & ~term & ~settled
+            left |= newly_left
+            if ended.any():
+                summaries.update(core.summaries(np.flatnonzero(ended)))
+            if (terminated | truncated | ~(before & ~left).any(axis=1)).all():
+                break
+        return reward_sum, terminated, truncated, left, summaries, obs
+
     def _finish_rows(self, infos: list[dict[str, Any]], obs: np.ndarray, done: np.ndarray,
-                     left: np.ndarray, terminated: np.ndarray, env_done: np.ndarray) -> None:
+                     left: np.ndarray, terminated: np.ndarray,
+                     summaries: dict[int, dict[str, Any]]) -> None:
         """Terminal observation, truncation flag and metrics for the done rows (before reset)."""
         n = self.agents_per_env
         rows = np.flatnonzero(done)
         terminal = obs.reshape(self.num_envs, -1)[rows]  # a copy: later zeroing/reset won't touch
         row_terminated = (left | terminated[:, None]).reshape(-1)[rows].tolist()
         row_left = left.reshape(-1)[rows].tolist()
-        summaries = self._core.summaries(np.flatnonzero(env_done))
         for k, row in enumerate(rows.tolist()):
             info = infos[row]
             info["terminal_observation"] = terminal[k]
@@ -484,6 +541,13 @@ class SharedVecEnv(VecEnv):
     def __repr__(self) -> str:
         return (f"SharedVecEnv(team={self.team!r}, num_envs={self.num_batch_envs} x "
                 f"{self.agents_per_env} agents = {self.num_envs} rows)")
+
+
+def _check_repeat(action_repeat: Any) -> int:
+    if (not isinstance(action_repeat, (int, np.integer)) or isinstance(action_repeat, bool)
+            or action_repeat < 1):
+        raise ValueError(f"action_repeat={action_repeat!r} must be an integer >= 1")
+    return int(action_repeat)
 
 
 def _make_core(config: Any, num_envs: int, team: str | None) -> _GuardiansCore | _PursuitCore:

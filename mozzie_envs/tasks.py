@@ -74,6 +74,9 @@ class Task:
 
     ``sides[0]`` is the default learner. ``episodes``/``quick_episodes`` are the protocol's and
     the smoke version's number of evaluation episodes; episode t is seeded ``seed + t``.
+    ``action_repeat``: a learned policy decides every this many environment steps and its
+    action is held in between (zero-order hold; ``SharedVecEnv(action_repeat=...)``,
+    ``FrozenPolicy(action_repeat=...)``); the scripted baselines act every step, as printed.
     """
 
     name: str
@@ -85,6 +88,7 @@ class Task:
     episodes: int
     quick_episodes: int
     seed: int = 1_000_000
+    action_repeat: int = 1
 
     def __post_init__(self) -> None:
         if self.family not in FAMILIES:
@@ -92,6 +96,8 @@ class Task:
         for side in self.sides:
             if side.metric not in METRICS:
                 raise ValueError(f"metric={side.metric!r} must be one of {sorted(METRICS)}")
+        if not isinstance(self.action_repeat, int) or self.action_repeat < 1:
+            raise ValueError(f"action_repeat={self.action_repeat!r} must be an integer >= 1")
 
     @property
     def id(self) -> str:
@@ -134,7 +140,7 @@ class Task:
                 "config": _config_dict(self.config),
                 "sides": [dataclasses.asdict(s) for s in self.sides],
                 "episodes": self.episodes, "quick_episodes": self.quick_episodes,
-                "seed": self.seed}
+                "seed": self.seed, "action_repeat": self.action_repeat}
 
 
 def _config_dict(config: PursuitConfig | GuardiansConfig) -> dict[str, Any]:
@@ -161,6 +167,13 @@ INTRUDER_BASELINES = ("Straight", "BreakAway")
 #: Guardian tasks: Table 5.1 with α = 0.5 (Figs. 5.9/5.11) and the alert channel on, so that
 #: velocity alignment works and a learner has the same one-bit channel.
 GUARDIAN_ALPHA = 0.5
+#: The guardians' learning reward (the metric, P_cap, does not depend on it): 1 per capture,
+#: 0.1 per first close encounter, and a station-keeping cost of 0.1 (‖r‖/ρ_s)² per second,
+#: without which PPO's first random swarms drift away and never meet an intruder.
+GUARDIAN_REWARD = {"capture_reward": 1.0, "encounter_reward": 0.1, "station_cost": 0.1}
+#: Learned guardians decide every 5 steps (0.1 s): deciding every 0.02 s step, PPO cannot tell
+#: one action's effect from the exploration noise of the next ones.
+GUARDIAN_ACTION_REPEAT = 5
 
 
 def _pursuit(**changes: Any) -> PursuitConfig:
@@ -168,7 +181,8 @@ def _pursuit(**changes: Any) -> PursuitConfig:
 
 
 def _guardians(gamma: float, **changes: Any) -> GuardiansConfig:
-    return GuardiansConfig.from_nondimensional(gamma, GUARDIAN_ALPHA, 10, alert=True, **changes)
+    return GuardiansConfig.from_nondimensional(gamma, GUARDIAN_ALPHA, 10, alert=True,
+                                               **{**GUARDIAN_REWARD, **changes})
 
 
 def _pursuit_side(metric: str) -> tuple[Side, ...]:
@@ -203,15 +217,18 @@ _SUITE = (
          "Ten guardians (Table 5.1, α = 0.5) against one straight-line intruder at Γ = 0.9 "
          "(5.2), inside the region where one guardian cannot capture head-on (Prop. 5.1); "
          "alert channel on. Metric: P_cap.",
-         _guardians(0.9), _guardian_side(), episodes=1000, quick_episodes=100),
+         _guardians(0.9), _guardian_side(), episodes=1000,
+         quick_episodes=100, action_repeat=GUARDIAN_ACTION_REPEAT),
     Task("guardians-gamma0.5", 0, "guardians",
          "As guardians-gamma0.9 at Γ = 0.5, far below the static limit, where the scripted "
          "strategies struggle (Figs. 5.9, 5.11). Metric: P_cap.",
-         _guardians(0.5), _guardian_side(), episodes=1000, quick_episodes=100),
+         _guardians(0.5), _guardian_side(), episodes=1000,
+         quick_episodes=100, action_repeat=GUARDIAN_ACTION_REPEAT),
     Task("guardians-latency", 0, "guardians",
          "As guardians-gamma0.9 with the actuation latency τ = 0.17 s of §5.4.1 (Γ′ of (5.28) "
          "below Γ). Metric: P_cap.",
-         _guardians(0.9, latency=0.17), _guardian_side(), episodes=1000, quick_episodes=100),
+         _guardians(0.9, latency=0.17), _guardian_side(), episodes=1000,
+         quick_episodes=100, action_repeat=GUARDIAN_ACTION_REPEAT),
     Task("guardians-vs-intruders", 0, "game",
          "The payoff game of §6.2.3: ten guardians against three learning intruders (Γ = 0.9, "
          "α = 0.5, random arrivals), η = 0.5, τ = ∞ (the 'intermediate' preset). Both teams "
@@ -223,7 +240,7 @@ _SUITE = (
           Side(team="intruders", metric="J_I", baselines=INTRUDER_BASELINES,
                opponent="VelocityAlignment",
                opponents=("Static", "RandomSwarming:k_r=0.2", "VelocityAlignment"))),
-         episodes=300, quick_episodes=30),
+         episodes=300, quick_episodes=30, action_repeat=GUARDIAN_ACTION_REPEAT),
 )
 
 #: Every task by name (unversioned).

@@ -11,6 +11,7 @@ import csv
 import io
 import json
 import math
+import pickle
 import time
 from pathlib import Path
 from typing import Any
@@ -29,6 +30,7 @@ from train.runs import (
     EVALUATIONS_CSV,
     EVALUATIONS_JSON,
     REPLAY_BUFFER,
+    VECNORMALIZE_PKL,
     now,
 )
 
@@ -39,8 +41,9 @@ def save_model_atomic(model: BaseAlgorithm, path: Path) -> Path:
 
 
 def save_checkpoint(model: BaseAlgorithm, run_dir: Path) -> dict[str, Any]:
-    """Write ``checkpoint.zip`` (+ ``replay_buffer.pkl`` for off-policy models), then
-    ``checkpoint.json``; returns the content of the latter.
+    """Write ``checkpoint.zip`` (+ ``replay_buffer.pkl`` for off-policy models, +
+    ``vecnormalize.pkl`` with reward normalisation), then ``checkpoint.json``; returns the
+    content of the latter.
 
     The replay buffer goes first and ``checkpoint.json`` last, so that a crash in between
     leaves at worst a buffer newer than the model, never a model without its buffer.
@@ -49,6 +52,9 @@ def save_checkpoint(model: BaseAlgorithm, run_dir: Path) -> dict[str, Any]:
     has_buffer = getattr(model, "replay_buffer", None) is not None
     if has_buffer:
         write_with_atomic(run_dir / REPLAY_BUFFER, model.save_replay_buffer)
+    normalizer = model.get_vec_normalize_env()
+    if normalizer is not None:  # its running return statistics (VecNormalize pickles no env)
+        write_with_atomic(run_dir / VECNORMALIZE_PKL, lambda f: pickle.dump(normalizer, f))
     save_model_atomic(model, run_dir / CHECKPOINT_ZIP)
     info = {"num_timesteps": int(model.num_timesteps), "time": now(),
             "replay_buffer": has_buffer}
@@ -145,8 +151,9 @@ class ValidationCallback(_Periodic):
         return score > best if self.side.higher_is_better else score < best
 
     def fire(self) -> None:
-        result = evaluate(self.task, FrozenPolicy(self.model), team=self.team,
-                          opponent=self.opponent, episodes=self.episodes, seed=self.seed)
+        policy = FrozenPolicy(self.model, action_repeat=self.task.action_repeat)
+        result = evaluate(self.task, policy, team=self.team, opponent=self.opponent,
+                          episodes=self.episodes, seed=self.seed)
         score = result["score"]
         # As in the JSON file, a non-finite value (e.g. T_cap without a capture) is None.
         record = to_jsonable({

@@ -71,7 +71,7 @@ from eval.payoff_matrix import (
     plot_heatmap,
     security_strategy,
 )
-from eval.policies import is_model_path, make_policy, policy_label
+from eval.policies import is_model_path, make_policy, policy_label, task_policy
 from mozzie_envs.sb3 import FrozenPolicy
 from mozzie_envs.tasks import Task, get_task
 from train.pool import PolicyPool
@@ -195,16 +195,14 @@ def crossplay(task: Task | str, guardians: Mapping[str, Any], intruders: Mapping
     return report
 
 
-def load_frozen(path: str | Path, algo: str | None = None) -> FrozenPolicy:
-    """A saved model as a deterministic batch policy (as ``algo``, else the file's own)."""
-    if algo is None:
-        return make_policy(str(path), "guardians")  # the team only matters for scripted specs
-    return FrozenPolicy(ALGORITHMS[algo.lower()].load(str(path), device="cpu"))
+def load_frozen(path: str | Path, task: Task) -> FrozenPolicy:
+    """A saved model as a deterministic batch policy, deciding at the task's action repeat."""
+    return task_policy(str(path), "guardians", task)  # the team only matters for scripted specs
 
 
 def _loaded(spec: Any, team: str, task: Task, algo: str | None) -> Any:
     if isinstance(spec, (str, Path)) and is_model_path(spec):
-        return load_frozen(spec, algo)
+        return load_frozen(spec, task)
     return spec
 
 
@@ -405,7 +403,7 @@ def train_game(task: Task | str = DEFAULT_TASK, algo: str = "ppo", rounds: int |
         if isinstance(spec, Path):
             key = str(spec)
             if key not in frozen:
-                frozen[key] = load_frozen(key, algo)
+                frozen[key] = load_frozen(key, task)
             return frozen[key]
         return make_policy(spec, team, task.config)  # a fresh scripted policy per pool
 

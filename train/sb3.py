@@ -84,10 +84,10 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import CallbackList
 from stable_baselines3.common.noise import NormalActionNoise
 from stable_baselines3.common.utils import LinearSchedule
-from stable_baselines3.common.vec_env import VecMonitor
+from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
 from eval.io import to_jsonable, write_text_atomic
-from eval.policies import make_policy, policy_label
+from eval.policies import policy_label, task_policy
 from mozzie_envs.sb3 import SharedVecEnv
 from mozzie_envs.tasks import TASKS, Task, get_task
 from train.callbacks import (
@@ -103,6 +103,7 @@ from train.runs import (
     MODEL_ZIP,
     REPLAY_BUFFER,
     TENSORBOARD_DIR,
+    VECNORMALIZE_PKL,
     check_same_run,
     make_logger,
     now,
@@ -115,7 +116,7 @@ ALGORITHMS: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "sac": SAC, "td3": TD3
 HYPERPARAMS_DIR = Path(__file__).resolve().parent / "hyperparams"
 #: Hyperparameters train() consumes itself; all others are the algorithm's keyword arguments.
 TRAIN_KEYS = ("n_timesteps", "n_envs", "policy", "policy_kwargs", "eval_freq", "eval_episodes",
-              "checkpoint_freq", "noise_std")
+              "checkpoint_freq", "noise_std", "normalize_reward")
 #: What may change when a run is resumed (the rest is fixed by the checkpoint).
 RESUMABLE_KEYS = ("n_timesteps", "eval_freq", "eval_episodes", "checkpoint_freq")
 #: Validation episode t is seeded task.seed + VALIDATION_OFFSET + t (test episodes: task.seed + t).
@@ -313,6 +314,14 @@ def _load_checkpoint(cls: type[BaseAlgorithm], run_dir: Path, venv: Any, seed: i
     return model
 
 
+def normalized_rewards(venv: Any, gamma: float, saved: Path | None) -> VecNormalize:
+    """Rewards scaled by the running SD of the discounted return (observations untouched, so
+    the trained policy needs no statistics to act); ``saved`` restores a checkpoint's."""
+    if saved is not None and saved.exists():
+        return VecNormalize.load(str(saved), venv)
+    return VecNormalize(venv, norm_obs=False, norm_reward=True, gamma=float(gamma))
+
+
 def _resolve_opponent(task: Task, team: str, opponent: Any) -> tuple[Any, str | None]:
     """The other team's policy object and its label (None where the core plays it)."""
     if task.family != "game":
@@ -320,7 +329,7 @@ def _resolve_opponent(task: Task, team: str, opponent: Any) -> tuple[Any, str | 
         return opponent, None if opponent is None else policy_label(opponent)
     spec = task.side(team).opponent if opponent is None else opponent
     other = next(t for t in task.teams if t != team)
-    return make_policy(spec, other, task.config), policy_label(spec)
+    return task_policy(spec, other, task), policy_label(spec)
 
 
 def _effective_hyperparams(algo: str, task: Task, recorded: dict[str, Any] | None,
@@ -389,7 +398,10 @@ def train(task: Task | str, algo: str = "ppo", *, timesteps: int | None = None, 
 
     opponent, opponent_label = _resolve_opponent(task, team, opponent)
     venv = VecMonitor(SharedVecEnv(task.config, hp["n_envs"], team=team, opponent=opponent,
-                                   seed=seed))
+                                   seed=seed, action_repeat=task.action_repeat))
+    if hp.get("normalize_reward"):
+        venv = normalized_rewards(venv, hp.get("gamma", 0.99),
+                                  run_dir / VECNORMALIZE_PKL if resume else None)
     run_dir.mkdir(parents=True, exist_ok=True)
     tb_dir = str(run_dir / TENSORBOARD_DIR) if tensorboard else None
     if meta is not None:

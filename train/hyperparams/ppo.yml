@@ -11,6 +11,8 @@
 #   eval_freq        validation every this many timesteps (0: only at the end)
 #   eval_episodes    validation episodes per evaluation (default: the task's quick_episodes)
 #   checkpoint_freq  checkpoint every this many timesteps (0: only at the end)
+#   normalize_reward scale rewards by the running SD of the return (VecNormalize, observations
+#                    untouched; its statistics are checkpointed as vecnormalize.pkl)
 # learning_rate and clip_range may be `lin_<value>`: linear decay from <value> to 0.
 #
 # Timesteps count SB3 rows: one step of a guardian task with n_envs = 8 is 8 x 10 guardians =
@@ -22,7 +24,10 @@ default:
   n_timesteps: 300000       # pursuit: >= 300 episodes of <= 1000 steps
   n_envs: 16                # pursuit: 1 agent per env -> 16 rows
   policy: MlpPolicy
-  policy_kwargs: {net_arch: [64, 64], activation_fn: tanh}
+  # log_std_init -1: exploration noise of 0.37 (3.7 m/s² of the 10 m/s² command range) rather
+  # than 1, which flings the pursuer away before it has learnt anything.
+  policy_kwargs: {net_arch: [64, 64], activation_fn: tanh, log_std_init: -1.0}
+  normalize_reward: true    # the -0.1 r² cost spans orders of magnitude
   learning_rate: 3.0e-4
   n_steps: 128              # 16 rows x 128 = 2048 timesteps per rollout
   batch_size: 256
@@ -41,24 +46,26 @@ default:
 # 2-3 s chase, so the horizon 1/(1 - gamma) = 200 steps (2 s) rather than 100.
 pursuit-intercept: &intercept
   gamma: 0.995
-pursuit-noisy: *intercept
+pursuit-noisy:
+  <<: *intercept
+  n_timesteps: 1000000      # the 1 m/s² motor and the noise make it slower to learn
 # Tracking has no terminal bonus: the dense -r^2 cost makes a 1 s horizon enough.
 pursuit-tracking:
   gamma: 0.99
 
 # Guardians: dt = 0.02 s, episodes of ~1270 steps (~25 s), 10 guardians per env sharing one
-# policy; the capture reward is sparse, hence gamma 0.995 (a 4 s horizon). 1M timesteps are
-# 12500 steps of 8 envs, i.e. ~80 episodes.
+# policy, deciding every 5 steps (the tasks' action_repeat: one SB3 step is 0.1 s), so
+# gamma 0.99 is a 10 s horizon. 5M timesteps are 62500 decisions of 8 envs, ~2500 episodes.
 guardians-gamma0.9: &guardians
-  n_timesteps: 1000000
+  n_timesteps: 5000000
   n_envs: 8                 # 8 envs x 10 guardians = 80 rows
-  n_steps: 128              # 10240 timesteps per rollout, ~100 updates in 1M
+  n_steps: 128              # 10240 timesteps per rollout, ~500 updates in 5M
   batch_size: 1024
-  n_epochs: 5
-  gamma: 0.995
-  eval_freq: 100000
+  n_epochs: 10
+  gamma: 0.99
+  eval_freq: 250000
   eval_episodes: 100        # the guardian tasks' quick_episodes
-  checkpoint_freq: 100000
+  checkpoint_freq: 250000
 guardians-gamma0.5: *guardians
 guardians-latency: *guardians
 
