@@ -5,7 +5,8 @@ Usage::
     python -m eval.report --quick                 # minutes: baselines + a short PPO run
     python -m eval.report --runs runs --out docs/benchmark   # the full protocol
         [--tasks pursuit-noisy guardians-gamma0.9 ...] [--episodes N] [--workers N]
-        [--no-train] [--train-task pursuit-intercept] [--train-timesteps N] [--no-plots]
+        [--no-train] [--train-task pursuit-intercept] [--train-timesteps N]
+        [--train-set key=value ...] [--no-plots]
 
 For every task of :mod:`mozzie_envs.tasks` (or ``--tasks``) and each of its learning sides, the
 side's scripted baselines and every trained model found under ``--runs`` (a folder holding
@@ -125,7 +126,9 @@ class Cache:
         """The cached result of ``key``, else ``compute()`` stored under it."""
         if key not in self.entries:
             self.entries[key] = json.loads(json.dumps(compute(), default=_jsonable))
-            write_json_atomic(self.path, self.entries)
+            # Plain json keeps NaN (a mean over no episodes) as NaN, so a cached result reads
+            # back exactly as computed.
+            write_text_atomic(self.path, json.dumps(self.entries))
         return self.entries[key]
 
 
@@ -444,15 +447,26 @@ def tasks_page(tasks: list[Task], sections: dict[str, Any], evaluator: Evaluator
 
 
 # ------------------------------------------------------------------------------------ main
-def quick_train(task_name: str, timesteps: int, out: Path) -> Path:
-    """The quick run's short PPO training (into ``<out>/runs``); returns the run folder."""
-    from train.sb3 import default_run_dir, train
+def quick_train(task_name: str, timesteps: int, out: Path,
+                settings: Sequence[str] = ()) -> Path:
+    """The quick run's short PPO training (into ``<out>/runs``; ``settings``: ``key=value``
+    hyperparameter overrides as ``train.sb3 --set``); returns the run folder. A finished or
+    interrupted run there is resumed, so rerunning the report does not train again."""
+    from train.sb3 import default_run_dir, set_dotted, train
 
     task = get_task(task_name)
     run_dir = out / "runs" / default_run_dir(task, "ppo", 0, task.team).relative_to("runs")
+    meta = run_dir / "run.json"
+    if (run_dir / "model.zip").is_file() and meta.is_file():
+        done = json.loads(meta.read_text()).get("num_timesteps") or 0
+        if done >= timesteps:  # finished already: keep the model (and its cached results)
+            return run_dir
     resume = (run_dir / "checkpoint.zip").is_file()
+    overrides: dict[str, Any] = {}
+    for item in settings:
+        set_dotted(overrides, item)
     result = train(task, "ppo", timesteps=timesteps, seed=0, run_dir=run_dir, resume=resume,
-                   progress_bar=False)
+                   hyperparams=overrides or None, progress_bar=False)
     return result.run_dir
 
 
@@ -468,7 +482,7 @@ def build_report(args: argparse.Namespace) -> dict[str, Any]:
         t0 = time.perf_counter()
         print(f"training PPO on {args.train_task} for {args.train_timesteps} timesteps …",
               flush=True)
-        quick_train(args.train_task, args.train_timesteps, out)
+        quick_train(args.train_task, args.train_timesteps, out, args.train_set)
         train_seconds = time.perf_counter() - t0
         folders.append(out / "runs")
     runs = find_runs(folders)
@@ -536,6 +550,8 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     parser.add_argument("--no-train", action="store_true", help="--quick without training")
     parser.add_argument("--train-task", default=DEFAULT_TRAIN_TASK)
     parser.add_argument("--train-timesteps", type=int, default=QUICK_TRAIN_TIMESTEPS)
+    parser.add_argument("--train-set", nargs="*", default=[], metavar="KEY=VALUE",
+                        help="hyperparameter overrides of the quick run (as train.sb3 --set)")
     parser.add_argument("--no-plots", action="store_true")
     args = parser.parse_args(argv)
     if args.out is None:

@@ -64,8 +64,10 @@ def test_hyperparams_merge_task_entry_over_default():
     pursuit = load_hyperparams("ppo", "pursuit-intercept")
     guardians = load_hyperparams("ppo", "guardians-gamma0.9-v0")  # a versioned id works too
     assert pursuit["n_timesteps"] == 300_000 and pursuit["gamma"] == 0.995
-    assert guardians["n_timesteps"] == 1_000_000 and guardians["gamma"] == 0.995
-    assert guardians["policy_kwargs"] == {"net_arch": [64, 64], "activation_fn": "tanh"}
+    assert guardians["n_timesteps"] == 5_000_000 and guardians["gamma"] == 0.99
+    assert guardians["policy_kwargs"] == {"net_arch": [64, 64], "activation_fn": "tanh",
+                                          "log_std_init": -1.0}
+    assert guardians["normalize_reward"] is True
     assert load_hyperparams("ppo", "guardians-vs-intruders")["eval_episodes"] == 30
     assert "noise_std" in load_hyperparams("td3", "pursuit-noisy")
 
@@ -136,7 +138,8 @@ def test_run_directory_contents(tmp_path):
     result = quick(task, "ppo", run_dir, timesteps=256, tensorboard=True, eval_freq=128,
                    checkpoint_freq=128)
     for name in ("run.json", "hyperparams.yml", "model.zip", "best_model.zip", "checkpoint.zip",
-                 "checkpoint.json", "evaluations.json", "evaluations.csv", "progress.csv"):
+                 "checkpoint.json", "evaluations.json", "evaluations.csv", "progress.csv",
+                 "vecnormalize.pkl"):
         assert (run_dir / name).is_file(), name
     assert any((run_dir / "tb").iterdir())
     assert not list(run_dir.glob(".*.tmp"))  # atomic writes leave no temporary files behind
@@ -152,7 +155,7 @@ def test_run_directory_contents(tmp_path):
     assert meta["argv"] and meta["platform"]["system"] and meta["start_time"]
     hp = yaml.safe_load((run_dir / "hyperparams.yml").read_text())
     assert hp == meta["hyperparams"] and hp["n_steps"] == 32 and hp["n_timesteps"] == 256
-    assert hp["policy_kwargs"] == {"net_arch": [16], "activation_fn": "tanh"}
+    assert hp["policy_kwargs"] == {"net_arch": [16], "activation_fn": "tanh", "log_std_init": -1.0}
     assert json.loads((run_dir / "checkpoint.json").read_text())["num_timesteps"] == 256
 
     curve = json.loads((run_dir / "evaluations.json").read_text())

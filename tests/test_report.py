@@ -1,0 +1,69 @@
+"""eval.report on a tiny budget: every section, plot and file, and a rerun that reuses them."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+pytest.importorskip("stable_baselines3")
+pytest.importorskip("matplotlib")
+
+from eval import report  # noqa: E402
+from mozzie_envs.tasks import get_task  # noqa: E402
+
+TASKS = ("pursuit-intercept", "guardians-gamma0.9", "guardians-vs-intruders")
+TINY_TRAINING = ["n_envs=2", "n_steps=64", "batch_size=64", "eval_freq=0", "eval_episodes=2",
+                 "checkpoint_freq=0", "policy_kwargs.net_arch=[16]"]
+
+
+@pytest.fixture(scope="module")
+def tiny_report(tmp_path_factory):
+    out = tmp_path_factory.mktemp("report")
+    argv = ["--quick", "--tasks", *TASKS, "--episodes", "2", "--workers", "1",
+            "--train-timesteps", "128", "--train-set", *TINY_TRAINING, "--runs",
+            "--out", str(out)]
+    return out, argv, report.main(argv)
+
+
+def test_report_covers_every_task_with_baselines_and_the_quick_run(tiny_report):
+    out, _, data = tiny_report
+    text = (out / "report.md").read_text()
+    for name in TASKS:
+        assert f"## {get_task(name).id}" in text
+    assert "## Summary" in text and "Headline" in text
+    rows = data["sections"]["pursuit-intercept-v0/pursuer"]
+    kinds = [r["kind"] for r in rows]
+    assert kinds.count("scripted") == len(get_task("pursuit-intercept").side().baselines)
+    assert kinds.count("learned") == 1  # the quick PPO run
+    assert all(r["episodes"] == 2 for r in rows)
+    game = data["sections"]["guardians-vs-intruders-v0/game"]
+    assert set(game["guardians"]) == set(get_task("guardians-vs-intruders")
+                                         .side("guardians").baselines)
+    for name in ("learning_curves.png", "pcap.png", "pursuit_paths.png",
+                 "guardians-vs-intruders_jg.png", "tasks.md", "report.json", "cache.json"):
+        assert (out / name).is_file(), name
+    tasks_page = (out / "tasks.md").read_text()
+    assert "best scripted baseline" in tasks_page and "guardians-gamma0.9-v0" in tasks_page
+
+
+def test_report_numbers_are_those_of_eval_evaluate(tiny_report):
+    from eval.evaluate import evaluate
+
+    _, _, data = tiny_report
+    row = next(r for r in data["sections"]["guardians-gamma0.9-v0/guardians"]
+               if r["policy"] == "VelocityAlignment")
+    direct = evaluate("guardians-gamma0.9", "VelocityAlignment", episodes=2)
+    assert row["score"]["estimate"] == direct["score"]["estimate"]
+    assert row["score"]["ci"] == pytest.approx(list(direct["score"]["ci"]))
+
+
+def test_rerun_reuses_the_cache_and_the_trained_model(tiny_report):
+    out, argv, _ = tiny_report
+    model = next((out / "runs").glob("**/model.zip"))
+    stamp = model.stat().st_mtime_ns
+    entries = len(json.loads((out / "cache.json").read_text()))
+    again = report.main(argv)
+    assert len(json.loads((out / "cache.json").read_text())) == entries
+    assert model.stat().st_mtime_ns == stamp
+    assert again["sections"].keys() == tiny_report[2]["sections"].keys()
