@@ -110,3 +110,30 @@ def test_guardian_tasks_declare_their_learning_aids():
     task = get_task("guardians-gamma0.9")
     assert task.action_repeat == 5 and task.config.station_cost > 0
     assert get_task("pursuit-noisy").action_repeat == 1
+
+
+def test_certificate_shaping_is_potential_based():
+    """Φ telescopes: a missed intruder's shaping sums to 0 over its episode, a captured one's to
+    +10 (from −10, unseen, to 0, captured), whatever happened in between."""
+    from baselines.guardians import RandomSwarming
+
+    task = get_task("guardians-gamma0.9").with_config(
+        certificate_shaping=1.0, station_cost=0.0, encounter_reward=0.0, capture_reward=0.0,
+        warmup=2.0, arrival_spread=0.5, intruder_distance=3.0)
+    B = 16
+    batch = GuardiansBatch(task.config, B)
+    obs = batch.reset(seed=0)
+    policy = RandomSwarming(k_r=0.2).bind(task.config)
+    policy.reset(seed=0)
+    total, done = np.zeros(B), np.zeros(B, bool)
+    while not done.all():
+        result = batch.step(policy(obs))
+        obs = result.obs
+        total += np.where(done, 0.0, result.reward)
+        done |= result.terminated | result.truncated
+    captured = batch.metrics()["captured"][:, 0] > 0
+    assert captured.any() and not captured.all()
+    np.testing.assert_allclose(total[captured], 10.0, atol=1e-9)
+    np.testing.assert_allclose(total[~captured], 0.0, atol=1e-9)
+    with pytest.raises(ValueError, match="certificate_shaping"):
+        GuardiansConfig(certificate_shaping=-0.5)

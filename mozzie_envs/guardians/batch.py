@@ -37,6 +37,8 @@ from mozzie_envs.guardians.config import GuardiansConfig
 METRICS = ("captured", "capture_time", "capturer", "gone", "encounter", "encounter_time",
            "encounter_speed", "encounters", "aligned", "intruded", "intrusion_time",
            "captured_before", "captured_after", "payoff_intrusion", "payoff_capture", "payoff")
+#: ``certificate_shaping``: the potential of an intruder no guardian perceives (V/(½ρ_s²) cap).
+POTENTIAL_CAP = 10.0
 _NAN_RECORDS = ("capture_time", "encounter_time", "encounter_speed", "intrusion_time")
 _BOOL_RECORDS = ("captured", "gone", "encounter", "aligned", "intruded", "captured_before",
                  "captured_after")
@@ -85,6 +87,7 @@ class GuardiansBatch:
         self._met = np.zeros((B, NP, NT), bool)  # guardian i has had its close encounter with j
         self._records = {name: np.zeros((B, NT)) for name in METRICS}
         self._resolved = np.zeros((B, NT), bool)  # captured or gone, kept beside the records
+        self._potential = np.zeros(B)  # Φ of certificate_shaping after the last step
         self._latency = LatencyBuffer(cfg.delay, (B, NP, 2))
         self._alert_queue = np.zeros((cfg.alert_delay, B, NP, NP), bool)
         self._alert_head = 0
@@ -122,6 +125,8 @@ class GuardiansBatch:
         self._latency.reset(mask)
         self._spawn(np.zeros(self.num_envs), mask)
         self._sense()
+        if self.config.certificate_shaping:
+            self._potential[idx] = self._certificate_potential(self.present)[idx]
         self._was_reset = True
         return self.observations()
 
@@ -197,6 +202,10 @@ class GuardiansBatch:
         reward, intruder_reward = self._book(previous, t_before, present)
         if cfg.station_cost and cfg.reward == "capture":
             reward = reward - self._station_cost()
+        if cfg.certificate_shaping and cfg.reward == "capture":
+            potential = self._certificate_potential(present)
+            reward = reward + cfg.certificate_shaping * (potential - self._potential)
+            self._potential = potential
         resolved = self.resolved
         terminated = resolved.all(axis=1)
         truncated = (self.steps >= cfg.max_steps) & ~terminated
@@ -297,6 +306,16 @@ class GuardiansBatch:
         return (self.time[:, None] >= self.appear_time) & ~self.resolved
 
     # ------------------------------------------------------------- bookkeeping
+    def _certificate_potential(self, present: np.ndarray) -> np.ndarray:
+        """Φ (B,) of ``certificate_shaping``: Σ_j −min(V_j/(½ρ_s²), CAP), 0 for captured j."""
+        cfg, NP = self.config, self.n_guardians
+        dist = self.dist[:, :, NP:]  # (B, N_P, N_T)
+        speed = norm(self.rel[:, :, NP:, 2:4])
+        scaled = (0.5 * dist**2 + speed**2 / (2 * cfg.certificate_gain)) / (0.5 * cfg.rho_s**2)
+        seen = (dist < cfg.rho_s) & ~self.retired[..., None] & present[:, None, :]
+        phi = -np.minimum(np.where(seen, scaled, POTENTIAL_CAP).min(axis=1), POTENTIAL_CAP)
+        return np.where(self._records["captured"] > 0, 0.0, phi).sum(axis=1)
+
     def _station_cost(self) -> np.ndarray:
         """This step's shaping cost (B,): station_cost · mean_i (‖r_i‖/ρ_s)² · dt over the
         guardians still in the swarm (a retired one has left with its intruder)."""

@@ -194,6 +194,12 @@ class GuardiansConfig(EnvConfig):
     """"capture" reward shaping (not in the text, 0 = off): the guardians pay this, per second,
     times the mean over the swarm of (‖r_i‖/ρ_s)², their distance from the protected point O,
     so that a learner keeps the swarm on station before any capture has been seen."""
+    certificate_shaping: float = 0.0
+    """"capture" reward shaping (not in the text, 0 = off), potential-based: the guardians earn
+    this times the change of Φ = Σ_j φ_j each step, φ_j = −min(V_j/(½ρ_s²), 10) where V_j is
+    the smallest capture certificate ½‖r‖² + ‖v‖²/(2c) (Prop. 5.2) of intruder j among the
+    guardians perceiving it (φ_j = −10 when none does, 0 once it is captured), so that a
+    learner is paid for closing in on the capture condition V < ½ρ_s² before it has captured."""
 
     def __post_init__(self) -> None:
         _require_int("n_guardians", self.n_guardians, 1)
@@ -240,6 +246,7 @@ class GuardiansConfig(EnvConfig):
         for name in ("capture_reward", "encounter_reward"):
             require_finite(name, getattr(self, name))
         require_nonnegative("station_cost", self.station_cost)
+        require_nonnegative("certificate_shaping", self.certificate_shaping)
         require_choice("intruders", self.intruders, INTRUDER_STRATEGIES)
         require_choice("reward", self.reward, REWARDS)
         schedule = IntruderSchedule.coerce(self.intruder_schedule)
