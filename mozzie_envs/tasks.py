@@ -168,9 +168,11 @@ INTRUDER_BASELINES = ("Straight", "BreakAway")
 #: velocity alignment works and a learner has the same one-bit channel.
 GUARDIAN_ALPHA = 0.5
 #: The guardians' learning reward (the metric, P_cap, does not depend on it): 1 per capture,
-#: 0.1 per first close encounter, and a station-keeping cost of 0.1 (‖r‖/ρ_s)² per second,
-#: without which PPO's first random swarms drift away and never meet an intruder.
-GUARDIAN_REWARD = {"capture_reward": 1.0, "encounter_reward": 0.1, "station_cost": 0.1}
+#: 0.1 per first close encounter, a station-keeping cost of 0.1 (‖r‖/ρ_s)² per second, without
+#: which PPO's first random swarms drift away and never meet an intruder, and the
+#: potential-based capture-certificate shaping (Prop. 5.2's V), a signal before any capture.
+GUARDIAN_REWARD = {"capture_reward": 1.0, "encounter_reward": 0.1, "station_cost": 0.1,
+                   "certificate_shaping": 1.0}
 #: Learned guardians decide every 5 steps (0.1 s): deciding every 0.02 s step, PPO cannot tell
 #: one action's effect from the exploration noise of the next ones.
 GUARDIAN_ACTION_REPEAT = 5

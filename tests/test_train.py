@@ -64,7 +64,7 @@ def test_hyperparams_merge_task_entry_over_default():
     pursuit = load_hyperparams("ppo", "pursuit-intercept")
     guardians = load_hyperparams("ppo", "guardians-gamma0.9-v0")  # a versioned id works too
     assert pursuit["n_timesteps"] == 300_000 and pursuit["gamma"] == 0.995
-    assert guardians["n_timesteps"] == 5_000_000 and guardians["gamma"] == 0.99
+    assert guardians["n_timesteps"] == 20_000_000 and guardians["gamma"] == 0.99
     assert guardians["policy_kwargs"] == {"net_arch": [64, 64], "activation_fn": "tanh",
                                           "log_std_init": -1.0}
     assert guardians["normalize_reward"] is True

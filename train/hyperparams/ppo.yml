@@ -55,17 +55,18 @@ pursuit-tracking:
 
 # Guardians: dt = 0.02 s, episodes of ~1270 steps (~25 s), 10 guardians per env sharing one
 # policy, deciding every 5 steps (the tasks' action_repeat: one SB3 step is 0.1 s), so
-# gamma 0.99 is a 10 s horizon. 5M timesteps are 62500 decisions of 8 envs, ~2500 episodes.
+# gamma 0.99 is a 10 s horizon. 20M timesteps are 250k decisions of 8 envs, ~10k episodes
+# (about 25 min on one core).
 guardians-gamma0.9: &guardians
-  n_timesteps: 5000000
+  n_timesteps: 20000000
   n_envs: 8                 # 8 envs x 10 guardians = 80 rows
-  n_steps: 128              # 10240 timesteps per rollout, ~500 updates in 5M
+  n_steps: 128              # 10240 timesteps per rollout, ~2000 updates in 20M
   batch_size: 1024
   n_epochs: 10
   gamma: 0.99
-  eval_freq: 250000
+  eval_freq: 1000000
   eval_episodes: 100        # the guardian tasks' quick_episodes
-  checkpoint_freq: 250000
+  checkpoint_freq: 1000000
 guardians-gamma0.5: *guardians
 guardians-latency: *guardians
 
