@@ -47,8 +47,10 @@ Action space — ``Box(-1, 1, (2,), float32)``, or ``(3,)`` with ``alert=True``
 Rewards (per team, zero-sum)
     ``reward="capture"`` (default here): the guardians share ``capture_reward`` per capture and
     ``encounter_reward`` per intruder's first close encounter (< ρ_p), less the optional
-    shaping ``station_cost`` · mean_i (‖r_i‖/ρ_s)² per second (not in the text; 0 by default:
-    it keeps a learning swarm near O before it has seen a capture). ``reward="payoff"``: the
+    shaping ``station_cost`` · mean_i (‖r_i‖/ρ_s)² per second, plus ``certificate_shaping`` ·
+    ΔΦ with Φ = Σ_j −min(V_j/(½ρ_s²), 10) over the intruders' smallest capture certificates
+    (0 once captured; both not in the text and 0 by default: learning aids that keep a swarm
+    near O and pay for closing in on a capture before it has seen one). ``reward="payoff"``: the
     game of §6.2.3 — an intruder reaching O (its path within ``intrusion_radius``) earns its
     team V_int(t) = exp(−(t − t0)/τ) (6.2), t0 = ``warmup``, τ = ``payoff_tau``; each capture
     costs the intruders η (Fig. 6.1); paid as the events happen, so an episode's intruder
@@ -111,6 +113,7 @@ Arguments (all fields of :class:`mozzie_envs.guardians.GuardiansConfig`)
     capture_reward    1.0          reward per capture
     encounter_reward  0.0          reward per first close encounter
     station_cost      0.0          shaping: cost/s of mean (‖r_i‖/ρ_s)² ("capture" reward)
+    certificate_shaping 0.0        shaping: potential-based, Φ from Prop. 5.2's V ("capture")
     ================  ===========  ======================================================
     ``GuardiansConfig.from_nondimensional(gamma, alpha, n_guardians)`` builds a config from Γ and α
     of (5.2); the config reports ``gamma``, ``alpha``, ``gamma_prime`` (5.28) and ``v0`` (5.6).
