@@ -185,13 +185,18 @@ def write_result(result: dict[str, Any], out: Path) -> list[Path]:
             write_text_atomic(folder / f"{stem}.csv", csv_text(result))]
 
 
-def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(prog="python -m eval.evaluate", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+def add_policy_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--task``, ``--policy``, ``--team``, ``--opponent``: what the policy CLIs share."""
     parser.add_argument("--task", required=True, help="task name or id (mozzie_envs.tasks)")
     parser.add_argument("--policy", required=True, help="scripted spec or SB3 model path")
     parser.add_argument("--team", default=None, help="side of the task (default: its first)")
     parser.add_argument("--opponent", default=None, help="the other team's policy (game)")
+
+
+def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(prog="python -m eval.evaluate", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_policy_arguments(parser)
     parser.add_argument("--episodes", type=int, default=None)
     parser.add_argument("--seed", type=int, default=None, help="seed of episode 0")
     parser.add_argument("--quick", action="store_true", help="the task's quick_episodes")

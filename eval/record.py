@@ -44,7 +44,7 @@ from typing import Any
 
 import numpy as np
 
-from eval.evaluate import output_stem
+from eval.evaluate import add_policy_arguments, output_stem
 from eval.io import write_bytes_atomic, write_with_atomic
 from eval.policies import policy_label, task_policy
 from eval.sweep import prepare_policy
@@ -366,10 +366,7 @@ def output_path(result: dict[str, Any], out: str | os.PathLike, fmt: str = "gif"
 def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(prog="python -m eval.record", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--task", required=True, help="task name or id (mozzie_envs.tasks)")
-    parser.add_argument("--policy", required=True, help="scripted spec or SB3 model path")
-    parser.add_argument("--team", default=None, help="side of the task (default: its first)")
-    parser.add_argument("--opponent", default=None, help="the other team's policy (game)")
+    add_policy_arguments(parser)
     parser.add_argument("--seed", type=int, default=None, help="episode seed (task.seed)")
     parser.add_argument("--out", type=Path, default=Path("results"))
     parser.add_argument("--fps", type=float, default=30.0, help="playback frames per second")
