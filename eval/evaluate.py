@@ -21,7 +21,7 @@ reproduces its numbers exactly.
 Metrics by family (proportions with 95 % Wilson intervals, means with mean ± 1.96 s/√n):
 
 - pursuit: ``p_cap`` (captured within the horizon), ``return`` (the pursuer's episode return),
-  ``T_cap`` (over captured episodes), ``E_tot`` (∫‖u‖dt of §4.2.4), ``J`` (∫r²dt of Fig. 4.7);
+  ``T_cap`` (over captured episodes), ``E_tot`` (∫‖u‖²dt of §4.2.4), ``J`` (∫r²dt of Fig. 4.7);
 - guardians: ``p_cap``, ``p_enctr``, ``p_align`` (:mod:`eval.sweep`), ``capture_time``;
 - game: ``J_G``, ``J_I`` per episode; per intruder ``p_capture_before``, ``p_capture_after``,
   ``p_intrusion``, ``p_capture`` (:mod:`eval.payoff_matrix`).

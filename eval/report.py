@@ -25,7 +25,7 @@ alignment and random swarming at Γ = 0.9 and 0.5); ``report.json`` holds every 
 
 ``--quick`` (the README's main job) plays each task's ``quick_episodes``, a coarse sweep grid,
 and first trains PPO on ``--train-task`` (default pursuit-intercept) for ``--train-timesteps``
-(default 50,000) into ``<out>/runs`` so that the report has a learned policy and a learning
+(default 250,000) into ``<out>/runs`` so that the report has a learned policy and a learning
 curve to show. Default ``--out``: ``results/report`` (``results/report_quick`` with --quick).
 
 Resumable: each evaluation is cached in ``<out>/cache.json`` under a key of everything it
@@ -56,7 +56,7 @@ from mozzie_envs import analysis
 from mozzie_envs.guardians.config import GuardiansConfig
 from mozzie_envs.tasks import TASKS, Task, get_task
 
-QUICK_TRAIN_TIMESTEPS = 50_000
+QUICK_TRAIN_TIMESTEPS = 250_000
 DEFAULT_TRAIN_TASK = "pursuit-intercept"
 #: P_cap sweeps: K_r of random swarming at the Γ of guardians-gamma0.9, and Γ for every policy.
 SWEEP_KR = (0.0, 0.1, 0.2, 0.3, 0.5, 0.7, 0.9)
