@@ -41,6 +41,7 @@ import dataclasses
 import hashlib
 import json
 import math
+import sys
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -470,7 +471,20 @@ def quick_train(task_name: str, timesteps: int, out: Path,
     return result.run_dir
 
 
-def build_report(args: argparse.Namespace) -> dict[str, Any]:
+def reproduce_commands(runs: list[Run], argv: Sequence[str]) -> list[str]:
+    """The training command of every run (from its ``run.json``), then this report's."""
+    commands = []
+    for run in runs:
+        meta = json.loads((run.folder / "run.json").read_text())
+        args = list(meta.get("argv", [])[1:])
+        module = "train.game" if "game" in Path(meta.get("argv", [""])[0]).name else "train.sb3"
+        commands.append(f"python -m {module} " + " ".join(args) if args else
+                        f"# {run.folder}: trained from Python (see its run.json)")
+    commands.append("python -m eval.report " + " ".join(argv))
+    return commands
+
+
+def build_report(args: argparse.Namespace, argv: Sequence[str] = ()) -> dict[str, Any]:
     """Evaluate, plot and write the report; returns everything written to report.json."""
     start = time.perf_counter()
     out: Path = args.out
@@ -531,6 +545,7 @@ def build_report(args: argparse.Namespace) -> dict[str, Any]:
     lines += body
     for title, name in plots:
         lines += [f"## {title}", "", f"![{title}]({name})", ""]
+    lines += ["## Reproduce", "", "```bash", *reproduce_commands(runs, argv), "```", ""]
     write_text_atomic(out / "report.md", "\n".join(lines))
     write_text_atomic(out / "tasks.md", tasks_page(tasks, sections, evaluator))
     write_json_atomic(out / "report.json", report)
@@ -562,7 +577,7 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
 def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     """CLI entry point: build the report and print its summary."""
     args = parse_args(argv)
-    report = build_report(args)
+    report = build_report(args, sys.argv[1:] if argv is None else argv)
     print("\n".join(summary_lines(report["sections"])))
     print(f"wrote {args.out / 'report.md'} ({report['seconds']:.0f} s)")
     return report
