@@ -16,7 +16,10 @@ side): the environment is :class:`~mozzie_envs.sb3.SharedVecEnv`, one batched co
 (a step of 8 guardian environments is 80 timesteps). In a two-team game the other team is
 played by ``--opponent`` (a scripted spec such as ``VelocityAlignment``, or a saved model's
 ``.zip``; default: the side's ``opponent`` of the task); elsewhere it is scripted inside the
-environment and ``--opponent`` must be left out.
+environment and ``--opponent`` must be left out. The learner decides every
+``task.action_repeat`` steps (the guardian tasks: 5 steps, 0.1 s; its action is held in between,
+see :class:`~mozzie_envs.sb3.SharedVecEnv`), so one timestep is that many environment steps;
+with ``normalize_reward: true`` the rewards are scaled by VecNormalize (observations untouched).
 
 Hyperparameters are data: ``train/hyperparams/<algo>.yml`` (its task entry merged over its
 ``default``; the keys are documented in ``ppo.yml``), then ``--hyperparams FILE.yml`` (a flat
@@ -32,7 +35,7 @@ Run directory (default ``runs/<task id>/<algo>_<team>_seed<seed>/``)::
     progress.csv, tb/   SB3's logs (CSV; TensorBoard unless --no-tensorboard), incl. eval/*
     checkpoint.zip      the model every checkpoint_freq timesteps and at the end, with
     checkpoint.json     {"num_timesteps", "time", "replay_buffer"}, and for SAC/TD3
-    replay_buffer.pkl   the replay buffer
+    replay_buffer.pkl   the replay buffer (vecnormalize.pkl: the reward normaliser's statistics)
     evaluations.json    the learning curve: protocol, best record, one record per evaluation
     evaluations.csv     the same records as a table
     best_model.zip      the model with the best validation score so far
