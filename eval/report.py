@@ -17,11 +17,12 @@ policy). In the game (guardians vs intruders) every guardian policy meets every 
 
 Plots (PNG): learning curves of the runs (validation score against timesteps, 95 % band);
 P_cap against K_r (random swarming, Γ of guardians-gamma0.9) and against Γ (the baselines and
-the learned guardian policies, each task's configuration at other Γ); pursuit trajectories of
-episode 0 of pursuit-intercept; the game's J_G heat map. ``report.md`` collects the tables, the
-plots and a short summary (the best scripted baseline of each task with its interval, the
-learned policies against it, and the headline: learned guardians' P_cap next to velocity
-alignment and random swarming at Γ = 0.9 and 0.5); ``report.json`` holds every number.
+the learned guardian policies, each task's configuration at other Γ); the trajectories of
+episode 0 of pursuit-intercept and of guardians-gamma0.9; the game's J_G heat map.
+``report.md`` collects the tables, the plots and a short summary (the best scripted baseline
+of each task with its interval, the learned policies against it, and the headline: learned
+guardians' P_cap next to velocity alignment and random swarming at Γ = 0.9 and 0.5);
+``report.json`` holds every number.
 
 ``--quick`` (the README's main job) plays each task's ``quick_episodes``, a coarse sweep grid,
 and first trains PPO on ``--train-task`` (default pursuit-intercept) for ``--train-timesteps``
@@ -369,6 +370,58 @@ def plot_pursuit_paths(runs: list[Run], path: Path) -> Path:
     return save_figure_atomic(fig, path, dpi=120)
 
 
+def guardian_paths(task: Task, spec: Any, max_steps: int | None = None) -> dict[str, np.ndarray]:
+    """Episode 0 of ``task`` (seed ``task.seed``) under a guardian policy: positions over time
+    of the guardians (T, N_P, 2) and intruders (T, N_T, 2), until the episode ends."""
+    from eval.sweep import chunk_policy_seed, prepare_policy
+    from mozzie_envs.guardians.batch import GuardiansBatch
+
+    batch = GuardiansBatch(task.config, 1)
+    obs = batch.reset(seed=task.seed)
+    policy = prepare_policy(task_policy(spec, "guardians", task), task.config,
+                            chunk_policy_seed(task.seed, 0))
+    n = batch.n_guardians
+    frames = [batch.pos[0].copy()]
+    present = [batch.present[0].copy()]
+    for _ in range(max_steps or task.config.max_steps):
+        result = batch.step(policy(obs))
+        obs = result.obs
+        frames.append(batch.pos[0].copy())
+        present.append(batch.present[0].copy())
+        if result.terminated[0] or result.truncated[0]:
+            break
+    pos = np.stack(frames)
+    intruders = np.where(np.stack(present)[..., None], pos[:, n:], np.nan)
+    return {"guardians": pos[:, :n], "intruders": intruders}
+
+
+def plot_guardian_paths(runs: list[Run], path: Path) -> Path:
+    """Episode 0 of guardians-gamma0.9: the paths of the guardians (colour) and of the
+    intruder (black) under the headline baselines and each learned guardian policy."""
+    task = get_task(SWEEP_TASK)
+    specs = {spec: spec for spec in HEADLINE_BASELINES}
+    specs.update({run.label: str(run.model) for run in runs
+                  if run.task == task.id and run.team == "guardians"})
+    fig = new_figure(figsize=(4.6 * len(specs), 5.0), layout="constrained")
+    axes = fig.subplots(1, len(specs), squeeze=False)[0]
+    for ax, (name, spec) in zip(axes, specs.items(), strict=True):
+        paths = guardian_paths(task, spec)
+        for i in range(paths["guardians"].shape[1]):
+            ax.plot(*paths["guardians"][:, i].T, lw=0.8)
+        for j in range(paths["intruders"].shape[1]):
+            ax.plot(*paths["intruders"][:, j].T, color="black", lw=1.5)
+        ax.plot(0, 0, "s", color="gray", ms=4)
+        ax.set_xlim(-3, 3)
+        ax.set_ylim(-3, 3)
+        ax.set_aspect("equal")
+        ax.set_title(name, fontsize=9)
+        ax.set_xlabel("x (m)")
+    axes[0].set_ylabel("y (m)")
+    fig.supxlabel(f"{task.id}, episode 0 (seed {task.seed}); guardians in colour, the intruder "
+                  "in black", fontsize=9)
+    return save_figure_atomic(fig, path, dpi=110)
+
+
 def plot_game(matrix: dict[str, Any], path: Path) -> Path:
     """Heat map of the game's mean J_G (rows: guardians, columns: intruders)."""
     g_names, i_names, cells = matrix["guardians"], matrix["intruders"], matrix["cells"]
@@ -546,6 +599,9 @@ def build_report(args: argparse.Namespace, argv: Sequence[str] = ()) -> dict[str
             print("sweeping P_cap against K_r and Γ …", flush=True)
             report["sweeps"] = sweep = sweeps(runs, evaluator, args.quick)
             plots.append(("P_cap against K_r and Γ", plot_sweeps(sweep, out / "pcap.png").name))
+        if any(t.name == SWEEP_TASK for t in tasks):
+            plots.append(("Guardians, episode 0",
+                          plot_guardian_paths(runs, out / "guardian_paths.png").name))
         if any(t.name == "pursuit-intercept" for t in tasks):
             plots.append(("Pursuit, episode 0",
                           plot_pursuit_paths(runs, out / "pursuit_paths.png").name))

@@ -40,7 +40,7 @@ def test_report_covers_every_task_with_baselines_and_the_quick_run(tiny_report):
     game = data["sections"]["guardians-vs-intruders-v0/game"]
     assert set(game["guardians"]) == set(get_task("guardians-vs-intruders")
                                          .side("guardians").baselines)
-    for name in ("learning_curves.png", "pcap.png", "pursuit_paths.png",
+    for name in ("learning_curves.png", "pcap.png", "pursuit_paths.png", "guardian_paths.png",
                  "guardians-vs-intruders_jg.png", "tasks.md", "report.json", "cache.json"):
         assert (out / name).is_file(), name
     tasks_page = (out / "tasks.md").read_text()
