@@ -42,7 +42,7 @@ import numpy as np
 
 from eval.io import write_json_atomic, write_text_atomic
 from eval.payoff_matrix import PROBABILITIES, guardian_payoff, mean_interval, run_cells
-from eval.policies import policy_label, task_policy
+from eval.policies import is_model_path, policy_label, task_policy
 from eval.rollout import rollout
 from eval.sweep import Proportion, capture_probability
 from mozzie_envs.tasks import METRICS, Task, get_task
@@ -68,7 +68,8 @@ def mean(values: np.ndarray) -> dict[str, Any]:
             "n": m["n"], "sd": m["sd"]}
 
 
-def _pursuit_metrics(task: Task, policy: Any, episodes: int, seed: int) -> dict[str, Any]:
+def _pursuit_metrics(task: Task, policy: Any, episodes: int,
+                     seed: int) -> tuple[dict[str, Any], int]:
     result = rollout(task.config, policy, num_envs=episodes, seed=seed)
     m = result.metrics
     captured = m["captured"].astype(bool)
@@ -142,8 +143,6 @@ def evaluate(task: Task | str, policy: Any, team: str | None = None, opponent: A
 
 def _picklable(spec: Any) -> bool:
     """Scripted specs run in worker processes; models and objects stay in this one."""
-    from eval.policies import is_model_path
-
     return spec is None or (isinstance(spec, str) and not is_model_path(spec))
 
 

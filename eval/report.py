@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import functools
 import hashlib
 import json
 import math
@@ -149,8 +150,15 @@ def _jsonable(value: Any) -> Any:
 def _fingerprint(spec: Any) -> str:
     """A spec's identity for the cache: the file's SHA-256 for a model, else the spec."""
     if isinstance(spec, (str, Path)) and is_model_path(spec) and Path(spec).is_file():
-        return hashlib.sha256(Path(spec).read_bytes()).hexdigest()[:16]
+        stat = Path(spec).stat()
+        return _file_digest(str(Path(spec).resolve()), stat.st_mtime_ns, stat.st_size)
     return str(spec)
+
+
+@functools.cache
+def _file_digest(path: str, mtime_ns: int, size: int) -> str:
+    """SHA-256 prefix of a file, hashed once per (path, mtime, size): sweeps ask repeatedly."""
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()[:16]
 
 
 class Evaluator:

@@ -137,17 +137,16 @@ def _check_game_task(task: Task) -> None:
 
 # --------------------------------------------------------------------------------- cross-play
 def crossplay(task: Task | str, guardians: Mapping[str, Any], intruders: Mapping[str, Any],
-              episodes: int, seed: int | None = None, out: Path | None = None,
-              algo: str | None = None) -> dict[str, Any]:
+              episodes: int, seed: int | None = None, out: Path | None = None
+              ) -> dict[str, Any]:
     """J_G of every guardian policy against every intruder policy (labels -> spec or policy).
 
     Each cell is :func:`eval.evaluate.evaluate` of the guardian policy with the intruder one as
     opponent: ``episodes`` episodes seeded ``seed + t`` (default the task's), the same in every
-    cell, so cells are paired. Model paths are loaded once, as ``algo`` models (None: the
-    algorithm read from the file, :func:`eval.policies.model_algorithm`). Returns a report in
-    :mod:`eval.payoff_matrix`'s layout (``cells``, ``best_responses``, ``security_strategy``,
-    ``matrix``); with ``out``, also writes ``crossplay.{json,csv,md,png}`` there
-    (:func:`write_crossplay`).
+    cell, so cells are paired. Model paths are loaded once (:func:`load_frozen`). Returns a
+    report in :mod:`eval.payoff_matrix`'s layout (``cells``, ``best_responses``,
+    ``security_strategy``, ``matrix``); with ``out``, also writes
+    ``crossplay.{json,csv,md,png}`` there (:func:`write_crossplay`).
     """
     task = get_task(task) if isinstance(task, str) else task
     _check_game_task(task)
@@ -155,8 +154,8 @@ def crossplay(task: Task | str, guardians: Mapping[str, Any], intruders: Mapping
         raise ValueError("crossplay needs at least one guardian and one intruder policy")
     seed = task.seed if seed is None else int(seed)
     # Load each model once; scripted specs stay strings (evaluate builds a fresh copy per cell).
-    g_pol = {label: _loaded(spec, "guardians", task, algo) for label, spec in guardians.items()}
-    i_pol = {label: _loaded(spec, "intruders", task, algo) for label, spec in intruders.items()}
+    g_pol = {label: _loaded(spec, task) for label, spec in guardians.items()}
+    i_pol = {label: _loaded(spec, task) for label, spec in intruders.items()}
     start = time.perf_counter()
     cells: dict[str, dict[str, Any]] = {}
     for g, g_policy in g_pol.items():
@@ -200,7 +199,7 @@ def load_frozen(path: str | Path, task: Task) -> FrozenPolicy:
     return task_policy(str(path), "guardians", task)  # the team only matters for scripted specs
 
 
-def _loaded(spec: Any, team: str, task: Task, algo: str | None) -> Any:
+def _loaded(spec: Any, task: Task) -> Any:
     if isinstance(spec, (str, Path)) and is_model_path(spec):
         return load_frozen(spec, task)
     return spec
@@ -455,7 +454,7 @@ def train_game(task: Task | str = DEFAULT_TASK, algo: str = "ppo", rounds: int |
     else:
         print(f"[game] cross-play: {len(guardians)} × {len(intruders)} cells × {episodes} "
               "episodes", flush=True)
-        report = crossplay(task, guardians, intruders, episodes, out=game_dir, algo=algo)
+        report = crossplay(task, guardians, intruders, episodes, out=game_dir)
         state["crossplay"] = {**wanted, "security_strategy": report["security_strategy"],
                               "paths": {k: _relative(Path(v), game_dir)
                                         for k, v in report["paths"].items()}}
