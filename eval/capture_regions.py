@@ -3,7 +3,7 @@ guardians laid over it.
 
 Usage::
 
-    python -m eval.capture_regions [--out results] [--trials 200] [--alpha 0.1 0.3 0.5 0.7 0.9]
+    mozzie-capture-regions [--out results] [--trials 200] [--alpha 0.1 0.3 0.5 0.7 0.9]
         [--gamma 0.5 1 1.25 1.5 2 3 4 6 8] [--static-np 10] [--max-np 40] [--workers N]
         [--seed 0] [--quick]
 
@@ -14,7 +14,7 @@ Closed forms (:mod:`mozzie_envs.analysis`), on a fine grid:
 - R2 ∪ R3, (5.8): circling O at radius ρ_p with enough guardians guarantees capture (Cor. 5.2);
   the number needed, N_P > π/θ* (A.8), is drawn as labelled contours.
 
-Simulated, on a coarse grid (each point ``--trials`` episodes, :func:`eval.sweep.
+Simulated, on a coarse grid (each point ``--trials`` episodes, :func:`mozzie_eval.sweep.
 capture_probability`): ``Static`` guardians (``--static-np`` of them, at rest on the default ring
 of radius ρ_p), and ``Circling`` guardians (radius ρ_p, speed (A.7)) started on their circle with
 the A.2 number of guardians, capped at ``--max-np`` (such points are drawn as squares); points
@@ -39,10 +39,10 @@ from typing import Any
 import numpy as np
 
 import mozzie_envs
-from eval.io import save_figure_atomic, write_json_atomic
-from eval.sweep import capture_probability, default_workers, make_executor
 from mozzie_envs import analysis
 from mozzie_envs.guardians.config import GuardiansConfig
+from mozzie_eval.io import save_figure_atomic, write_json_atomic
+from mozzie_eval.sweep import capture_probability, default_workers, make_executor
 
 DEFAULT_ALPHA = (0.1, 0.3, 0.5, 0.7, 0.9)
 DEFAULT_GAMMA = (0.5, 1.0, 1.25, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0)
@@ -99,7 +99,7 @@ def simulation_points(alphas: Sequence[float], gammas: Sequence[float], static_n
 
 def point_setup(point: dict[str, Any], env: dict[str, Any]):
     """(config, policy) of a simulated point; circling guardians start on their circle."""
-    from baselines.guardians import Circling, Static
+    from mozzie_baselines.guardians import Circling, Static
 
     config = GuardiansConfig.from_nondimensional(point["gamma"], point["alpha"],
                                                  point["n_guardians"], **env)
@@ -197,7 +197,7 @@ def plot_regions(points: list[dict[str, Any]], gamma_max: float, path: Path) -> 
 
 # --------------------------------------------------------------------------------------- CLI
 def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(prog="python -m eval.capture_regions",
+    parser = argparse.ArgumentParser(prog="mozzie-capture-regions",
                                      description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", type=Path, default=Path("results"))
     parser.add_argument("--trials", type=int, default=200, help="episodes per point")
@@ -232,7 +232,7 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     seconds = time.perf_counter() - start
     alpha = np.linspace(0.0, 1.0, 101)
     report = {
-        "script": "eval.capture_regions", "version": mozzie_envs.__version__,
+        "script": "mozzie_eval.capture_regions", "version": mozzie_envs.__version__,
         "settings": {"trials": args.trials, "seed": args.seed, "chunk": args.chunk,
                      "static_np": args.static_np, "max_np": args.max_np, "env": env},
         "boundaries": {k: v.tolist() for k, v in boundaries(alpha).items()},
@@ -248,4 +248,6 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
 
 
 if __name__ == "__main__":
-    main()
+    from mozzie_eval.cli import run as run_cli
+
+    raise SystemExit(run_cli(main))

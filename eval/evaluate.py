@@ -2,13 +2,13 @@
 
 Usage::
 
-    python -m eval.evaluate --task guardians-gamma0.9 --policy VelocityAlignment
-    python -m eval.evaluate --task pursuit-noisy --policy runs/pursuit-noisy/ppo_seed0/model.zip
-    python -m eval.evaluate --task guardians-vs-intruders --team intruders --policy BreakAway \\
+    mozzie-evaluate --task guardians-gamma0.9 --policy VelocityAlignment
+    mozzie-evaluate --task pursuit-noisy --policy runs/pursuit-noisy/ppo_seed0/model.zip
+    mozzie-evaluate --task guardians-vs-intruders --team intruders --policy BreakAway \\
         --opponent RandomSwarming:k_r=0.2
         [--episodes N] [--seed S] [--quick] [--workers N] [--out results] [--json-only]
 
-``--policy`` is a scripted spec or a saved SB3 model (see :mod:`eval.policies`); ``--team``
+``--policy`` is a scripted spec or a saved SB3 model (see :mod:`mozzie_eval.policies`); ``--team``
 picks the side of a two-team task (default: the task's first side); ``--opponent`` plays the
 other team where it learns too (default: the side's ``opponent``). Episode t is the environment
 seeded ``task.seed + t`` (``--seed`` overrides the task's), the same for every policy, so two
@@ -22,9 +22,9 @@ Metrics by family (proportions with 95 % Wilson intervals, means with mean ± 1.
 
 - pursuit: ``p_cap`` (captured within the horizon), ``return`` (the pursuer's episode return),
   ``T_cap`` (over captured episodes), ``E_tot`` (∫‖u‖²dt of §4.2.4), ``J`` (∫r²dt of Fig. 4.7);
-- guardians: ``p_cap``, ``p_enctr``, ``p_align`` (:mod:`eval.sweep`), ``capture_time``;
+- guardians: ``p_cap``, ``p_enctr``, ``p_align`` (:mod:`mozzie_eval.sweep`), ``capture_time``;
 - game: ``J_G``, ``J_I`` per episode; per intruder ``p_capture_before``, ``p_capture_after``,
-  ``p_intrusion``, ``p_capture`` (:mod:`eval.payoff_matrix`).
+  ``p_intrusion``, ``p_capture`` (:mod:`mozzie_eval.payoff_matrix`).
 """
 
 from __future__ import annotations
@@ -40,12 +40,12 @@ from typing import Any
 
 import numpy as np
 
-from eval.io import write_json_atomic, write_text_atomic
-from eval.payoff_matrix import PROBABILITIES, guardian_payoff, mean_interval, run_cells
-from eval.policies import is_model_path, policy_label, task_policy
-from eval.rollout import rollout
-from eval.sweep import Proportion, capture_probability
 from mozzie_envs.tasks import METRICS, Task, get_task
+from mozzie_eval.io import write_json_atomic, write_text_atomic
+from mozzie_eval.payoff_matrix import PROBABILITIES, guardian_payoff, mean_interval, run_cells
+from mozzie_eval.policies import is_model_path, policy_label, task_policy
+from mozzie_eval.rollout import rollout
+from mozzie_eval.sweep import Proportion, capture_probability
 
 #: Episodes per batch (and per worker job) for the guardian families.
 CHUNK = 100
@@ -193,7 +193,7 @@ def add_policy_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(prog="python -m eval.evaluate", description=__doc__,
+    parser = argparse.ArgumentParser(prog="mozzie-evaluate", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     add_policy_arguments(parser)
     parser.add_argument("--episodes", type=int, default=None)
@@ -223,4 +223,6 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
 
 
 if __name__ == "__main__":
-    main()
+    from mozzie_eval.cli import run as run_cli
+
+    raise SystemExit(run_cli(main))

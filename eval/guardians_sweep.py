@@ -2,7 +2,7 @@
 
 Usage::
 
-    python -m eval.guardians_sweep [--strategy random|alignment] [--kr 0 0.1 ... 0.9]
+    mozzie-guardians-sweep [--strategy random|alignment] [--kr 0 0.1 ... 0.9]
         [--gamma 0.5 0.7 0.9 1.1] [--np 6 8 10 12 14] [--alpha 0.5]
         [--layout figure|product] [--ref-gamma G] [--ref-np 10]
         [--trials 1000] [--chunk 100] [--workers N] [--seed 0] [--out results]
@@ -10,8 +10,9 @@ Usage::
 
 Each cell is a configuration ``GuardiansConfig.from_nondimensional(Γ, α, N_P)`` (α = 0.5, the other
 parameters Table 5.1's; ``alert=True`` for alignment) and a policy: ``RandomSwarming(k_r=K_r)``
-with the speed-maximising W of ``baselines.guardians.SPEED_MAXIMISING_W``, or
-``VelocityAlignment(k_r=K_r)``. :func:`eval.sweep.capture_probability` estimates P_cap with its
+with the speed-maximising W of ``mozzie_baselines.guardians.SPEED_MAXIMISING_W``, or
+``VelocityAlignment(k_r=K_r)``. :func:`mozzie_eval.sweep.capture_probability` estimates P_cap with
+its
 95 % Wilson interval (and P_enctr, P_align) from ``--trials`` episodes.
 
 The figures have two panels: (a) Γ varied at N_P = ``--ref-np``; (b) N_P varied at
@@ -39,9 +40,9 @@ from pathlib import Path
 from typing import Any
 
 import mozzie_envs
-from eval.io import save_figure_atomic, write_json_atomic
-from eval.sweep import CaptureResult, capture_probability, default_workers, make_executor
 from mozzie_envs.guardians.config import GuardiansConfig
+from mozzie_eval.io import save_figure_atomic, write_json_atomic
+from mozzie_eval.sweep import CaptureResult, capture_probability, default_workers, make_executor
 
 STRATEGIES = ("random", "alignment")
 DEFAULT_KR = tuple(round(0.1 * i, 1) for i in range(10))
@@ -57,7 +58,7 @@ QUICK_ENV = {"warmup": 3.0, "intruder_distance": 3.0, "arrival_spread": 1.0}
 # ------------------------------------------------------------------------------------ cells
 def make_policy(strategy: str, k_r: float):
     """The guardian policy of a cell (unbound)."""
-    from baselines.guardians import RandomSwarming, VelocityAlignment
+    from mozzie_baselines.guardians import RandomSwarming, VelocityAlignment
 
     if strategy == "random":
         return RandomSwarming(k_r=k_r)
@@ -106,7 +107,8 @@ def cell_key(params: dict[str, Any]) -> str:
 def load_store(path: Path, strategy: str) -> dict[str, Any]:
     """The results file, or a new empty one."""
     if not path.exists():
-        return {"script": "eval.guardians_sweep", "strategy": strategy, "runs": 0, "cells": {}}
+        return {"script": "mozzie_eval.guardians_sweep", "strategy": strategy, "runs": 0,
+                "cells": {}}
     try:
         store = json.loads(path.read_text(encoding="utf-8"))
     except json.JSONDecodeError as err:
@@ -190,7 +192,7 @@ def plot_sweep(records: list[dict[str, Any]], strategy: str, ref_gamma: float, r
 
 # -------------------------------------------------------------------------------------- CLI
 def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(prog="python -m eval.guardians_sweep",
+    parser = argparse.ArgumentParser(prog="mozzie-guardians-sweep",
                                      description=__doc__.split("\n\n")[0])
     parser.add_argument("--strategy", choices=STRATEGIES, default="random")
     parser.add_argument("--kr", type=float, nargs="+", help="K_r values (default 0 … 0.9)")
@@ -286,4 +288,6 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
 
 
 if __name__ == "__main__":
-    main()
+    from mozzie_eval.cli import run as run_cli
+
+    raise SystemExit(run_cli(main))

@@ -2,13 +2,13 @@
 
 Usage::
 
-    python -m eval.payoff_matrix [--preset pure_guarding|intermediate|costly_capture | --eta η]
+    mozzie-payoff-matrix [--preset pure_guarding|intermediate|costly_capture | --eta η]
         [--tau τ (s, 'inf' ok)] [--guardians Static RandomSwarming VelocityAlignment Circling ...]
         [--intruders random grouped adaptive] [--n-intruders 3] [--gamma 0.9] [--alpha 0.5]
         [--np 10] [--episodes 200] [--chunk 100] [--workers N] [--seed 0] [--out results]
         [--quick] [--no-plot]
 
-A guardian strategy is a name of ``baselines.guardians.GUARDIAN_POLICIES``, optionally with
+A guardian strategy is a name of ``mozzie_baselines.guardians.GUARDIAN_POLICIES``, optionally with
 keywords: ``RandomSwarming:k_r=0.3`` or ``Circling:direction=-1,radius=0.4``. An intruder strategy
 is one of the environment's scripted ones (``GuardiansConfig.intruders``): "random" (independent
 arrivals), "grouped" (all reach O together) or "adaptive" (gap seeking). The preset (default
@@ -24,7 +24,7 @@ from ``GuardiansBatch.metrics()["payoff"]`` at the step the episode ends (termin
 truncated).
 
 Common random numbers: episode t of every cell is the environment seeded ``seed + t`` (chunks as
-in :mod:`eval.sweep`: chunk c is reset with ``seed + c·chunk``, its policy with
+in :mod:`mozzie_eval.sweep`: chunk c is reset with ``seed + c·chunk``, its policy with
 ``chunk_policy_seed(seed, c)``). The environment draws the same uniforms for every strategy, so
 episode t has the same azimuths and arrival draws in every cell ("grouped" uses the first
 arrival draw for all its intruders); differences between cells are paired, and the best
@@ -68,10 +68,10 @@ from typing import Any
 import numpy as np
 
 import mozzie_envs
-from eval.io import save_figure_atomic, write_json_atomic, write_text_atomic
-from eval.policies import parse_spec
-from eval.sweep import Z_95, Proportion, default_workers, make_executor, play_chunk
 from mozzie_envs.guardians.config import PAYOFF_PRESETS, GuardiansConfig
+from mozzie_eval.io import save_figure_atomic, write_json_atomic, write_text_atomic
+from mozzie_eval.policies import parse_spec
+from mozzie_eval.sweep import Z_95, Proportion, default_workers, make_executor, play_chunk
 
 DEFAULT_GUARDIANS = ("Static", "RandomSwarming", "VelocityAlignment", "Circling")
 #: The scripted intruder strategies that need nothing but their name ("schedule" needs a
@@ -99,7 +99,7 @@ PROBABILITIES: dict[str, tuple[str, Callable[[dict[str, np.ndarray]], np.ndarray
 def parse_guardian(spec: str) -> tuple[str, dict[str, Any]]:
     """``"Name"`` or ``"Name:key=value,key=value"`` -> (name, keywords); values are Python
     literals (numbers, strings, None). The name must be a guardian strategy."""
-    from baselines.guardians import GUARDIAN_POLICIES
+    from mozzie_baselines.guardians import GUARDIAN_POLICIES
 
     name, kwargs = parse_spec(spec)
     if name not in GUARDIAN_POLICIES:
@@ -109,7 +109,7 @@ def parse_guardian(spec: str) -> tuple[str, dict[str, Any]]:
 
 def make_policy(spec: str):
     """The (unbound) guardian policy of a strategy spec."""
-    from baselines.guardians import GUARDIAN_POLICIES
+    from mozzie_baselines.guardians import GUARDIAN_POLICIES
 
     name, kwargs = parse_guardian(spec)
     return GUARDIAN_POLICIES[name](**kwargs)
@@ -125,7 +125,7 @@ def base_config(gamma: float, alpha: float, n_guardians: int, n_intruders: int, 
 
 def make_config(base: GuardiansConfig, guardian: str, intruder: str) -> GuardiansConfig:
     """The configuration of a cell: the intruder strategy, plus what the guardian one needs."""
-    from baselines.guardians import VelocityAlignment
+    from mozzie_baselines.guardians import VelocityAlignment
 
     if intruder not in INTRUDER_STRATEGIES:
         raise ValueError(f"intruder strategy {intruder!r} must be one of {INTRUDER_STRATEGIES}")
@@ -144,7 +144,7 @@ def make_config(base: GuardiansConfig, guardian: str, intruder: str) -> Guardian
 def run_payoff_chunk(config: GuardiansConfig, policy: Any, seed: int, chunk: int, index: int,
                      size: int, intruder_policy: Any = None) -> dict[str, np.ndarray]:
     """Episodes ``index·chunk … index·chunk + size − 1`` of one cell in one batch, played and
-    seeded by :func:`eval.sweep.play_chunk` (``intruder_policy`` flies learning intruders).
+    seeded by :func:`mozzie_eval.sweep.play_chunk` (``intruder_policy`` flies learning intruders).
     Returns the :data:`RECORDS` (size, N_T), frozen at the step each episode is first done,
     plus ``steps`` and ``truncated`` (size,)."""
     frozen, steps, truncated = play_chunk(config, policy, seed, chunk, index, size,
@@ -404,7 +404,7 @@ def plot_heatmap(report: dict[str, Any], path: Path) -> Path:
 
 # -------------------------------------------------------------------------------------- CLI
 def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(prog="python -m eval.payoff_matrix",
+    parser = argparse.ArgumentParser(prog="mozzie-payoff-matrix",
                                      description=__doc__.split("\n\n")[0])
     game = parser.add_mutually_exclusive_group()
     game.add_argument("--preset", choices=sorted(PAYOFF_PRESETS),
@@ -479,7 +479,7 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     summaries = {key: summarise_cell(rec) for key, rec in records.items()}
     responses = best_responses(summaries, args.guardians, args.intruders)
     report = {
-        "script": "eval.payoff_matrix",
+        "script": "mozzie_eval.payoff_matrix",
         "version": mozzie_envs.__version__,
         "game": {"preset": args.preset, "eta": args.eta, "tau": args.tau, "gamma": args.gamma,
                  "alpha": args.alpha, "n_guardians": args.n_guardians,
@@ -513,4 +513,6 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
 
 
 if __name__ == "__main__":
-    main()
+    from mozzie_eval.cli import run as run_cli
+
+    raise SystemExit(run_cli(main))

@@ -3,8 +3,9 @@
 A *spec* is either
 
 - a scripted policy: ``"Name"`` or ``"Name:key=value,key=value"`` (values are Python literals),
-  where Name is one of the baselines of the team — pursuer: ``baselines.pursuit.PURSUIT_LAWS``
-  (e.g. ``"Naive:mu_star=0.4"``); guardians: ``baselines.guardians.GUARDIAN_POLICIES`` (e.g.
+  where Name is one of the baselines of the team — pursuer:
+  ``mozzie_baselines.pursuit.PURSUIT_LAWS``
+  (e.g. ``"Naive:mu_star=0.4"``); guardians: ``mozzie_baselines.guardians.GUARDIAN_POLICIES`` (e.g.
   ``"RandomSwarming:k_r=0.2"``); intruders: :data:`INTRUDER_POLICIES` (``"Straight"``,
   ``"BreakAway"``); or
 - a path to a model saved by Stable-Baselines3 (``.zip``; the algorithm is read from the file),
@@ -48,14 +49,14 @@ def parse_spec(spec: str) -> tuple[str, dict[str, Any]]:
 def scripted_policies(team: str) -> dict[str, type]:
     """The scripted policy classes of a team, by name."""
     if team in ("pursuer", "target"):
-        from baselines.pursuit import PURSUIT_LAWS
+        from mozzie_baselines.pursuit import PURSUIT_LAWS
 
         if team == "target":
             raise ValueError("team='target' has no scripted baselines: the scripted targets are "
                              "part of the environment (PursuitConfig.target)")
         return dict(PURSUIT_LAWS)
     if team == "guardians":
-        from baselines.guardians import GUARDIAN_POLICIES
+        from mozzie_baselines.guardians import GUARDIAN_POLICIES
 
         return dict(GUARDIAN_POLICIES)
     if team == "intruders":

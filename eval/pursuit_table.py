@@ -2,9 +2,10 @@
 
 Usage::
 
-    python -m eval.pursuit_table [--out results] [--seeds 20] [--seed 0] [--no-plots]
+    mozzie-pursuit-table [--out results] [--seeds 20] [--seed 0] [--no-plots]
 
-Every law of ``baselines.pursuit.PURSUIT_LAWS`` (Naive twice: μ* = 0.4 "Naive1", 0.7 "Naive2";
+Every law of ``mozzie_baselines.pursuit.PURSUIT_LAWS`` (Naive twice: μ* = 0.4 "Naive1",
+0.7 "Naive2";
 gains of §4.2.4, the baselines' defaults) runs the Fig. 4.6 scenario (sinusoid target, pursuer at
 rest at O, target at [2, 0] with [−0.5, 0.7] m/s) until the first close encounter, under
 
@@ -42,11 +43,11 @@ from typing import Any
 import numpy as np
 
 import mozzie_envs
-from baselines.pursuit import PURSUIT_LAWS, Naive
-from eval.io import new_figure, save_figure_atomic, write_json_atomic, write_text_atomic
-from eval.rollout import RolloutResult, rollout
+from mozzie_baselines.pursuit import PURSUIT_LAWS, Naive
 from mozzie_envs.pursuit.batch import METRICS, PURSUER, TARGET
 from mozzie_envs.pursuit.config import FIG_4_6_INITIAL_STATE, PursuitConfig
+from mozzie_eval.io import new_figure, save_figure_atomic, write_json_atomic, write_text_atomic
+from mozzie_eval.rollout import RolloutResult, rollout
 
 #: Condition name → changes to the Fig. 4.6 configuration.
 CONDITIONS: dict[str, dict[str, Any]] = {
@@ -248,7 +249,7 @@ def json_report(results: dict[str, dict[str, RolloutResult]],
     return {
         "package": "mozzie-envs",
         "version": mozzie_envs.__version__,
-        "script": "eval.pursuit_table",
+        "script": "mozzie_eval.pursuit_table",
         "seeds": seeds,
         "seed": seed,
         "notes": [
@@ -396,7 +397,7 @@ def make_plots(results: dict[str, dict[str, RolloutResult]], out: Path) -> list[
 
 # ---------------------------------------------------------------------------------------- CLI
 def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(prog="python -m eval.pursuit_table",
+    parser = argparse.ArgumentParser(prog="mozzie-pursuit-table",
                                      description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", type=Path, default=Path("results"),
                         help="results folder; files go to <out>/pursuit_table/ (default: results)")
@@ -437,4 +438,6 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
 
 
 if __name__ == "__main__":
-    main()
+    from mozzie_eval.cli import run as run_cli
+
+    raise SystemExit(run_cli(main))

@@ -2,15 +2,15 @@
 
 Usage::
 
-    python -m eval.record --task guardians-gamma0.9 --policy VelocityAlignment
-    python -m eval.record --task pursuit-intercept --policy BioInspired --max-seconds 3
-    python -m eval.record --task guardians-vs-intruders --team intruders --policy BreakAway \\
+    mozzie-record --task guardians-gamma0.9 --policy VelocityAlignment
+    mozzie-record --task pursuit-intercept --policy BioInspired --max-seconds 3
+    mozzie-record --task guardians-vs-intruders --team intruders --policy BreakAway \\
         --opponent RandomSwarming:k_r=0.2
-    python -m eval.record --task pursuit-noisy --policy runs/pursuit-noisy/ppo_seed0/model.zip
+    mozzie-record --task pursuit-noisy --policy runs/pursuit-noisy/ppo_seed0/model.zip
         [--seed S] [--out results] [--fps 30] [--every N] [--max-seconds T]
         [--format gif|mp4] [--size W]
 
-``--policy``/``--team``/``--opponent`` are as in :mod:`eval.evaluate`. The episode is the
+``--policy``/``--team``/``--opponent`` are as in :mod:`mozzie_eval.evaluate`. The episode is the
 environment seeded ``--seed`` (default ``task.seed``: episode 0 of the protocol), played through
 the PettingZoo parallel face with ``render_mode="rgb_array"``; the policy sees its team's
 observations stacked to the batch shape ((1, 5) for the pursuer, (1, N, D) for a swarm) and its
@@ -23,7 +23,7 @@ is ``round(1 / (fps · dt))`` (at least 1), so that playback at ``--fps`` is abo
 time; ``--size`` scales the frames to that width in pixels.
 
 Writes, atomically, ``<out>/record/<task id>/<team>__<policy label>_seed<S>.gif`` (``.mp4``),
-the stem as :func:`eval.evaluate.output_stem` (so a game's file names its opponent too:
+the stem as :func:`mozzie_eval.evaluate.output_stem` (so a game's file names its opponent too:
 ``guardians__VelocityAlignment__vs__BreakAway_seed1000000.gif``). GIFs are written with Pillow
 (identical consecutive frames are merged, their delays added); mp4 needs ``ffmpeg`` on PATH
 (matplotlib's ``FFMpegWriter``). :func:`record` returns the frames from Python and
@@ -44,11 +44,11 @@ from typing import Any
 
 import numpy as np
 
-from eval.evaluate import add_policy_arguments, output_stem
-from eval.io import write_bytes_atomic, write_with_atomic
-from eval.policies import policy_label, task_policy
-from eval.sweep import prepare_policy
 from mozzie_envs.tasks import Task, get_task
+from mozzie_eval.evaluate import add_policy_arguments, output_stem
+from mozzie_eval.io import write_bytes_atomic, write_with_atomic
+from mozzie_eval.policies import policy_label, task_policy
+from mozzie_eval.sweep import prepare_policy
 
 FORMATS = ("gif", "mp4")
 #: GIF delays are whole hundredths of a second and viewers clamp delays under 20 ms.
@@ -228,7 +228,8 @@ def record(task: Task | str, policy: Any, team: str | None = None, opponent: Any
     """The frames (H, W, 3) uint8 of one episode of ``task`` played by ``policy``.
 
     ``policy``/``opponent``: spec strings, model paths or batch policies (as
-    :func:`eval.evaluate.evaluate`); ``opponent`` plays the other team of a game (default: the
+    :func:`mozzie_eval.evaluate.evaluate`); ``opponent`` plays the other team of a game (default:
+    the
     side's ``opponent``). ``seed`` defaults to ``task.seed``. A frame is drawn at reset, every
     ``every`` steps (default :func:`default_every`) and at the end; ``max_seconds`` cuts the
     episode; ``size`` scales the frames to that width.
@@ -364,7 +365,7 @@ def output_path(result: dict[str, Any], out: str | os.PathLike, fmt: str = "gif"
 
 # -------------------------------------------------------------------------------------- CLI
 def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(prog="python -m eval.record", description=__doc__,
+    parser = argparse.ArgumentParser(prog="mozzie-record", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     add_policy_arguments(parser)
     parser.add_argument("--seed", type=int, default=None, help="episode seed (task.seed)")
@@ -406,4 +407,6 @@ def main(argv: Sequence[str] | None = None) -> Path:
 
 
 if __name__ == "__main__":
-    main()
+    from mozzie_eval.cli import run as run_cli
+
+    raise SystemExit(run_cli(main))

@@ -2,9 +2,9 @@
 
 Usage::
 
-    python -m eval.swarm_speed [--kr 0.1 0.2 ... 0.9] [--w W ...] [--w-range 0.1 20 25]
+    mozzie-swarm-speed [--kr 0.1 0.2 ... 0.9] [--w W ...] [--w-range 0.1 20 25]
         [--envs 16] [--settle 10] [--measure 30] [--seed 0] [--workers N] [--out results]
-    python -m eval.swarm_speed --refit results/swarm_speed/swarm_speed.json   # fits only
+    mozzie-swarm-speed --refit results/swarm_speed/swarm_speed.json   # fits only
 
 §5.3.2 picks, for each magnitude K_r of the random force (5.17), the intensity W of its Brownian
 heading (5.18) that maximises the guardians' mean speed in the swarming phase (average over
@@ -20,7 +20,7 @@ seeds (common random numbers: the same initial headings and the same normal draw
 so the curves are smooth in W. The maximiser is the vertex of a least-squares parabola in log W
 through the best grid point and two neighbours on each side (:func:`speed_maximising_w`).
 
-Prints a dict literal for ``baselines.guardians.SPEED_MAXIMISING_W``; writes
+Prints a dict literal for ``mozzie_baselines.guardians.SPEED_MAXIMISING_W``; writes
 ``<out>/swarm_speed/swarm_speed.json`` and ``fig5_7_swarm_speed.png``.
 """
 
@@ -38,10 +38,10 @@ from typing import Any
 import numpy as np
 
 import mozzie_envs
-from eval.io import save_figure_atomic, write_json_atomic
-from eval.sweep import default_workers, make_executor
 from mozzie_envs.guardians.batch import GuardiansBatch
 from mozzie_envs.guardians.config import GuardiansConfig
+from mozzie_eval.io import save_figure_atomic, write_json_atomic
+from mozzie_eval.sweep import default_workers, make_executor
 
 DEFAULT_KR = tuple(round(0.1 * i, 1) for i in range(1, 10))
 DEFAULT_W_RANGE = (0.1, 20.0, 25)
@@ -67,7 +67,7 @@ def mean_swarm_speed(k_r: float, w: float, num_envs: int = 16, settle: float = 1
     Returns the mean over environments, guardians and the measured steps, and its standard error
     over the environments (each environment's time-and-agent mean is one sample).
     """
-    from baselines.guardians import RandomSwarming
+    from mozzie_baselines.guardians import RandomSwarming
 
     config = swarming_config(settle, measure, base)
     n_p = config.n_guardians
@@ -153,7 +153,7 @@ def plot_speeds(rows: list[dict[str, float]], best: dict[float, dict[str, Any]],
 
 
 def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(prog="python -m eval.swarm_speed",
+    parser = argparse.ArgumentParser(prog="mozzie-swarm-speed",
                                      description=__doc__.split("\n\n")[0])
     parser.add_argument("--kr", type=float, nargs="+", default=list(DEFAULT_KR),
                         help="K_r values (default 0.1 … 0.9)")
@@ -218,7 +218,7 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     folder = args.out / "swarm_speed"
     config = swarming_config(args.settle, args.measure)
     report = {
-        "script": "eval.swarm_speed", "version": mozzie_envs.__version__,
+        "script": "mozzie_eval.swarm_speed", "version": mozzie_envs.__version__,
         "settings": {"envs": args.envs, "settle": args.settle, "measure": args.measure,
                      "seed": args.seed, "w_units": "rad/sqrt(s), theta += W sqrt(dt) N(0,1)"},
         "config": config.to_dict(), "rows": rows,
@@ -232,4 +232,6 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
 
 
 if __name__ == "__main__":
-    main()
+    from mozzie_eval.cli import run as run_cli
+
+    raise SystemExit(run_cli(main))

@@ -2,7 +2,7 @@
 
 Usage::
 
-    python -m eval.throughput [--out results] [--envs pursuit guardians] [--sizes 1 32 1024 8192]
+    mozzie-throughput [--out results] [--envs pursuit guardians] [--sizes 1 32 1024 8192]
                               [--steps 500] [--guardians-steps 100] [--repeats 5]
                               [--noise none|hovercraft] [--no-peer] [--no-face] [--quick]
                               [--no-mpe] [--mpe-steps N] [--no-memory] [--memory-envs 8192]
@@ -29,7 +29,8 @@ timed at B = 1 the same way, unless ``--no-face``. Each repetition is ``--guardi
 With the guardians, in the same run (each part skips with a message when its packages are
 missing; ``pip install -e ".[bench]"`` has them all):
 
-* the peer: PettingZoo MPE ``simple_tag_v3`` of ``mpe2`` (10 adversaries, 1 good agent, no
+* the peer: PettingZoo MPE ``simple_tag`` of ``mpe2`` (``simple_tag_v4`` from mpe2 1.2 on,
+  ``simple_tag_v3`` before; 10 adversaries, 1 good agent, no
   obstacles, continuous actions; parallel API, pre-sampled random actions; 11 agents/step), timed
   as the face, ``--mpe-steps`` steps a repetition (default ``--steps``), unless ``--no-mpe``;
 * memory: the resident-memory growth of a fresh subprocess that builds
@@ -60,6 +61,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import importlib
 import importlib.metadata
 import importlib.util
 import json
@@ -77,9 +79,9 @@ from typing import Any
 import numpy as np
 
 import mozzie_envs
-from eval.io import write_json_atomic
 from mozzie_envs.pursuit.batch import ACT_DIM
 from mozzie_envs.pursuit.config import PursuitConfig
+from mozzie_eval.io import write_json_atomic
 
 DEFAULT_SIZES = (1, 32, 1024, 8192)
 ENVS = ("pursuit", "guardians")
@@ -93,7 +95,7 @@ SIZED_DEFAULTS: dict[str, tuple[Any, Any]] = {
 #: Distributions whose versions are recorded with the machine.
 LIBRARIES = ("numpy", "gymnasium", "pettingzoo", "mpe2", "supersuit", "stable-baselines3",
              "torch")
-#: The peer: MPE simple_tag_v3 with 10 adversaries chasing 1 good agent, no obstacles.
+#: The peer: MPE simple_tag with 10 adversaries chasing 1 good agent, no obstacles.
 MPE_TAG = {"num_adversaries": 10, "num_good": 1, "num_obstacles": 0}
 #: The PPO of the training-throughput comparison (the same for both VecEnvs).
 PPO_HYPERPARAMETERS = {"policy": "MlpPolicy", "n_steps": 64, "batch_size": 256, "n_epochs": 1,
@@ -318,16 +320,27 @@ def format_rows(rows: list[dict[str, Any]], peer: list[dict[str, Any]] | None) -
 
 
 # ------------------------------------------------------------------------------ the MPE peer
+def mpe_simple_tag() -> tuple[str, Any]:
+    """MPE's simple_tag module of the installed ``mpe2`` and its name: ``simple_tag_v4`` from
+    mpe2 1.2 on, ``simple_tag_v3`` before (the same scenario, renamed)."""
+    module = importlib.import_module("mpe2")
+    for name in ("simple_tag_v4", "simple_tag_v3"):
+        if importlib.util.find_spec(f"mpe2.{name}") is not None:
+            return name, importlib.import_module(f"mpe2.{name}")
+    raise ImportError(f"mpe2 {getattr(module, '__version__', '?')} has neither simple_tag_v4 "
+                      "nor simple_tag_v3")
+
+
 def mpe_bench(max_cycles: int, seed: int = 0) -> Callable[[int], Bench]:
-    """Benchmark factory for the peer, MPE ``simple_tag_v3`` of ``mpe2`` (B = 1 only): the
+    """Benchmark factory for the peer, MPE ``simple_tag`` of ``mpe2`` (B = 1 only): the
     parallel API, :data:`MPE_TAG` agents (11 per step), continuous actions uniform in their
     boxes, pre-sampled as agent-name dictionaries. ``max_cycles`` should cover a repetition."""
-    from mpe2 import simple_tag_v3
+    name, simple_tag = mpe_simple_tag()
 
     def make(num_envs: int) -> Bench:
         if num_envs != 1:
-            raise ValueError(f"the simple_tag_v3 parallel_env is one environment, not {num_envs}")
-        env = simple_tag_v3.parallel_env(**MPE_TAG, continuous_actions=True,
+            raise ValueError(f"the {name} parallel_env is one environment, not {num_envs}")
+        env = simple_tag.parallel_env(**MPE_TAG, continuous_actions=True,
                                          max_cycles=max_cycles)
         env.reset(seed=seed)
         spaces = {agent: env.action_space(agent) for agent in env.possible_agents}
@@ -353,17 +366,18 @@ def run_mpe(args: argparse.Namespace) -> dict[str, Any]:
         return {"skipped": "--no-mpe"}
     if importlib.util.find_spec("mpe2") is None:
         reason = 'mpe2 is not installed (pip install -e ".[bench]")'
-        print(f"MPE simple_tag_v3 peer skipped: {reason}")
+        print(f"MPE simple_tag peer skipped: {reason}")
         return {"skipped": reason}
     steps = args.mpe_steps
     rows = measure_throughput(mpe_bench(max_cycles=steps), [1], steps=steps,
                               repeats=args.repeats, warmup=args.warmup)
-    print(f"MPE simple_tag_v3 (mpe2 {importlib.metadata.version('mpe2')}, PettingZoo parallel, "
+    name = mpe_simple_tag()[0]
+    print(f"MPE {name} (mpe2 {importlib.metadata.version('mpe2')}, PettingZoo parallel, "
           f"{MPE_TAG['num_adversaries']} adversaries + {MPE_TAG['num_good']} good, no obstacles, "
           f"continuous), B = 1, {steps} steps × {args.repeats} repeats (median), random actions; "
           "agent-steps count all 11 agents")
     print(format_rows(rows, None))
-    return {"name": "mpe2 simple_tag_v3 parallel_env",
+    return {"name": f"mpe2 {name} parallel_env",
             "config": {**MPE_TAG, "continuous_actions": True, "max_cycles": steps}, "rows": rows}
 
 
@@ -420,7 +434,7 @@ def measure_memory(num_envs: int, steps: int, timeout: float = 600.0) -> dict[st
     root = Path(__file__).resolve().parent.parent
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(root), env.get("PYTHONPATH")]))
-    code = f"from eval.throughput import memory_child; memory_child({num_envs}, {steps})"
+    code = f"from mozzie_eval.throughput import memory_child; memory_child({num_envs}, {steps})"
     try:
         proc = subprocess.run([sys.executable, "-c", code], cwd=root, env=env, text=True,
                               capture_output=True, timeout=timeout, check=False)
@@ -695,7 +709,7 @@ def format_targets(targets: list[dict[str, Any]]) -> str:
 
 # --------------------------------------------------------------------------------------- CLI
 def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(prog="python -m eval.throughput",
+    parser = argparse.ArgumentParser(prog="mozzie-throughput",
                                      description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", type=Path, default=Path("results"),
                         help="results folder; writes <out>/throughput/<env>.json and summary.json")
@@ -772,7 +786,7 @@ def run_pursuit(args: argparse.Namespace, machine: dict[str, Any]) -> dict[str, 
           "(median), random normalised actions")
     print(format_rows(rows, peer))
     report = {
-        "script": "eval.throughput",
+        "script": "mozzie_eval.throughput",
         "version": mozzie_envs.__version__,
         "machine": machine,
         "config": config.to_dict(),
@@ -800,7 +814,7 @@ def run_guardians(args: argparse.Namespace, machine: dict[str, Any]) -> dict[str
         print("guardians_v0.parallel_env (PettingZoo, dictionaries), B = 1:")
         print(format_rows(face, None))
     report = {
-        "script": "eval.throughput",
+        "script": "mozzie_eval.throughput",
         "version": mozzie_envs.__version__,
         "machine": machine,
         "config": config.to_dict(),
@@ -820,7 +834,7 @@ def run_summary(args: argparse.Namespace, out: dict[str, Any]) -> dict[str, Any]
     print("targets (all numbers from this run):")
     print(format_targets(targets))
     summary = {
-        "script": "eval.throughput",
+        "script": "mozzie_eval.throughput",
         "version": mozzie_envs.__version__,
         "machine": out["machine"],
         "settings": vars(args),
@@ -866,4 +880,6 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
 
 
 if __name__ == "__main__":
-    main()
+    from mozzie_eval.cli import run as run_cli
+
+    raise SystemExit(run_cli(main))

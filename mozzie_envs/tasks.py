@@ -12,10 +12,10 @@ Usage::
     task = get_task("guardians-gamma0.9")        # or "guardians-gamma0.9-v0"
     task.config, task.team, task.metric, task.episodes
 
-Evaluation (``python -m eval.evaluate``) plays episode t of the protocol in the environment
+Evaluation (``mozzie-evaluate``) plays episode t of the protocol in the environment
 seeded ``task.seed + t`` — the same episodes for every policy — and reports the metric with a
 95 % interval (Wilson for proportions, normal approximation for means). The best scripted
-baseline of each task, with its interval, is computed by ``python -m eval.report`` (see
+baseline of each task, with its interval, is computed by ``mozzie-report`` (see
 ``docs/benchmark/report.md``), never typed in here.
 
 Metrics (per episode, then averaged):

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from baselines.guardians import (
+from mozzie_baselines.guardians import (
     GUARDIAN_POLICIES,
     SPEED_MAXIMISING_W,
     Circling,

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from baselines.pursuit import (
+from mozzie_baselines.pursuit import (
     PURSUIT_LAWS,
     BioInspired,
     Naive,

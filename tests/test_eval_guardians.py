@@ -10,13 +10,13 @@ import math
 import numpy as np
 import pytest
 
-from baselines.guardians import RandomSwarming, Static
-from eval import capture_regions, guardians_sweep, swarm_speed, throughput
-from eval.io import to_jsonable
-from eval.sweep import capture_probability, chunk_policy_seed, wilson_interval
+from mozzie_baselines.guardians import RandomSwarming, Static
 from mozzie_envs import analysis
 from mozzie_envs.guardians.batch import GuardiansBatch
 from mozzie_envs.guardians.config import GuardiansConfig
+from mozzie_eval import capture_regions, guardians_sweep, swarm_speed, throughput
+from mozzie_eval.io import to_jsonable
+from mozzie_eval.sweep import capture_probability, chunk_policy_seed, wilson_interval
 
 #: Short episodes: the intruder appears at t = 0 and reaches O within 3–4 s.
 SHORT = {"warmup": 3.0, "intruder_distance": 3.0, "arrival_spread": 1.0}
@@ -254,4 +254,4 @@ def test_throughput_missing_peers_skip_with_a_reason(monkeypatch, capsys):
         assert ppo["ratio"] is None and all("ModuleNotFoundError" in b["skipped"]
                                             for b in ppo["backends"].values())
     out = capsys.readouterr().out
-    assert "MPE simple_tag_v3 peer skipped" in out
+    assert "MPE simple_tag peer skipped" in out

@@ -9,12 +9,12 @@ import math
 import numpy as np
 import pytest
 
-from baselines.pursuit import BioInspired, Naive
-from eval import pursuit_table, throughput
-from eval.io import to_jsonable, write_json_atomic, write_text_atomic, write_with_atomic
-from eval.rollout import rollout
+from mozzie_baselines.pursuit import BioInspired, Naive
 from mozzie_envs.pursuit.batch import PURSUER, TARGET
 from mozzie_envs.pursuit.config import FIG_4_6_INITIAL_STATE, PursuitConfig
+from mozzie_eval import pursuit_table, throughput
+from mozzie_eval.io import to_jsonable, write_json_atomic, write_text_atomic, write_with_atomic
+from mozzie_eval.rollout import rollout
 
 CONDITIONS = {"ideal", "saturated", "saturated+noise", "near_miss"}
 LAWS = {"BioInspired", "PartialStability", "SlidingMode", "Naive1", "Naive2", "PurePursuit",

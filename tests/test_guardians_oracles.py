@@ -95,7 +95,7 @@ def test_certificate_is_non_increasing_under_the_pursuit_law():
 
 
 def _circling_capture_rate(gamma, alpha, n_guardians, capture, num_envs=48):
-    from baselines.guardians import Circling
+    from mozzie_baselines.guardians import Circling
 
     cfg = GuardiansConfig.from_nondimensional(gamma, alpha, n_guardians=n_guardians, warmup=6.0,
                                               intruder_distance=4.0, arrival_spread=3.0,

@@ -115,7 +115,7 @@ def test_guardian_tasks_declare_their_learning_aids():
 def test_certificate_shaping_is_potential_based():
     """Φ telescopes: a missed intruder's shaping sums to 0 over its episode, a captured one's to
     +10 (from −10, unseen, to 0, captured), whatever happened in between."""
-    from baselines.guardians import RandomSwarming
+    from mozzie_baselines.guardians import RandomSwarming
 
     task = get_task("guardians-gamma0.9").with_config(
         certificate_shaping=1.0, station_cost=0.0, encounter_reward=0.0, capture_reward=0.0,

@@ -142,7 +142,7 @@ def test_break_away_intruders_escape_velocity_matching_guardians_after_intruding
     """The adaptive strategy exploits that velocity-aligning guardians make many captures after
     the intrusion, by matching velocities: a constant-speed turn away after intruding undoes
     the match, so fewer are captured after intrusion and the intruders' payoff J_I rises."""
-    from baselines.guardians import VelocityAlignment
+    from mozzie_baselines.guardians import VelocityAlignment
 
     outcomes = {}
     for strategy in ("random", "adaptive"):

@@ -1,4 +1,5 @@
-"""eval.record: short headless recordings of one task of each family, the GIF CLI, bad input."""
+"""mozzie_eval.record: short headless recordings of one task of each family, the GIF CLI, bad
+input."""
 
 from __future__ import annotations
 
@@ -13,8 +14,8 @@ os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
 pytest.importorskip("pygame")
 Image = pytest.importorskip("PIL.Image")
 
-from eval import record as rec  # noqa: E402
 from mozzie_envs.tasks import get_task  # noqa: E402
+from mozzie_eval import record as rec  # noqa: E402
 
 SIZE = 96
 

@@ -19,7 +19,7 @@ from stable_baselines3.common.vec_env import (  # noqa: E402
     VecNormalize,
 )
 
-from baselines.guardians import RandomSwarming  # noqa: E402
+from mozzie_baselines.guardians import RandomSwarming  # noqa: E402
 from mozzie_envs import analysis  # noqa: E402
 from mozzie_envs.guardians import GuardiansBatch, GuardiansConfig, layout  # noqa: E402
 from mozzie_envs.pursuit import PursuitBatch, PursuitConfig  # noqa: E402

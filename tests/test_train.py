@@ -1,4 +1,4 @@
-"""train.sb3: smoke training of PPO/SAC/TD3 on every task family, the run directory, resume,
+"""mozzie_train.sb3: smoke training of PPO/SAC/TD3 on every task family, the run directory, resume,
 reproducibility and bad input. Tiny networks, budgets of a few hundred timesteps and shortened
 episodes keep the whole file to seconds."""
 
@@ -16,11 +16,11 @@ pytest.importorskip("yaml")
 import torch  # noqa: E402
 import yaml  # noqa: E402
 
-from eval.evaluate import evaluate  # noqa: E402
 from mozzie_envs.guardians.intruders import Straight  # noqa: E402
 from mozzie_envs.tasks import TASKS, get_task  # noqa: E402
-from train import runs  # noqa: E402
-from train.sb3 import (  # noqa: E402
+from mozzie_eval.evaluate import evaluate  # noqa: E402
+from mozzie_train import runs  # noqa: E402
+from mozzie_train.sb3 import (  # noqa: E402
     ALGORITHMS,
     VALIDATION_OFFSET,
     check_hyperparams,

@@ -6,11 +6,11 @@ import json
 import numpy as np
 import pytest
 
-from baselines.guardians import RandomSwarming, Static
+from mozzie_baselines.guardians import RandomSwarming, Static
 from mozzie_envs.guardians.intruders import BreakAway, Straight
 from mozzie_envs.sb3 import SharedVecEnv
 from mozzie_envs.tasks import get_task
-from train.pool import PolicyPool
+from mozzie_train.pool import PolicyPool
 
 GAME = get_task("guardians-vs-intruders")
 
@@ -145,8 +145,8 @@ TINY = {"n_envs": 2, "n_steps": 32, "batch_size": 32, "policy_kwargs": {"net_arc
 @pytest.fixture(scope="module")
 def tiny_game(tmp_path_factory):
     torch = pytest.importorskip("torch")
-    pytest.importorskip("train.sb3")
-    from train.game import train_game
+    pytest.importorskip("mozzie_train.sb3")
+    from mozzie_train.game import train_game
 
     torch.set_num_threads(1)
     run_dir = tmp_path_factory.mktemp("game") / "game_ppo_seed0"
@@ -187,8 +187,8 @@ def test_tiny_game_writes_phases_models_and_crossplay(tiny_game):
 
 @pytest.mark.filterwarnings("ignore:PolicyPool.*not balanced")
 def test_crossplay_cells_are_evaluate_results(tiny_game):
-    from eval.evaluate import evaluate
-    from train.game import load_frozen
+    from mozzie_eval.evaluate import evaluate
+    from mozzie_train.game import load_frozen
 
     run_dir, result = tiny_game
     model = load_frozen(run_dir / "round0_intruders" / "model.zip", SHORT_GAME)
@@ -200,7 +200,7 @@ def test_crossplay_cells_are_evaluate_results(tiny_game):
 
 @pytest.mark.filterwarnings("ignore:PolicyPool.*not balanced")
 def test_resume_after_completion_does_not_retrain(tiny_game, capsys):
-    from train.game import main, train_game
+    from mozzie_train.game import main, train_game
 
     run_dir, _ = tiny_game
     models = sorted(run_dir.glob("round*/model.zip"))
@@ -221,7 +221,7 @@ def test_resume_after_completion_does_not_retrain(tiny_game, capsys):
 
 
 def test_parse_set():
-    from train.game import parse_set
+    from mozzie_train.game import parse_set
 
     assert parse_set(["n_steps=64", "policy_kwargs.net_arch=[16, 16]", "activation=tanh",
                       "policy_kwargs.ortho_init=False"]) == {
@@ -233,7 +233,7 @@ def test_parse_set():
 
 @pytest.mark.filterwarnings("ignore:PolicyPool.*not balanced")
 def test_resume_continues_an_interrupted_phase_from_its_checkpoint(tiny_game, capsys):
-    from train.game import train_game
+    from mozzie_train.game import train_game
 
     run_dir, _ = tiny_game
     # As if the game stopped during round0_intruders: game.json lacks it, its model is gone,

@@ -2,31 +2,32 @@
 
 Usage::
 
-    python -m train.game [--task guardians-vs-intruders] [--algo ppo] [--rounds 3]
+    mozzie-game [--task guardians-vs-intruders] [--algo ppo] [--rounds 3]
         [--timesteps N (per phase)] [--seed 0] [--run-dir runs/<task id>/game_<algo>_seed<S>]
         [--resume] [--episodes N (cross-play episodes per cell; default task.quick_episodes)]
         [--set key=value ...] [--no-progress] [--no-tensorboard]
 
-Round r (r = 0 … rounds − 1) has two phases, each one :func:`train.sb3.train` run:
+Round r (r = 0 … rounds − 1) has two phases, each one :func:`mozzie_train.sb3.train` run:
 
 a. ``round{r}_guardians``: the guardians learn (seed ``seed + 2r``) against a
-   :class:`~train.pool.PolicyPool` of the intruders' scripted policies
+   :class:`~mozzie_train.pool.PolicyPool` of the intruders' scripted policies
    (``task.side("guardians").opponents``) and the frozen intruder models of rounds < r;
 b. ``round{r}_intruders``: the intruders learn (seed ``seed + 2r + 1``) against the guardians'
    scripted policies (``task.side("intruders").opponents``) and the frozen guardian models of
    rounds ≤ r (so round r's intruders answer round r's guardians).
 
 Each phase writes ``<run dir>/round{r}_<team>/`` (``model.zip``, ``run.json``, …, see
-:mod:`train.sb3`); its ``model.zip`` is loaded frozen (deterministic actions,
+:mod:`mozzie_train.sb3`); its ``model.zip`` is loaded frozen (deterministic actions,
 :func:`load_frozen`) for the later pools. In a pool, environment b is played by member
-b % M (see :mod:`train.pool`), so pick ``n_envs`` (``--set n_envs=…``) a multiple of the pool
-sizes for an even mixture. A phase's validation (``train.sb3``) plays the same pool, episode t
+b % M (see :mod:`mozzie_train.pool`), so pick ``n_envs`` (``--set n_envs=…``) a multiple of the pool
+sizes for an even mixture. A phase's validation (``mozzie_train.sb3``) plays the same pool,
+episode t
 (t < 100, one evaluation batch) against member t % M, so the same holds for ``eval_episodes``.
 
 After the last round, :func:`crossplay` plays every guardian policy (the scripted baselines of
 ``task.side("guardians").baselines`` and each round's model) against every intruder policy
 (``task.side("intruders").baselines`` and each round's model) with
-:func:`eval.evaluate.evaluate`, the same episodes (seeds ``task.seed + t``) in every cell.
+:func:`mozzie_eval.evaluate.evaluate`, the same episodes (seeds ``task.seed + t``) in every cell.
 
 Files in the run dir (all written atomically):
 
@@ -41,10 +42,10 @@ Files in the run dir (all written atomically):
 - ``crossplay.json`` (per cell: mean J_G with its 95 % interval, P(capture before/after
   intrusion), P(intrusion), …), ``crossplay.csv`` (one row per cell), ``crossplay.md`` (the J_G
   table with each row's intruder best response in bold, the guardians' maximin row) and
-  ``crossplay.png`` (heat map), in the style of :mod:`eval.payoff_matrix`.
+  ``crossplay.png`` (heat map), in the style of :mod:`mozzie_eval.payoff_matrix`.
 
 ``--set key=value`` overrides a hyperparameter of ``train/hyperparams/<algo>.yml`` for every
-phase, as ``python -m train.sb3 --set`` does (YAML values; dotted keys reach into mappings:
+phase, as ``mozzie-train --set`` does (YAML values; dotted keys reach into mappings:
 ``policy_kwargs.net_arch=[64,64]``).
 """
 
@@ -62,21 +63,21 @@ from pathlib import Path
 from typing import Any
 
 import mozzie_envs
-from eval.evaluate import evaluate
-from eval.io import to_jsonable, write_json_atomic, write_text_atomic
-from eval.payoff_matrix import (
+from mozzie_envs.sb3 import FrozenPolicy
+from mozzie_envs.tasks import Task, get_task
+from mozzie_eval.evaluate import evaluate
+from mozzie_eval.io import to_jsonable, write_json_atomic, write_text_atomic
+from mozzie_eval.payoff_matrix import (
     PROBABILITIES,
     jg_matrix,
     markdown_report,
     plot_heatmap,
     security_strategy,
 )
-from eval.policies import is_model_path, make_policy, policy_label, task_policy
-from mozzie_envs.sb3 import FrozenPolicy
-from mozzie_envs.tasks import Task, get_task
-from train.pool import PolicyPool
-from train.runs import CHECKPOINT_ZIP, git_state, now, versions
-from train.sb3 import ALGORITHMS, set_dotted, train
+from mozzie_eval.policies import is_model_path, make_policy, policy_label, task_policy
+from mozzie_train.pool import PolicyPool
+from mozzie_train.runs import CHECKPOINT_ZIP, git_state, now, versions
+from mozzie_train.sb3 import ALGORITHMS, set_dotted, train
 
 DEFAULT_TASK = "guardians-vs-intruders"
 TEAMS = ("guardians", "intruders")
@@ -141,10 +142,11 @@ def crossplay(task: Task | str, guardians: Mapping[str, Any], intruders: Mapping
               ) -> dict[str, Any]:
     """J_G of every guardian policy against every intruder policy (labels -> spec or policy).
 
-    Each cell is :func:`eval.evaluate.evaluate` of the guardian policy with the intruder one as
+    Each cell is :func:`mozzie_eval.evaluate.evaluate` of the guardian policy with the intruder one
+    as
     opponent: ``episodes`` episodes seeded ``seed + t`` (default the task's), the same in every
     cell, so cells are paired. Model paths are loaded once (:func:`load_frozen`). Returns a
-    report in :mod:`eval.payoff_matrix`'s layout (``cells``, ``best_responses``,
+    report in :mod:`mozzie_eval.payoff_matrix`'s layout (``cells``, ``best_responses``,
     ``security_strategy``, ``matrix``); with ``out``, also writes
     ``crossplay.{json,csv,md,png}`` there (:func:`write_crossplay`).
     """
@@ -170,7 +172,7 @@ def crossplay(task: Task | str, guardians: Mapping[str, Any], intruders: Mapping
     responses = best_responses(summaries, g_labels, i_labels)
     config = task.config
     report = {
-        "script": "train.game.crossplay",
+        "script": "mozzie_train.game.crossplay",
         "version": mozzie_envs.__version__,
         "task": task.id,
         "game": {"preset": None, "eta": config.eta, "tau": config.payoff_tau,
@@ -210,7 +212,7 @@ def _describe(spec: Any) -> str:
 
 
 def _cell(result: dict[str, Any]) -> dict[str, Any]:
-    """One cell in eval.payoff_matrix's layout, from an evaluate() result."""
+    """One cell in mozzie_eval.payoff_matrix's layout, from an evaluate() result."""
     metrics = result["metrics"]
     j_g = metrics["J_G"]
     probabilities = {name: {"successes": metrics[name]["successes"], "trials": metrics[name]["n"],
@@ -227,8 +229,8 @@ def best_responses(summaries: Mapping[tuple[str, str], dict[str, Any]], guardian
                    intruders: Sequence[str]) -> dict[str, dict[str, Any]]:
     """Per guardian policy, the intruder policies with the lowest mean J_G (ties: all of them).
 
-    The layout of :func:`eval.payoff_matrix.best_responses`, without the paired margin
-    (``margin`` is None): :func:`eval.evaluate.evaluate` returns no per-episode J_G.
+    The layout of :func:`mozzie_eval.payoff_matrix.best_responses`, without the paired margin
+    (``margin`` is None): :func:`mozzie_eval.evaluate.evaluate` returns no per-episode J_G.
     """
     out: dict[str, dict[str, Any]] = {}
     for g in guardians:
@@ -250,7 +252,8 @@ def intruder_security_strategy(summaries: Mapping[tuple[str, str], dict[str, Any
 
 
 def crossplay_markdown(report: dict[str, Any]) -> str:
-    """:func:`eval.payoff_matrix.markdown_report` under a cross-play title, plus the policies."""
+    """:func:`mozzie_eval.payoff_matrix.markdown_report` under a cross-play title, plus the
+    policies."""
     body = markdown_report(report).split("\n", 1)[1]  # its own title names a payoff preset
     if all(r["margin"] is None for r in report["best_responses"].values()):
         body = body.replace("Best responses (J_G(runner-up) − J_G(best), paired over the same "
@@ -313,8 +316,8 @@ def _write_run_info(game_dir: Path, task: Task, args: dict[str, Any]) -> None:
     if path.is_file():
         invocations = json.loads(path.read_text(encoding="utf-8")).get("invocations", [])
     invocations.append({"start_time": now(), "argv": list(sys.argv), "args": args})
-    # The same records as a phase's run.json (train.runs), for the game as a whole.
-    write_json_atomic(path, {"script": "train.game", "task": task.to_dict(),
+    # The same records as a phase's run.json (mozzie_train.runs), for the game as a whole.
+    write_json_atomic(path, {"script": "mozzie_train.game", "task": task.to_dict(),
                              "args": args, "invocations": invocations,
                              "versions": versions(), "git": git_state()})
 
@@ -476,8 +479,9 @@ def _relative(path: Path, root: Path) -> str:
 
 # ---------------------------------------------------------------------------------------- CLI
 def parse_set(items: Sequence[str]) -> dict[str, Any]:
-    """``["n_steps=64", "policy_kwargs.net_arch=[32,32]"]`` -> nested dict, as ``train.sb3``'s
-    ``--set`` reads it (:func:`train.sb3.set_dotted`: YAML values, dotted keys)."""
+    """``["n_steps=64", "policy_kwargs.net_arch=[32,32]"]`` -> nested dict, as
+    ``mozzie_train.sb3``'s
+    ``--set`` reads it (:func:`mozzie_train.sb3.set_dotted`: YAML values, dotted keys)."""
     out: dict[str, Any] = {}
     for item in items:
         set_dotted(out, item)
@@ -485,7 +489,7 @@ def parse_set(items: Sequence[str]) -> dict[str, Any]:
 
 
 def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(prog="python -m train.game",
+    parser = argparse.ArgumentParser(prog="mozzie-game",
                                      description=__doc__.split("\n\n")[0],
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--task", default=DEFAULT_TASK, help="a game task (mozzie_envs.tasks)")
@@ -529,4 +533,6 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
 
 
 if __name__ == "__main__":
-    main()
+    from mozzie_eval.cli import run as run_cli
+
+    raise SystemExit(run_cli(main))

@@ -1,6 +1,7 @@
 """A pool of batch policies that plays one team, environment by environment.
 
-:class:`PolicyPool` is the opponent of alternating best-response training (:mod:`train.game`):
+:class:`PolicyPool` is the opponent of alternating best-response training
+(:mod:`mozzie_train.game`):
 the learner meets a mixture of the other team's scripted baselines and its earlier frozen models
 in one :class:`~mozzie_envs.sb3.SharedVecEnv`, without one VecEnv per opponent.
 
@@ -18,9 +19,9 @@ step, as if it played alone. There is no Python loop over environments, only ove
 
 Usage::
 
-    from eval.policies import make_policy
+    from mozzie_eval.policies import make_policy
     from mozzie_envs.sb3 import SharedVecEnv
-    from train.pool import PolicyPool
+    from mozzie_train.pool import PolicyPool
 
     pool = PolicyPool([make_policy("Straight", "intruders"),
                        make_policy("runs/…/round0_intruders/model.zip", "intruders")],

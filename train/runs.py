@@ -1,7 +1,7 @@
 """Run directories: the metadata that makes a training run traceable, and its SB3 logger.
 
-A run directory holds everything one ``train.sb3`` run produced (the layout is documented in
-:mod:`train.sb3`). This module writes and checks ``run.json`` (what was trained, with which
+A run directory holds everything one ``mozzie_train.sb3`` run produced (the layout is documented in
+:mod:`mozzie_train.sb3`). This module writes and checks ``run.json`` (what was trained, with which
 code and software) and builds the logger that writes ``progress.csv`` and ``tb/``.
 """
 
@@ -24,7 +24,7 @@ from stable_baselines3.common.logger import (
     TensorBoardOutputFormat,
 )
 
-from eval.io import to_jsonable, write_json_atomic
+from mozzie_eval.io import to_jsonable, write_json_atomic
 
 RUN_JSON = "run.json"
 HYPERPARAMS_YML = "hyperparams.yml"

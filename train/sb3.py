@@ -2,11 +2,11 @@
 
 Usage::
 
-    python -m train.sb3 --task guardians-gamma0.9 --algo ppo
-    python -m train.sb3 --task pursuit-noisy --algo sac --timesteps 200000 --seed 1
-    python -m train.sb3 --task guardians-vs-intruders --team intruders --opponent Static
-    python -m train.sb3 --task pursuit-intercept --set n_envs=32 --set policy_kwargs.net_arch=[128]
-    python -m train.sb3 --task guardians-gamma0.9 --algo ppo --timesteps 2000000 --resume
+    mozzie-train --task guardians-gamma0.9 --algo ppo
+    mozzie-train --task pursuit-noisy --algo sac --timesteps 200000 --seed 1
+    mozzie-train --task guardians-vs-intruders --team intruders --opponent Static
+    mozzie-train --task pursuit-intercept --set n_envs=32 --set policy_kwargs.net_arch=[128]
+    mozzie-train --task guardians-gamma0.9 --algo ppo --timesteps 2000000 --resume
         [--run-dir D] [--hyperparams FILE.yml] [--eval-freq N] [--eval-episodes N]
         [--checkpoint-freq N] [--no-progress] [--no-tensorboard] [--verbose] [--device cpu]
 
@@ -39,13 +39,13 @@ Run directory (default ``runs/<task id>/<algo>_<team>_seed<seed>/``)::
     evaluations.json    the learning curve: protocol, best record, one record per evaluation
     evaluations.csv     the same records as a table
     best_model.zip      the model with the best validation score so far
-    model.zip           the final model (``python -m eval.evaluate --policy .../model.zip``)
+    model.zip           the final model (``mozzie-evaluate --policy .../model.zip``)
 
 Every file is written atomically (temporary file in the same folder, then ``os.replace``).
 
 Validation: every ``eval_freq`` timesteps and at the end, the model (deterministic actions) plays
 ``eval_episodes`` episodes of the task's protocol seeded ``task.seed + 1_000_000 + t``. The test
-episodes of ``python -m eval.evaluate`` are ``task.seed + t`` for t below the task's
+episodes of ``mozzie-evaluate`` are ``task.seed + t`` for t below the task's
 ``episodes`` (≤ 1000), so model selection (``best_model.zip``) never sees a test episode; the
 training environments are seeded ``seed + b`` and stay clear of both for seeds below 10⁶.
 
@@ -89,18 +89,18 @@ from stable_baselines3.common.noise import NormalActionNoise
 from stable_baselines3.common.utils import LinearSchedule
 from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
-from eval.io import to_jsonable, write_text_atomic
-from eval.policies import policy_label, task_policy
 from mozzie_envs.sb3 import SharedVecEnv
 from mozzie_envs.tasks import TASKS, Task, get_task
-from train.callbacks import (
+from mozzie_eval.io import to_jsonable, write_text_atomic
+from mozzie_eval.policies import policy_label, task_policy
+from mozzie_train.callbacks import (
     CheckpointCallback,
     ValidationCallback,
     read_evaluations,
     save_checkpoint,
     save_model_atomic,
 )
-from train.runs import (
+from mozzie_train.runs import (
     CHECKPOINT_ZIP,
     HYPERPARAMS_YML,
     MODEL_ZIP,
@@ -274,7 +274,7 @@ def check_hyperparams(hp: dict[str, Any], algo: str) -> dict[str, Any]:
         "action_noise", "_init_setup_model"}
     unknown = sorted(set(hp) - set(TRAIN_KEYS) - accepted)
     if unknown:
-        raise ValueError(f"hyperparameters {unknown} are neither train.sb3's {list(TRAIN_KEYS)} "
+        raise ValueError(f"hyperparameters {unknown} are neither mozzie-train's {list(TRAIN_KEYS)} "
                          f"nor keyword arguments of {cls.__name__}: {sorted(accepted)}")
     return to_jsonable(hp)
 
@@ -450,7 +450,7 @@ def train(task: Task | str, algo: str = "ppo", *, timesteps: int | None = None, 
 
 # ------------------------------------------------------------------------------------- CLI
 def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(prog="python -m train.sb3", description=__doc__,
+    parser = argparse.ArgumentParser(prog="mozzie-train", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--task", required=True, help="task name or id (mozzie_envs.tasks)")
     parser.add_argument("--algo", default="ppo", choices=tuple(ALGORITHMS))
@@ -499,4 +499,6 @@ def main(argv: Sequence[str] | None = None) -> TrainResult:
 
 
 if __name__ == "__main__":
-    main()
+    from mozzie_eval.cli import run as run_cli
+
+    raise SystemExit(run_cli(main))

@@ -27,10 +27,10 @@ Sign conventions: slot k holds r_j − r_i and v_j − v_i (``rel_pos``, ``rel_v
 r_{j/i}, v_{j/i} of the text, and r_{T/P}, v_{T/P} for the intruder; r_{i/j} = −rel_pos.
 """
 
-from baselines.guardians.base import PURSUIT_DAMPING_RATIO, GuardianPolicy
-from baselines.guardians.observer import DisturbanceObserver
-from baselines.guardians.orbits import Circling, Orbiting, Static
-from baselines.guardians.swarming import (
+from mozzie_baselines.guardians.base import PURSUIT_DAMPING_RATIO, GuardianPolicy
+from mozzie_baselines.guardians.observer import DisturbanceObserver
+from mozzie_baselines.guardians.orbits import Circling, Orbiting, Static
+from mozzie_baselines.guardians.swarming import (
     SPEED_MAXIMISING_W,
     Elongated,
     RandomSwarming,

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from baselines.guardians.base import GuardianPolicy
+from mozzie_baselines.guardians.base import GuardianPolicy
 from mozzie_envs.core.dynamics import saturate_norm
 from mozzie_envs.core.latency import LatencyBuffer
 from mozzie_envs.core.validation import require_positive

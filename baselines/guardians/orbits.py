@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from baselines.guardians.base import GuardianPolicy, require_direction
+from mozzie_baselines.guardians.base import GuardianPolicy, require_direction
 from mozzie_envs import analysis
 from mozzie_envs.core.dynamics import saturate_norm
 from mozzie_envs.core.validation import require_nonnegative, require_positive

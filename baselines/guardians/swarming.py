@@ -8,13 +8,13 @@ from typing import Any
 
 import numpy as np
 
-from baselines.guardians.base import GuardianPolicy
+from mozzie_baselines.guardians.base import GuardianPolicy
 from mozzie_envs.core.validation import require_nonnegative, require_positive
 from mozzie_envs.core.vectors import norm, unit
 from mozzie_envs.guardians.layout import GuardianObservation
 
 #: Speed-maximising noise intensity W (rad/√s, continuous time: θ += W √dt N(0, 1)) of the random
-#: force (5.17)–(5.18) for each K_r, found as Fig. 5.7 does by ``python -m eval.swarm_speed``
+#: force (5.17)–(5.18) for each K_r, found as Fig. 5.7 does by ``mozzie-swarm-speed``
 #: (Table 5.1/5.3 nominal swarm, 32 swarms × 40 s per point, dt = 0.02 s). The maxima sit near
 #: √2 rad/√s for every K_r; Table 5.3's W = 0.13 per 0.01 s step is ≈ 1.3 rad/√s (MODEL.md).
 SPEED_MAXIMISING_W: dict[float, float] = {

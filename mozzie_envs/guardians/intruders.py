@@ -98,7 +98,7 @@ class BreakAway(IntruderPolicy):
     matched its velocity. So once it has intruded, it turns away from the nearest guardian it
     sees at full ū_T, keeping its speed (a constant-speed turn), which undoes the match. Against
     VelocityAlignment (Γ = 0.9, N_T = 3) this cuts captures after intrusion from 0.51 to 0.38
-    per intruder (``tests/test_payoff_game.py``; ``python -m eval.payoff_matrix``).
+    per intruder (``tests/test_payoff_game.py``; ``mozzie-payoff-matrix``).
     """
 
     def __init__(self, gain: float = 4.0):

@@ -1,8 +1,8 @@
-# PPO hyperparameters for the tasks of mozzie_envs.tasks, read by `python -m train.sb3`
+# PPO hyperparameters for the tasks of mozzie_envs.tasks, read by `mozzie-train`
 # (in the manner of rl-baselines3-zoo). A task's entry (its unversioned name) is merged over
 # `default`; nested mappings such as policy_kwargs are merged key by key.
 #
-# Keys train.sb3 consumes itself (the rest are keyword arguments of stable_baselines3.PPO):
+# Keys mozzie_train.sb3 consumes itself (the rest are keyword arguments of stable_baselines3.PPO):
 #   n_timesteps      training budget, in SB3 timesteps (see below)
 #   n_envs           batch environments of SharedVecEnv; SB3 rows = n_envs x agents per env
 #   policy           SB3 policy class name

@@ -1,7 +1,7 @@
-# SAC hyperparameters for the tasks of mozzie_envs.tasks, read by `python -m train.sb3`
+# SAC hyperparameters for the tasks of mozzie_envs.tasks, read by `mozzie-train`
 # (in the manner of rl-baselines3-zoo). A task's entry (its unversioned name) is merged over
 # `default`; nested mappings such as policy_kwargs are merged key by key. See ppo.yml for the
-# keys train.sb3 consumes itself; the rest are keyword arguments of stable_baselines3.SAC.
+# keys mozzie_train.sb3 consumes itself; the rest are keyword arguments of stable_baselines3.SAC.
 # `noise_std: s` adds Gaussian exploration noise N(0, s^2) on each action component.
 #
 # Timesteps count SB3 rows (n_envs x agents per env); train_freq counts vector steps, so one

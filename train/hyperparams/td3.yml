@@ -1,7 +1,7 @@
-# TD3 hyperparameters for the tasks of mozzie_envs.tasks, read by `python -m train.sb3`
+# TD3 hyperparameters for the tasks of mozzie_envs.tasks, read by `mozzie-train`
 # (in the manner of rl-baselines3-zoo). A task's entry (its unversioned name) is merged over
 # `default`; nested mappings such as policy_kwargs are merged key by key. See ppo.yml for the
-# keys train.sb3 consumes itself and sac.yml for timesteps and the replay buffer; the rest are
+# keys mozzie_train.sb3 consumes itself and sac.yml for timesteps and the replay buffer; the rest are
 # keyword arguments of stable_baselines3.TD3.
 # TD3's policy is deterministic, so it explores with `noise_std`: Gaussian noise N(0, s^2) on
 # each (normalised, [-1, 1]) action component.

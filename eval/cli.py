@@ -1,0 +1,63 @@
+"""Console scripts of the distribution (``mozzie-report``, ``mozzie-train``, …).
+
+Each runs one module's ``main()``. A user's mistake (a ``ValueError`` such as an unknown task or a
+bad ``--set`` value, or a missing file) is printed as one line on stderr with exit status 2, the
+way argparse reports a bad flag; ``MOZZIE_TRACEBACK=1`` shows the full traceback instead.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from collections.abc import Callable
+from importlib import import_module
+from typing import Any
+
+#: console script -> module whose ``main(argv)`` it runs.
+COMMANDS = {
+    "mozzie-report": "mozzie_eval.report",
+    "mozzie-evaluate": "mozzie_eval.evaluate",
+    "mozzie-record": "mozzie_eval.record",
+    "mozzie-train": "mozzie_train.sb3",
+    "mozzie-game": "mozzie_train.game",
+    "mozzie-pursuit-table": "mozzie_eval.pursuit_table",
+    "mozzie-guardians-sweep": "mozzie_eval.guardians_sweep",
+    "mozzie-swarm-speed": "mozzie_eval.swarm_speed",
+    "mozzie-capture-regions": "mozzie_eval.capture_regions",
+    "mozzie-payoff-matrix": "mozzie_eval.payoff_matrix",
+    "mozzie-throughput": "mozzie_eval.throughput",
+}
+
+
+def run(main: Callable[[], Any], prog: str | None = None) -> int:
+    """Run ``main()``; a user's mistake becomes one line on stderr and exit status 2."""
+    prog = prog or os.path.basename(sys.argv[0])
+    try:
+        main()
+    except (ValueError, FileNotFoundError) as exc:
+        if os.environ.get("MOZZIE_TRACEBACK"):
+            raise
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+def _command(module: str) -> Callable[[], int]:
+    def command() -> int:
+        return run(import_module(module).main)
+
+    command.__doc__ = f"Run ``{module}.main()`` as a console script."
+    return command
+
+
+report = _command(COMMANDS["mozzie-report"])
+evaluate = _command(COMMANDS["mozzie-evaluate"])
+record = _command(COMMANDS["mozzie-record"])
+train = _command(COMMANDS["mozzie-train"])
+game = _command(COMMANDS["mozzie-game"])
+pursuit_table = _command(COMMANDS["mozzie-pursuit-table"])
+guardians_sweep = _command(COMMANDS["mozzie-guardians-sweep"])
+swarm_speed = _command(COMMANDS["mozzie-swarm-speed"])
+capture_regions = _command(COMMANDS["mozzie-capture-regions"])
+payoff_matrix = _command(COMMANDS["mozzie-payoff-matrix"])
+throughput = _command(COMMANDS["mozzie-throughput"])
