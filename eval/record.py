@@ -175,8 +175,8 @@ def play(task: Task | str, policy: Any, team: str | None = None, opponent: Any =
     """Play and draw one episode (see :func:`record`); returns the frames and a summary.
 
     Keys: ``frames`` (list of (H, W, 3) uint8), ``every``, ``steps``, ``sim_time`` (s),
-    ``ended`` (the episode reached its end, not the cut), ``metrics`` (the face's final
-    ``info["metrics"]`` when it ended), ``task``, ``team``, ``policy``, ``opponent``, ``seed``.
+    ``ended`` (the episode reached its end, not the cut), ``metrics`` (the face's
+    ``episode_metrics()`` when it ended), ``task``, ``team``, ``policy``, ``opponent``, ``seed``.
     """
     task = get_task(task) if isinstance(task, str) else task
     fps = _check_fps(fps)
@@ -214,7 +214,7 @@ def play(task: Task | str, policy: Any, team: str | None = None, opponent: Any =
                 frames.append(_resize(env.render(), size))
     finally:
         env.close()
-    metrics = next((i["metrics"] for i in infos.values() if "metrics" in i), None)
+    metrics = env.unwrapped.episode_metrics() if ended else None
     return {"frames": frames, "every": every, "steps": steps, "sim_time": steps * dt,
             "ended": ended, "metrics": metrics, "task": task.id, "team": side.team,
             "policy": policy_label(policy),

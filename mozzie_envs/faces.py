@@ -15,6 +15,16 @@ Factory = Callable[..., Any]
 #: Frames per second of the "human" render mode of every face.
 RENDER_FPS = 25
 
+#: The value an info reports for the time (or speed) of an event that has not happened (yet),
+#: such as T_cap before a capture: infos hold finite numbers only, so that clients that turn
+#: them into tensors (TorchRL, Tianshou, RLlib) accept them; read it with its flag (captured, …).
+NOT_YET = -1.0
+
+
+def finite(values: np.ndarray) -> np.ndarray:
+    """``values`` with NaN (the cores' "not yet") replaced by :data:`NOT_YET`."""
+    return np.where(np.isnan(values), NOT_YET, values)
+
 
 def parallel_metadata(name: str) -> dict[str, Any]:
     """PettingZoo ``metadata`` of a parallel-native face (a fresh dict, never shared)."""

@@ -62,12 +62,21 @@ Episode end
     Capture ``"energy"``: V_i = ½‖r_T/i‖² + ‖v_T/i‖²/(2c) < ½ρ_s² for a guardian with the
     intruder locked (the certificate of Prop. 5.2, §5.3.3; c = ``capture_gain``, default ū_P/ρ_s);
     ``"hold"``: a locked guardian keeps it within ρ_s for ``hold_time`` (Definition 5.1).
-    The final ``info["metrics"]`` holds captured, capture_time, capturer, gone, encounter,
-    encounter_time, encounter_speed (‖v_T/i‖ at the first close encounter), encounters (guardians
-    that met it within ρ_p), aligned (some guardian met it with ‖v_T/i‖ ≤ v0 of (5.6)), v0, and
-    the same per intruder, with intruded, intrusion_time, captured_before, captured_after and
-    the payoff decomposition payoff_intrusion + payoff_capture = payoff (J_i). Every info has
-    ``time``; a guardian's also ``locked`` and ``alert``.
+
+Infos
+    Every info of an agent has the same keys at every step, from ``reset`` on, and holds only
+    finite numbers and fixed-shape arrays, so that clients which stack infos into tensors
+    (TorchRL, Tianshou, RLlib, BenchMARL) take them as they are. Each has ``time``; a
+    guardian's also ``locked``, ``alert`` and ``retired``, an intruder's ``active``; and every
+    agent's the episode's records so far, whose values on the last step are the episode's:
+    per intruder, as arrays of length N_T (intruder j at index j), captured, capture_time,
+    capturer (guardian index, −1: none), gone, encounter, encounter_time, encounter_speed
+    (‖v_T/i‖ at the first close encounter), encounters (guardians that met it within ρ_p),
+    aligned (some guardian met it with ‖v_T/i‖ ≤ v0 of (5.6)), intruded, intrusion_time,
+    captured_before, captured_after and the payoff decomposition payoff_intrusion +
+    payoff_capture = payoff (J_i); and v0, J_I and J_G = −J_I (6.1). Times and speeds of what
+    has not happened are −1. ``env.unwrapped.episode_metrics()`` returns the same records as
+    one dict.
 
 Arguments (all fields of :class:`mozzie_envs.guardians.GuardiansConfig`)
     ================  ===========  ======================================================

@@ -38,10 +38,17 @@ Rewards (per step, target = −pursuer)
 Episode end
     "intercept": terminated at the first close encounter r < r0 (checked after each step).
     "tracking": runs through near misses (Fig. 4.7). Both truncate at ``max_time``.
-    The final ``info["metrics"]`` holds T_cap, captured, J = ∫r² dt, and μ_max, U_max,
-    E_μ = ∫μ_P² dt, E_σ, E_tot = ∫‖u_P‖² dt of the commanded acceleration (as Table 4.2
-    reports them) and the same with ``_applied`` for the delayed, saturated one. Every step's
-    info holds the true ``state`` (and the pursuer's ``measured`` one) and ``time``.
+
+Infos
+    Every info of an agent has the same keys at every step, from ``reset`` on, and holds only
+    finite numbers and fixed-shape arrays, so that clients which stack infos into tensors
+    (TorchRL, Tianshou, RLlib, BenchMARL) take them as they are: the true LOS ``state`` (and
+    the pursuer's ``measured`` one), ``time``, and the episode's metrics so far, whose values
+    on the last step are the episode's: ``captured`` (bool), ``T_cap`` (s; −1 until the
+    capture), J = ∫r² dt, and μ_max, U_max, E_μ = ∫μ_P² dt, E_σ, E_tot = ∫‖u_P‖² dt of the
+    commanded acceleration (as Table 4.2 reports them) and the same with ``_applied`` for the
+    delayed, saturated one. ``env.unwrapped.episode_metrics()`` returns the same metrics as
+    one dict. The Gymnasium vector env batches these keys with their ``_key`` masks.
 
 Arguments (all fields of :class:`mozzie_envs.pursuit.PursuitConfig`)
     ====================  ===========  =================================================

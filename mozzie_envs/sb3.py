@@ -49,9 +49,11 @@ So at the end of an episode every row still in the game is done on the same step
 row's next monitored episode.
 
 Episode info: the rows done because their environment ended carry ``info["metrics"]``, that
-environment's summary (guardians: :func:`~mozzie_envs.guardians.parallel.episode_summary`;
-pursuit: :func:`~mozzie_envs.pursuit.parallel.episode_metrics`). The rows of one environment
-share one dict: treat it as read-only, and count an environment once with row // N.
+environment's final records, the same finite numbers the PettingZoo faces put in their infos
+(guardians: :func:`~mozzie_envs.guardians.parallel.episode_summary`; pursuit:
+:func:`~mozzie_envs.pursuit.parallel.episode_metrics`), like SB3's own ``info["episode"]``. The
+rows of one environment share one dict: treat it as read-only, and count an environment once
+with row // N.
 
 Attributes: ``get_attr(name)`` returns the batched core's attribute (e.g. ``"config"``,
 ``"retired"``, ``"time"``), else this VecEnv's own (e.g. ``"team"``, ``"render_mode"``), the same

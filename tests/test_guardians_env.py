@@ -254,9 +254,10 @@ def test_rgb_rendering_and_final_info():
             assert frame.shape == (560, 560, 3) and frame.dtype == np.uint8 and frame.std() > 0
             frames += 1
     assert frames > 0
-    final = infos["guardian_0"]["metrics"]
+    final = infos["guardian_0"]
     assert set(final) >= {"captured", "capture_time", "capturer", "encounter",
-                          "encounter_speed", "aligned", "v0", "per_intruder"}
+                          "encounter_speed", "aligned", "v0", "J_I", "J_G"}
+    assert final["captured"].shape == (1,)
 
 
 # ----------------------------------------------------------------------------- bad input

@@ -189,8 +189,8 @@ def test_capturer_and_captured_intruder_leave_the_pettingzoo_game():
                 assert agent not in env.agents
                 removed.add(agent)
         assert rew["guardian_0"] == -rew["intruder_0"] if "intruder_0" in rew else True
-    final = infos[next(iter(infos))]["metrics"]
-    captured = sum(final["per_intruder"]["captured"])
+    final = infos[next(iter(infos))]
+    captured = int(final["captured"].sum())
     assert captured >= 1 and final["J_G"] == pytest.approx(-final["J_I"])
     assert any(a.startswith("guardian") for a in removed) or captured == 0
 

@@ -151,7 +151,7 @@ def test_intercept_ends_at_first_close_encounter_and_tracking_continues():
             *_, rew, term, trunc, info = (None, *env.step({"pursuer": np.zeros(2)}))
             rewards.append(rew["pursuer"])
             steps += 1
-        metrics = info["pursuer"]["metrics"]
+        metrics = info["pursuer"]
         assert metrics["captured"] and metrics["T_cap"] == pytest.approx(0.90)
         if mode == "intercept":
             assert term["pursuer"] and steps == 90
@@ -248,8 +248,8 @@ def test_info_carries_true_and_measured_state_and_final_metrics():
     assert not np.array_equal(info["state"], info["measured"])
     for _ in range(5):
         *_, truncated, info = env.step(np.zeros(2))
-    assert truncated and set(info["metrics"]) >= {"T_cap", "mu_max", "U_max", "E_mu", "E_tot",
-                                                  "J", "captured", "E_tot_applied"}
+    assert truncated and set(info) >= {"T_cap", "mu_max", "U_max", "E_mu", "E_tot",
+                                       "J", "captured", "E_tot_applied"}
 
 
 def test_rgb_array_rendering_is_headless():

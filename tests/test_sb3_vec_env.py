@@ -221,7 +221,7 @@ def test_termination_is_not_a_truncation():
         assert dones[3 * b:3 * b + 3].all()  # every row of that environment, together
     for row in ended:
         assert infos[row]["TimeLimit.truncated"] is False
-        assert infos[row]["metrics"]["gone"] is True
+        assert infos[row]["metrics"]["gone"].tolist() == [True]
 
 
 # -------------------------------------------------------------------------------- seeding

@@ -12,7 +12,7 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
 from mozzie_envs.core.validation import stack_actions
-from mozzie_envs.faces import RENDER_FPS, StatefulFace, parallel_metadata
+from mozzie_envs.faces import RENDER_FPS, StatefulFace, finite, parallel_metadata
 from mozzie_envs.guardians import layout
 from mozzie_envs.guardians.batch import GuardiansBatch
 from mozzie_envs.guardians.config import GuardiansConfig
@@ -68,7 +68,7 @@ class GuardiansParallelEnv(StatefulFace, ParallelEnv):
         """Start an episode; returns (observations, infos) keyed by agent."""
         guardian_obs = self._batch.reset(seed=seed)
         self.agents = list(self.possible_agents)
-        return self._observations(self.agents, guardian_obs), self._infos(self.agents, False)
+        return self._observations(self.agents, guardian_obs), self._infos(self.agents)
 
     def step(self, actions: dict[str, Any]):
         """Apply one action per live agent; returns the five PettingZoo dictionaries."""
@@ -103,7 +103,7 @@ class GuardiansParallelEnv(StatefulFace, ParallelEnv):
         all_terminated, all_truncated = bool(result.terminated[0]), bool(result.truncated[0])
         terminated = {a: left[a] or all_terminated for a in agents}
         truncated = {a: all_truncated and not terminated[a] for a in agents}
-        infos = self._infos(agents, ended)
+        infos = self._infos(agents)
         self.agents = [] if ended else [a for a in agents if not left[a]]
         return obs, rewards, terminated, truncated, infos
 
@@ -122,35 +122,45 @@ class GuardiansParallelEnv(StatefulFace, ParallelEnv):
         return {a: (guardian_obs if self._is_guardian(a) else intruder_obs)[self._index[a]]
                 for a in agents}
 
-    def _infos(self, agents: list[str], final: bool) -> dict[str, dict[str, Any]]:
-        """Per agent: ``time``; guardians ``locked``, ``alert``, ``retired``; intruders
-        ``active``, ``intruded``; and, at the end of the episode, ``metrics``."""
+    def _infos(self, agents: list[str]) -> dict[str, dict[str, Any]]:
+        """Per agent, with the same keys at every step: ``time``; guardians ``locked``,
+        ``alert``, ``retired``; intruders ``active``; and the episode's records so far
+        (:func:`episode_summary`, read-only arrays shared by the agents: intruder j's entries are
+        at index j)."""
         b = self._batch
         time = float(b.time[0])
         locked, alert = b.lock[0].any(axis=1).tolist(), b.alert_sent[0].tolist()
         retired = b.retired[0].tolist()
-        active, intruded = b.present[0].tolist(), b.intruded[0].tolist()
-        metrics = episode_summary(b, 0) if final else None
+        active = b.present[0].tolist()
+        summary = self.episode_metrics()
+        for value in summary.values():
+            if isinstance(value, np.ndarray):
+                value.flags.writeable = False
         infos = {}
         for agent in agents:
             i = self._index[agent]
             if self._is_guardian(agent):
                 info = {"time": time, "locked": locked[i], "alert": alert[i], "retired": retired[i]}
             else:
-                info = {"time": time, "active": active[i], "intruded": intruded[i]}
-            if metrics is not None:
-                info["metrics"] = metrics
+                info = {"time": time, "active": active[i]}
+            info.update(summary)
             infos[agent] = info
         return infos
 
+    def episode_metrics(self) -> dict[str, Any]:
+        """The records of the current (or just ended) episode: see :func:`episode_summary`."""
+        return episode_summary(self._batch, 0)
+
 
 def episode_summary(batch: GuardiansBatch, env: int) -> dict[str, Any]:
-    """Final info of one environment: the first intruder's records at the top level (capture,
-    capture time, capturer, close encounter, relative speed at the first close encounter, v0 of
-    (5.6)), every intruder's under ``per_intruder``, and the team payoffs J_I, J_G (6.1)."""
+    """The records of environment ``env``'s episode so far, all finite: per intruder (arrays of
+    length N_T) capture, capture time, capturer (−1: none), close encounter, its time and the
+    relative speed then, intrusion and its time, and the payoff parts (see
+    :meth:`GuardiansBatch.metrics`; times and speeds of what has not happened are
+    :data:`~mozzie_envs.faces.NOT_YET`, −1); v0 of (5.6); the team payoffs J_I, J_G (6.1)."""
     m = batch.metrics()
-    per = {k: v[env].tolist() for k, v in m.items()}
-    first = {k: v[0] for k, v in per.items()}
+    summary: dict[str, Any] = {k: finite(v[env]) if v.dtype.kind == "f" else v[env].copy()
+                               for k, v in m.items()}
     j_intruders = float(np.sum(m["payoff"][env]))
-    return {**first, "v0": batch.config.v0, "per_intruder": per,
-            "J_I": j_intruders, "J_G": -j_intruders}
+    summary.update(v0=float(batch.config.v0), J_I=j_intruders, J_G=-j_intruders)
+    return summary

@@ -15,7 +15,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from mozzie_envs.core.validation import check_action
-from mozzie_envs.faces import RENDER_FPS, RenderedFace
+from mozzie_envs.faces import RENDER_FPS, RenderedFace, finite
 from mozzie_envs.pursuit import spaces
 from mozzie_envs.pursuit.batch import ACT_DIM, PURSUER, PursuitBatch
 from mozzie_envs.pursuit.config import PursuitConfig
@@ -53,7 +53,7 @@ class PursuitEnv(RenderedFace, gym.Env):
         if self._renderer is not None:
             self._renderer.reset()
             self._renderer.record(self._batch.pos[0])
-        return obs[0, PURSUER].astype(np.float32), pursuit_info(self._batch, 0, "pursuer", False)
+        return obs[0, PURSUER].astype(np.float32), pursuit_info(self._batch, 0, "pursuer")
 
     def step(self, action):
         """Apply the pursuer's action; returns (obs, reward, terminated, truncated, info)."""
@@ -62,7 +62,7 @@ class PursuitEnv(RenderedFace, gym.Env):
         if self._renderer is not None:
             self._renderer.record(self._batch.pos[0])
         terminated, truncated = bool(r.terminated[0]), bool(r.truncated[0])
-        info = pursuit_info(self._batch, 0, "pursuer", terminated or truncated)
+        info = pursuit_info(self._batch, 0, "pursuer")
         return (r.obs[0, PURSUER].astype(np.float32), float(r.reward[0, PURSUER]),
                 terminated, truncated, info)
 
@@ -73,8 +73,9 @@ class PursuitVectorEnv(VectorEnv):
     As in Gymnasium's default ``AutoresetMode.NEXT_STEP``: the step after an episode ends resets
     that environment (its action is ignored) and returns the first observation of the new
     episode with reward 0. Sub-environment b reset with ``seed=s`` is seeded ``s + b``, like
-    ``SyncVectorEnv``. ``infos`` holds the true and measured states and, on the step an episode
-    ends, its ``metrics`` (each a batched array with the ``_name`` mask Gymnasium uses).
+    ``SyncVectorEnv``. ``infos`` holds the keys of the single environment's info, each batched
+    with its ``_name`` mask as ``SyncVectorEnv`` gathers them; on the step an episode ends its
+    entries are that episode's final metrics.
     """
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
@@ -95,7 +96,7 @@ class PursuitVectorEnv(VectorEnv):
         super().reset(seed=seed)
         obs = self._batch.reset(seed=seed)
         self._autoreset[:] = False
-        return obs[:, PURSUER].astype(np.float32), self._infos(np.zeros(self.num_envs, bool))
+        return obs[:, PURSUER].astype(np.float32), self._infos()
 
     def step(self, actions):
         """Step all sub-environments at once (those that ended last step are reset instead)."""
@@ -111,15 +112,18 @@ class PursuitVectorEnv(VectorEnv):
             terminated[resetting] = truncated[resetting] = done[resetting] = False
         self._autoreset = done
         obs = self._batch.observations()[:, PURSUER].astype(np.float32)
-        return obs, reward, terminated, truncated, self._infos(done)
+        return obs, reward, terminated, truncated, self._infos()
 
-    def _infos(self, done: np.ndarray) -> dict[str, Any]:
+    def _infos(self) -> dict[str, Any]:
+        """The single environment's info keys as arrays (B, ...) with their all-True ``_key``
+        masks, as ``SyncVectorEnv`` gathers them: every key at every step."""
         b = self._batch
         infos: dict[str, Any] = {"state": b.state.copy(), "measured": b.measured.copy(),
                                  "time": b.time.astype(float)}
-        if done.any():
-            infos["metrics"] = {k: np.where(done, v, np.nan) for k, v in b.metrics.items()}
-            infos["_metrics"] = done.copy()
+        infos.update({k: finite(v) for k, v in b.metrics.items()})
+        infos["captured"] = b.metrics["captured"] > 0
+        for key in list(infos):
+            infos["_" + key] = np.ones(self.num_envs, bool)
         return infos
 
 

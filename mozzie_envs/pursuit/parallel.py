@@ -11,7 +11,7 @@ import numpy as np
 from pettingzoo import ParallelEnv
 
 from mozzie_envs.core.validation import check_action
-from mozzie_envs.faces import RENDER_FPS, StatefulFace, parallel_metadata
+from mozzie_envs.faces import NOT_YET, RENDER_FPS, StatefulFace, parallel_metadata
 from mozzie_envs.pursuit import spaces
 from mozzie_envs.pursuit.batch import ACT_DIM, PURSUER, TARGET, PursuitBatch
 from mozzie_envs.pursuit.config import PursuitConfig
@@ -62,7 +62,7 @@ class PursuitParallelEnv(StatefulFace, ParallelEnv):
             self._renderer.record(self._batch.pos[0])
         obs = self._batch.observations()[0].astype(np.float32)
         return ({a: obs[AGENT_INDEX[a]] for a in self.agents},
-                {a: self._info(a, final=False) for a in self.agents})
+                {a: pursuit_info(self._batch, 0, a) for a in self.agents})
 
     def step(self, actions: dict[str, Any]):
         """Apply one action per live agent; returns the five PettingZoo dictionaries."""
@@ -90,28 +90,32 @@ class PursuitParallelEnv(StatefulFace, ParallelEnv):
             {a: float(result.reward[0, AGENT_INDEX[a]]) for a in agents},
             {a: bool(result.terminated[0]) for a in agents},
             {a: bool(result.truncated[0]) for a in agents},
-            {a: self._info(a, final=done) for a in agents},
+            {a: pursuit_info(self._batch, 0, a) for a in agents},
         )
         if done:
             self.agents = []
         return out
 
-    def _info(self, agent: str, final: bool) -> dict[str, Any]:
-        return pursuit_info(self._batch, 0, agent, final)
+    def episode_metrics(self) -> dict[str, float | bool]:
+        """The metrics of the current (or just ended) episode: see :func:`episode_metrics`."""
+        return episode_metrics(self._batch, 0)
 
 
-def pursuit_info(batch: PursuitBatch, env: int, agent: str, final: bool) -> dict[str, Any]:
-    """The ``info`` of one agent: true and measured LOS state, time, and final metrics."""
+def pursuit_info(batch: PursuitBatch, env: int, agent: str) -> dict[str, Any]:
+    """The ``info`` of one agent, with the same keys at every step: the true LOS ``state``
+    (and the pursuer's ``measured`` one), ``time``, and the episode's metrics so far."""
     info: dict[str, Any] = {"state": batch.state[env].copy(), "time": float(batch.time[env])}
     if agent == "pursuer":
         info["measured"] = batch.measured[env].copy()
-    if final:
-        info["metrics"] = episode_metrics(batch, env)
+    info.update(episode_metrics(batch, env))
     return info
 
 
 def episode_metrics(batch: PursuitBatch, env: int) -> dict[str, float | bool]:
-    """The per-episode metrics of environment ``env`` as plain Python numbers."""
+    """The metrics of environment ``env``'s episode so far, as plain finite Python numbers:
+    ``captured`` is a bool and ``T_cap`` is :data:`~mozzie_envs.faces.NOT_YET` (−1) until then."""
     out: dict[str, float | bool] = {k: float(v[env]) for k, v in batch.metrics.items()}
+    if out["T_cap"] != out["T_cap"]:  # NaN: not captured (yet)
+        out["T_cap"] = NOT_YET
     out["captured"] = bool(out["captured"])
     return out
