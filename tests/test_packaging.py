@@ -98,10 +98,27 @@ def test_installed_wheel_imports_from_itself_outside_the_checkout(installed, tmp
 
 
 def test_console_scripts_run_outside_the_checkout(installed, tmp_path):
-    result = _run(installed, tmp_path, "mozzie-evaluate", "--task", "pursuit-intercept",
-                  "--policy", "BioInspired", "--episodes", "2", "--out", str(tmp_path / "out"))
-    assert result.returncode == 0, result.stderr
-    assert (tmp_path / "out" / "evaluate" / "pursuit-intercept-v0").is_dir()
-    for script in ("mozzie-report", "mozzie-train", "mozzie-record", "mozzie-game"):
-        help_ = _run(installed, tmp_path, script, "--help")
-        assert help_.returncode == 0 and "usage" in help_.stdout.lower(), (script, help_.stderr)
+    """Training, evaluation (of the trained model), recording and the report, each a few
+    seconds, through the installed console scripts only."""
+    run_dir, out = tmp_path / "run", tmp_path / "out"
+    steps = [
+        ("mozzie-train", "--task", "pursuit-intercept", "--timesteps", "128", "--set", "n_envs=2",
+         "--set", "n_steps=64", "--set", "batch_size=64", "--eval-freq", "0", "--no-progress",
+         "--no-tensorboard", "--run-dir", str(run_dir)),
+        ("mozzie-evaluate", "--task", "pursuit-intercept", "--policy", str(run_dir / "model.zip"),
+         "--episodes", "2", "--out", str(out)),
+        ("mozzie-evaluate", "--task", "guardians-gamma0.9", "--policy", "VelocityAlignment",
+         "--episodes", "2", "--out", str(out)),
+        ("mozzie-record", "--task", "pursuit-intercept", "--policy", "BioInspired",
+         "--max-seconds", "0.2", "--size", "64", "--out", str(out)),
+        ("mozzie-report", "--quick", "--tasks", "pursuit-intercept", "--episodes", "2",
+         "--no-train", "--no-plots", "--runs", "--out", str(out / "report")),
+    ]
+    for args in steps:
+        result = _run(installed, tmp_path, *args)
+        assert result.returncode == 0, (args, result.stderr[-2000:])
+    assert (run_dir / "model.zip").is_file()
+    assert (out / "evaluate" / "pursuit-intercept-v0").is_dir()
+    assert list(out.rglob("*.gif")) and (out / "report" / "report.md").is_file()
+    help_ = _run(installed, tmp_path, "mozzie-game", "--help")
+    assert help_.returncode == 0 and "usage" in help_.stdout.lower(), help_.stderr
