@@ -433,6 +433,11 @@ class GuardiansBatch:
         self._resolved |= left
         self.lock &= ~left[:, None, :]
 
+    def records_stamp(self, env: int) -> np.ndarray:
+        """Every record of environment ``env`` in one flat array: it changes exactly when one of
+        the records does (at events, a few times an episode), so a face can cache on it."""
+        return np.concatenate([values[env] for values in self._records.values()])
+
     def metrics(self) -> dict[str, np.ndarray]:
         """Per-intruder records (B, N_T).
 

@@ -36,6 +36,8 @@ class GuardiansParallelEnv(StatefulFace, ParallelEnv):
         self.possible_agents = self.guardians + self.intruders
         self.agents: list[str] = []
         self._batch = GuardiansBatch(cfg, 1)
+        self._summary: dict[str, Any] | None = None
+        self._summary_stamp: np.ndarray | None = None
         b = self._batch
         guardian_obs = spaces.Box(-np.inf, np.inf, (b.obs_size,), np.float32)
         guardian_act = spaces.Box(-1.0, 1.0, (b.act_size,), np.float32)
@@ -132,10 +134,7 @@ class GuardiansParallelEnv(StatefulFace, ParallelEnv):
         locked, alert = b.lock[0].any(axis=1).tolist(), b.alert_sent[0].tolist()
         retired = b.retired[0].tolist()
         active = b.present[0].tolist()
-        summary = self.episode_metrics()
-        for value in summary.values():
-            if isinstance(value, np.ndarray):
-                value.flags.writeable = False
+        summary = self._shared_summary()
         infos = {}
         for agent in agents:
             i = self._index[agent]
@@ -150,6 +149,17 @@ class GuardiansParallelEnv(StatefulFace, ParallelEnv):
     def episode_metrics(self) -> dict[str, Any]:
         """The records of the current (or just ended) episode: see :func:`episode_summary`."""
         return episode_summary(self._batch, 0)
+
+    def _shared_summary(self) -> dict[str, Any]:
+        """:meth:`episode_metrics` for the infos: read-only, since every agent's info shares it,
+        and rebuilt only when a record has changed."""
+        stamp = self._batch.records_stamp(0)
+        if self._summary is None or not np.array_equal(stamp, self._summary_stamp, equal_nan=True):
+            self._summary, self._summary_stamp = self.episode_metrics(), stamp
+            for value in self._summary.values():
+                if isinstance(value, np.ndarray):
+                    value.flags.writeable = False
+        return self._summary
 
 
 def episode_summary(batch: GuardiansBatch, env: int) -> dict[str, Any]:
