@@ -118,6 +118,18 @@ Arguments (all fields of :class:`mozzie_envs.guardians.GuardiansConfig`)
     ``GuardiansConfig.from_nondimensional(gamma, alpha, n_guardians)`` builds a config from Γ and α
     of (5.2); the config reports ``gamma``, ``alpha``, ``gamma_prime`` (5.28) and ``v0`` (5.6).
 
+Bad input
+    Every parameter is checked when the environment is built, with a ``ValueError`` naming it,
+    its value and the rule. Types too: a bool field takes only ``True``/``False`` (numpy bools
+    included), a number field refuses a bool or a string. Every number is at most 10⁶ in
+    magnitude in its SI unit (far beyond any vehicle; states, rewards and float32
+    observations then stay finite); ``dt`` and ``latency`` must not exceed the horizon; a
+    batch whose arrays would not fit in this machine's memory is refused, naming the sizes
+    that set it. ``reset(seed=...)`` takes None or an integer >= 0 (numpy
+    integers included; a vector env also a list of them). A PettingZoo ``step`` takes a dict
+    of actions (``TypeError`` otherwise); a non-real (complex, text), NaN/inf or wrongly shaped
+    action is a ``ValueError`` naming the agent; values outside [−1, 1] are clipped.
+
 Version History
     v0: initial release.
 """

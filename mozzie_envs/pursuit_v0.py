@@ -70,6 +70,19 @@ Arguments (all fields of :class:`mozzie_envs.pursuit.PursuitConfig`)
     ====================  ===========  =================================================
     Random starts put the pursuer at rest at O and the target at a uniform bearing.
 
+Bad input
+    Every parameter is checked when the environment is built, with a ``ValueError`` naming it,
+    its value and the rule. Types too: a bool field takes only ``True``/``False`` (numpy bools
+    included), a number field refuses a bool or a string. Every number is at most 10⁶ in
+    magnitude in its SI unit (far beyond any vehicle; states, rewards and float32
+    observations then stay finite, e.g. ``command_limit`` ≤ 10⁶ m/s²); ``dt`` and ``latency``
+    must not exceed the horizon; an ``initial_state`` needs both ``positions`` and
+    ``velocities``; a batch whose arrays would not fit in this machine's memory is refused,
+    naming the sizes that set it. ``reset(seed=...)`` takes None or an integer >= 0 (numpy
+    integers included; a vector env also a list of them). A PettingZoo ``step`` takes a dict
+    of actions (``TypeError`` otherwise); a non-real (complex, text), NaN/inf or wrongly shaped
+    action is a ``ValueError`` naming the agent; values outside [−1, 1] are clipped.
+
 Version History
     v0: initial release.
 """

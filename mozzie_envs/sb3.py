@@ -87,6 +87,7 @@ from stable_baselines3.common.vec_env.base_vec_env import (
     VecEnvStepReturn,
 )
 
+from mozzie_envs.core.validation import check_seed, real_array, require_int
 from mozzie_envs.guardians import layout
 from mozzie_envs.guardians.batch import GuardiansBatch
 from mozzie_envs.guardians.config import GuardiansConfig
@@ -267,10 +268,7 @@ class SharedVecEnv(VecEnv):
     def __init__(self, config: GuardiansConfig | PursuitConfig, num_envs: int,
                  team: str | None = None, opponent: BatchPolicy | Any | None = None,
                  seed: int | None = None, action_repeat: int = 1):
-        if (not isinstance(num_envs, (int, np.integer)) or isinstance(num_envs, bool)
-                or num_envs < 1):
-            raise ValueError(f"num_envs={num_envs!r} must be an integer >= 1")
-        num_envs = int(num_envs)
+        num_envs = require_int("num_envs", num_envs, 1)
         self._core = _make_core(config, num_envs, team)
         self.team = self._core.team
         self.batch = self._core.batch
@@ -323,6 +321,7 @@ class SharedVecEnv(VecEnv):
         if seed is None:
             # As VecEnv.seed: the global RNG (so SB3's set_random_seed governs it) draws one.
             seed = int(np.random.randint(0, np.iinfo(np.uint32).max, dtype=np.uint32))  # noqa: NPY002
+        seed = check_seed(seed)
         n = self.agents_per_env
         self._seeds = [int(seed) + row // n for row in range(self.num_envs)]
         return list(self._seeds)
@@ -363,14 +362,13 @@ class SharedVecEnv(VecEnv):
 
     # ---------------------------------------------------------------------------------- step
     def step_async(self, actions: np.ndarray) -> None:
-        """Store the actions (B·N, A) of the next step."""
-        arr = np.asarray(actions, dtype=np.float64)
+        """Store the actions (B·N, A) of the next step: exactly that shape, one row per row
+        (as SB3 passes a Box action); anything else, even of the same size, raises."""
+        arr = real_array(actions, "actions")
         shape = (self.num_envs, self._core.act_size)
         if arr.shape != shape:
-            if arr.size == self.num_envs * self._core.act_size:
-                arr = arr.reshape(shape)  # e.g. (B·N,) for a one-dimensional action
-            else:
-                raise ValueError(f"actions have shape {arr.shape}, but should have shape {shape}")
+            raise ValueError(f"actions have shape {arr.shape}, but should have shape {shape} "
+                             "(one row per agent of each environment)")
         if not np.isfinite(arr).all():
             raise ValueError("actions contain NaN or inf")
         self._actions = arr
@@ -465,7 +463,8 @@ class SharedVecEnv(VecEnv):
     def _opponent_actions_for_step(self) -> np.ndarray | None:
         if self.opponent is None:
             return None
-        actions = np.asarray(self.opponent(self._core.opponent_observations()), dtype=np.float64)
+        actions = real_array(self.opponent(self._core.opponent_observations()),
+                             "opponent actions")
         shape = self._core.opponent_shape
         if actions.shape != shape:
             raise ValueError(f"opponent returned actions shaped {actions.shape}, but the other "
@@ -544,10 +543,7 @@ class SharedVecEnv(VecEnv):
 
 
 def _check_repeat(action_repeat: Any) -> int:
-    if (not isinstance(action_repeat, (int, np.integer)) or isinstance(action_repeat, bool)
-            or action_repeat < 1):
-        raise ValueError(f"action_repeat={action_repeat!r} must be an integer >= 1")
-    return int(action_repeat)
+    return require_int("action_repeat", action_repeat, 1)
 
 
 def _make_core(config: Any, num_envs: int, team: str | None) -> _GuardiansCore | _PursuitCore:

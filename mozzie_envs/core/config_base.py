@@ -3,11 +3,24 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from typing import Any
 
+import numpy as np
+
 from mozzie_envs.core.latency import delay_steps
-from mozzie_envs.core.validation import check_known_keys
+from mozzie_envs.core.validation import check_known_keys, is_integer, is_real, require
+
+#: The annotations whose values are type-checked for every field, with how a valid value is
+#: recognised, its canonical Python form, and the rule an error states.
+_FIELD_TYPES: dict[str, tuple[Any, Any, str]] = {
+    "bool": (lambda v: isinstance(v, (bool, np.bool_)), bool, "a bool (True or False)"),
+    "int": (is_integer, int, "an integer"),
+    "float": (is_real, float, "a real number"),
+    "str": (lambda v: isinstance(v, str), str, "a string"),
+    "None": (lambda v: v is None, lambda v: v, "None"),
+}
 
 
 class EnvConfig:
@@ -20,6 +33,24 @@ class EnvConfig:
         check_known_keys(kwargs, cls.field_names(), cls.__name__)
         base = config if config is not None else cls()
         return dataclasses.replace(base, **kwargs) if kwargs else base
+
+    def _check_field_types(self) -> None:
+        """Type-check every field annotated with bool, int, float, str (or a union of them with
+        None) and store it in its canonical Python type: a bool is not a number here, nor a
+        string a bool. Fields of other types are checked by their own validation."""
+        for name, options in _typed_fields(type(self)):
+            value = getattr(self, name)
+            match = next((_FIELD_TYPES[o] for o in options if _FIELD_TYPES[o][0](value)), None)
+            require(match is not None, name, value,
+                    "be " + " or ".join(_FIELD_TYPES[o][2] for o in options))
+            object.__setattr__(self, name, match[1](value))
+
+    def _check_time_scales(self) -> None:
+        """One step fits in the horizon, and the actuation delay does too."""
+        require(self.horizon >= self.dt, "dt", self.dt,
+                f"be <= the episode horizon max_time={self.horizon:g} s")
+        require(self.latency <= self.horizon, "latency", self.latency,
+                f"be <= the episode horizon max_time={self.horizon:g} s")
 
     @classmethod
     def field_names(cls) -> tuple[str, ...]:
@@ -40,3 +71,14 @@ class EnvConfig:
     def max_steps(self) -> int:
         """Steps per episode before truncation."""
         return int(math.ceil(self.horizon / self.dt - 1e-9))
+
+
+@functools.cache
+def _typed_fields(cls: type) -> tuple[tuple[str, tuple[str, ...]], ...]:
+    """(name, allowed annotations) of the fields whose annotation is a union of _FIELD_TYPES."""
+    out = []
+    for f in dataclasses.fields(cls):
+        options = tuple(part.strip() for part in str(f.type).split("|"))
+        if f.init and all(o in _FIELD_TYPES for o in options):
+            out.append((f.name, options))
+    return tuple(out)

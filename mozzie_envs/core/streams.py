@@ -13,6 +13,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from mozzie_envs.core.validation import check_seed
+
 DEFAULT_CHUNK = 128
 
 
@@ -26,12 +28,12 @@ def env_generators(seed: int | Sequence[int | None] | None, envs: np.ndarray, nu
     seed an environment keeps its streams, and one never seeded (``seeded[b]`` False) draws fresh
     entropy. Each seeded environment's ``SeedSequence`` spawns ``streams`` independent children.
     Returns the environments that got new generators and, per stream, their generators.
+    Seeds are checked by :func:`~mozzie_envs.core.validation.check_seed`.
     """
-    if seed is None or isinstance(seed, (int, np.integer)):
-        per_env = {int(b): None if seed is None else int(seed) + int(b) for b in envs}
+    seed = check_seed(seed, num_envs)
+    if seed is None or isinstance(seed, int):
+        per_env = {int(b): None if seed is None else seed + int(b) for b in envs}
     else:
-        if len(seed) != num_envs:
-            raise ValueError(f"seed has {len(seed)} entries but there are {num_envs} envs")
         per_env = {int(b): seed[b] for b in envs}
     todo = [b for b, s in per_env.items() if s is not None or not seeded[b]]
     children = [np.random.SeedSequence(None if per_env[b] is None else int(per_env[b]))

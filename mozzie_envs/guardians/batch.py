@@ -28,7 +28,8 @@ import numpy as np
 from mozzie_envs.core import kernels
 from mozzie_envs.core.dynamics import integrate_zoh, saturate_norm
 from mozzie_envs.core.latency import LatencyBuffer
-from mozzie_envs.core.streams import ChunkedStream, env_generators
+from mozzie_envs.core.streams import DEFAULT_CHUNK, ChunkedStream, env_generators
+from mozzie_envs.core.validation import check_memory, require_int
 from mozzie_envs.core.vectors import norm, unit
 from mozzie_envs.guardians import intruders, layout, payoff, sensing
 from mozzie_envs.guardians.config import GuardiansConfig
@@ -59,16 +60,19 @@ class GuardiansBatch:
     """B guardian-swarm environments stepped in array operations."""
 
     def __init__(self, config: GuardiansConfig, num_envs: int):
-        if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
-            raise ValueError(f"num_envs={num_envs!r} must be an integer >= 1")
         self.config = cfg = config
-        self.num_envs = B = int(num_envs)
+        self.num_envs = B = require_int("num_envs", num_envs, 1)
         self.n_guardians = NP = cfg.n_guardians
         self.n_intruders = NT = cfg.n_intruders
         N = NP + NT
         self.obs_size = layout.observation_size(cfg.k_neighbors)
         self.act_size = layout.action_size(cfg.alert)
         self.intruder_obs_size = layout.intruder_observation_size(cfg.intruder_k_neighbors)
+        check_memory(B * self._bytes_per_env(),
+                     f"num_envs={B} with n_guardians={NP}, n_intruders={NT}, "
+                     f"k_neighbors={cfg.k_neighbors}, intruder_k_neighbors="
+                     f"{cfg.intruder_k_neighbors}, latency={cfg.latency:g} s ({cfg.delay} steps), "
+                     f"alert_delay={cfg.alert_delay}")
         self.pos = np.zeros((B, N, 2))
         self.vel = np.zeros((B, N, 2))
         self.steps = np.zeros(B, dtype=np.int64)
@@ -99,6 +103,21 @@ class GuardiansBatch:
         self._not_self = ~np.eye(NP, N, dtype=bool)
         self._was_reset = False
         self._sense()
+
+    def _bytes_per_env(self) -> int:
+        """A rough count of one environment's array bytes, to refuse what cannot fit.
+
+        Sensing holds, per guardian and agent, relative states, distances and their
+        temporaries (about 64 bytes); observations 8 bytes per entry (built twice per step);
+        the alert channel a bit per guardian pair per step of delay (and random-drop chunks);
+        the latency buffer 16 bytes per guardian per step of delay.
+        """
+        cfg, NP, NT = self.config, self.n_guardians, self.n_intruders
+        N = NP + NT
+        drops = 8 * DEFAULT_CHUNK if cfg.alert and cfg.alert_drop > 0 else 0
+        return (64 * NP * N + 40 * NT * N + 16 * NP * self.obs_size
+                + 8 * NT * self.intruder_obs_size + NP * NP * (2 + cfg.alert_delay + drops)
+                + 16 * NP * cfg.delay + 64 * N)
 
     # ------------------------------------------------------------------ reset
     def reset(self, seed: int | Sequence[int | None] | None = None,

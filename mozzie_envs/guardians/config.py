@@ -13,10 +13,15 @@ import numpy as np
 from mozzie_envs import analysis
 from mozzie_envs.core.config_base import EnvConfig
 from mozzie_envs.core.validation import (
+    MAX_MAGNITUDE,
+    bounded,
     check_known_keys,
+    real_array,
     require,
+    require_bounded,
     require_choice,
     require_finite,
+    require_int,
     require_nonnegative,
     require_positive,
 )
@@ -42,9 +47,10 @@ class IntruderSchedule:
 
     def __post_init__(self) -> None:
         for name in ("arrival_times", "azimuths"):
-            arr = np.asarray(getattr(self, name), dtype=float).ravel()
-            require(arr.size > 0 and bool(np.all(np.isfinite(arr))), f"intruder_schedule.{name}",
-                    getattr(self, name), "be a non-empty sequence of finite numbers")
+            arr = real_array(getattr(self, name), f"intruder_schedule.{name}").ravel()
+            require(arr.size > 0 and bounded(arr), f"intruder_schedule.{name}",
+                    getattr(self, name),
+                    f"be a non-empty sequence of numbers in ±{MAX_MAGNITUDE:g}")
             object.__setattr__(self, name, tuple(float(v) for v in arr))
         require(len(self.arrival_times) == len(self.azimuths), "intruder_schedule",
                 self, "give as many azimuths as arrival times")
@@ -77,9 +83,9 @@ class GuardianInit:
     def __post_init__(self) -> None:
         shapes = []
         for name in ("positions", "velocities"):
-            arr = np.asarray(getattr(self, name), dtype=float)
-            require(arr.ndim == 2 and arr.shape[1] == 2 and bool(np.all(np.isfinite(arr))),
-                    f"guardian_init.{name}", getattr(self, name), "be finite and shaped (N_P, 2)")
+            arr = real_array(getattr(self, name), f"guardian_init.{name}")
+            require(arr.ndim == 2 and arr.shape[1] == 2 and bounded(arr), f"guardian_init.{name}",
+                    getattr(self, name), f"be shaped (N_P, 2), entries in ±{MAX_MAGNITUDE:g}")
             shapes.append(arr.shape)
             object.__setattr__(self, name, tuple(tuple(float(v) for v in row) for row in arr))
         require(shapes[0] == shapes[1], "guardian_init", shapes,
@@ -202,10 +208,11 @@ class GuardiansConfig(EnvConfig):
     learner is paid for closing in on the capture condition V < ½ρ_s² before it has captured."""
 
     def __post_init__(self) -> None:
-        _require_int("n_guardians", self.n_guardians, 1)
-        _require_int("n_intruders", self.n_intruders, 1)
-        _require_int("k_neighbors", self.k_neighbors, 0)
-        _require_int("alert_delay", self.alert_delay, 0)
+        self._check_field_types()
+        require_int("n_guardians", self.n_guardians, 1)
+        require_int("n_intruders", self.n_intruders, 1)
+        require_int("k_neighbors", self.k_neighbors, 0)
+        require_int("alert_delay", self.alert_delay, 0)
         for name in ("accel_limit", "rho_s", "rho_p", "intruder_speed", "dt", "intruder_distance",
                      "hold_time"):
             require_positive(name, getattr(self, name))
@@ -222,7 +229,7 @@ class GuardiansConfig(EnvConfig):
         if self.max_time is not None:
             require_positive("max_time", self.max_time)
         if self.intruder_azimuth is not None:
-            require_finite("intruder_azimuth", self.intruder_azimuth)
+            require_bounded("intruder_azimuth", self.intruder_azimuth)
         require_choice("capture", self.capture, CAPTURE_CRITERIA)
         if self.capture_gain is not None:
             require_positive("capture_gain", self.capture_gain)
@@ -244,7 +251,7 @@ class GuardiansConfig(EnvConfig):
             require_nonnegative("ring_radius", self.ring_radius)
         self._check_bias()
         for name in ("capture_reward", "encounter_reward"):
-            require_finite(name, getattr(self, name))
+            require_bounded(name, getattr(self, name))
         require_nonnegative("station_cost", self.station_cost)
         require_nonnegative("certificate_shaping", self.certificate_shaping)
         require_choice("intruders", self.intruders, INTRUDER_STRATEGIES)
@@ -264,11 +271,11 @@ class GuardiansConfig(EnvConfig):
         require_nonnegative("intruder_accel_limit", self.intruder_accel_limit)
         if self.intruder_sense_range is not None:
             require_positive("intruder_sense_range", self.intruder_sense_range)
-        _require_int("intruder_k_neighbors", self.intruder_k_neighbors, 0)
+        require_int("intruder_k_neighbors", self.intruder_k_neighbors, 0)
         require_positive("intrusion_radius", self.intrusion_radius)
         require_nonnegative("eta", self.eta)
-        require(isinstance(self.payoff_tau, (int, float)) and self.payoff_tau > 0,
-                "payoff_tau", self.payoff_tau, "be > 0 (math.inf allowed)")
+        require(self.payoff_tau > 0, "payoff_tau", self.payoff_tau, "be > 0 (math.inf allowed)")
+        self._check_time_scales()
 
     def _check_bias(self) -> None:
         bias = self.accel_bias
@@ -277,10 +284,10 @@ class GuardiansConfig(EnvConfig):
         if np.ndim(bias) == 0:
             require_nonnegative("accel_bias", bias)
             return
-        arr = np.asarray(bias, dtype=float)
-        require(arr.shape == (self.n_guardians, 2) and bool(np.all(np.isfinite(arr))),
-                "accel_bias", bias, f"be None, a magnitude, or finite and shaped "
-                f"({self.n_guardians}, 2)")
+        arr = real_array(bias, "accel_bias")
+        require(arr.shape == (self.n_guardians, 2) and bounded(arr), "accel_bias", bias,
+                f"be None, a magnitude, or shaped ({self.n_guardians}, 2) with entries in "
+                f"±{MAX_MAGNITUDE:g}")
         object.__setattr__(self, "accel_bias", tuple(tuple(float(v) for v in r) for r in arr))
 
     # ---------------------------------------------------------------- constructors
@@ -358,8 +365,3 @@ class GuardiansConfig(EnvConfig):
                 out[name] = dataclasses.asdict(getattr(self, name))
         out.update(gamma=self.gamma, alpha=self.alpha, gamma_prime=self.gamma_prime, v0=self.v0)
         return out
-
-
-def _require_int(name: str, value: Any, minimum: int) -> None:
-    ok = isinstance(value, (int, np.integer)) and not isinstance(value, bool)
-    require(ok and value >= minimum, name, value, f"be an integer >= {minimum}")

@@ -11,7 +11,7 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
-from mozzie_envs.core.validation import stack_actions
+from mozzie_envs.core.validation import check_seed, require_action_dict, stack_actions
 from mozzie_envs.faces import RENDER_FPS, StatefulFace, parallel_metadata
 from mozzie_envs.guardians import layout
 from mozzie_envs.guardians.batch import GuardiansBatch
@@ -66,7 +66,7 @@ class GuardiansParallelEnv(StatefulFace, ParallelEnv):
 
     def reset(self, seed: int | None = None, options: dict | None = None):
         """Start an episode; returns (observations, infos) keyed by agent."""
-        guardian_obs = self._batch.reset(seed=seed)
+        guardian_obs = self._batch.reset(seed=check_seed(seed))
         self.agents = list(self.possible_agents)
         return self._observations(self.agents, guardian_obs), self._infos(self.agents, False)
 
@@ -75,6 +75,7 @@ class GuardiansParallelEnv(StatefulFace, ParallelEnv):
         if not self.agents:
             raise RuntimeError("step() called before reset() or after the episode ended; "
                                "call reset() first")
+        require_action_dict(actions)
         unknown = set(actions) - set(self.agents)
         if unknown:
             raise ValueError(f"actions given for unknown or finished agents {sorted(unknown)}")

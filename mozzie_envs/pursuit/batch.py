@@ -24,7 +24,8 @@ import numpy as np
 from mozzie_envs.core.dynamics import integrate_zoh, saturate, saturate_norm
 from mozzie_envs.core.latency import LatencyBuffer
 from mozzie_envs.core.los import inertial_to_los, los_state, los_to_inertial
-from mozzie_envs.core.streams import ChunkedStream, env_generators
+from mozzie_envs.core.streams import DEFAULT_CHUNK, ChunkedStream, env_generators
+from mozzie_envs.core.validation import check_memory, require_int
 from mozzie_envs.pursuit import targets
 from mozzie_envs.pursuit.config import PursuitConfig
 
@@ -53,11 +54,12 @@ class PursuitBatch:
     """B pursuit environments in arrays shaped (B, 2, 2): [env, agent, x/y]."""
 
     def __init__(self, config: PursuitConfig, num_envs: int):
-        if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
-            raise ValueError(f"num_envs={num_envs!r} must be an integer >= 1")
         self.config = config
-        self.num_envs = int(num_envs)
-        B = self.num_envs
+        self.num_envs = B = require_int("num_envs", num_envs, 1)
+        # Per environment: the latency buffer (d commands of 2 floats) and the random streams'
+        # chunks dominate; a few hundred bytes of state besides.
+        check_memory(B * (16 * config.delay + 16 * 3 * DEFAULT_CHUNK + 1024),
+                     f"num_envs={B} with latency={config.latency:g} s ({config.delay} steps)")
         self.pos = np.zeros((B, 2, 2))
         self.vel = np.zeros((B, 2, 2))
         self.steps = np.zeros(B, dtype=np.int64)

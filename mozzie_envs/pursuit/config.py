@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -14,10 +13,13 @@ from mozzie_envs.core.config_base import EnvConfig
 from mozzie_envs.core.dynamics import SATURATION_MODES
 from mozzie_envs.core.noise import GaussianNoise, resolve_noise
 from mozzie_envs.core.validation import (
+    MAX_MAGNITUDE,
+    bounded,
     check_known_keys,
+    real_array,
     require,
+    require_bounded,
     require_choice,
-    require_finite,
     require_nonnegative,
     require_positive,
 )
@@ -35,10 +37,10 @@ class InitialState:
 
     def __post_init__(self) -> None:
         for name in ("positions", "velocities"):
-            arr = np.asarray(getattr(self, name), dtype=float)
-            require(arr.shape == (2, 2) and bool(np.all(np.isfinite(arr))),
-                    f"initial_state.{name}", getattr(self, name),
-                    "be finite and shaped (2, 2): rows [pursuer, target], columns [x, y]")
+            arr = real_array(getattr(self, name), f"initial_state.{name}")
+            require(arr.shape == (2, 2) and bounded(arr), f"initial_state.{name}",
+                    getattr(self, name), f"be shaped (2, 2): rows [pursuer, target], columns "
+                    f"[x, y], entries in ±{MAX_MAGNITUDE:g}")
             object.__setattr__(self, name, tuple(tuple(float(v) for v in row) for row in arr))
         gap = np.subtract(self.positions[1], self.positions[0])
         require(bool(np.hypot(*gap) > 0), "initial_state.positions", self.positions,
@@ -50,7 +52,8 @@ class InitialState:
         if value is None or isinstance(value, cls):
             return value
         if isinstance(value, Mapping):
-            check_known_keys(value, ("positions", "velocities"), "initial_state")
+            keys = ("positions", "velocities")
+            check_known_keys(value, keys, "initial_state", required=keys)
             return cls(positions=value["positions"], velocities=value["velocities"])
         raise ValueError(
             f"initial_state={value!r} must be None, an InitialState, or a mapping with "
@@ -83,7 +86,9 @@ class PursuitConfig(EnvConfig):
     """How ū_P is enforced: "norm" keeps the direction (§4.3.3), "component" clips each axis
     (§4.2.5)."""
     command_limit: float = 10.0
-    """Range of the pursuer's command (m/s² per LOS component): action 1.0 means this value."""
+    """Range of the pursuer's command (m/s² per LOS component): action 1.0 means this value;
+    at most 10⁶ (``MAX_MAGNITUDE``, as every dimensional parameter), so that the squared
+    commands of the reward and the energy metrics stay finite."""
     capture_radius: float = 0.1
     """Collision range r0 (m) of (A4); the first close encounter is r < r0."""
     target_accel_limit: float = 0.5
@@ -112,10 +117,11 @@ class PursuitConfig(EnvConfig):
     noise_model: GaussianNoise = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
+        self._check_field_types()
         require_positive("dt", self.dt)
         require_positive("max_time", self.max_time)
-        require(self.max_time >= self.dt, "max_time", self.max_time, f"be >= dt={self.dt}")
         require_nonnegative("latency", self.latency)
+        self._check_time_scales()
         if self.accel_limit is not None:
             require_positive("accel_limit", self.accel_limit)
         require_choice("saturation", self.saturation, SATURATION_MODES)
@@ -132,7 +138,7 @@ class PursuitConfig(EnvConfig):
         require_nonnegative("initial_target_speed", self.initial_target_speed)
         require_positive("maneuver_period", self.maneuver_period)
         for name in ("energy_weight", "range_weight", "capture_reward"):
-            require_finite(name, getattr(self, name))
+            require_bounded(name, getattr(self, name))
 
     @property
     def horizon(self) -> float:
@@ -150,9 +156,7 @@ class PursuitConfig(EnvConfig):
 
 
 def _pair(name: str, value: Any) -> tuple[float, float]:
-    try:
-        lo, hi = (float(v) for v in value)
-    except (TypeError, ValueError) as err:
-        raise ValueError(f"{name}={value!r} must be a pair of numbers (low, high)") from err
-    require(math.isfinite(lo) and math.isfinite(hi), name, value, "be finite")
-    return lo, hi
+    arr = real_array(value, name)
+    require(arr.shape == (2,) and bounded(arr), name, value,
+            f"be a pair of numbers (low, high) in ±{MAX_MAGNITUDE:g}")
+    return float(arr[0]), float(arr[1])

@@ -14,7 +14,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from mozzie_envs.core.validation import check_action
+from mozzie_envs.core.validation import check_action, check_seed
 from mozzie_envs.faces import RENDER_FPS, RenderedFace
 from mozzie_envs.pursuit import spaces
 from mozzie_envs.pursuit.batch import ACT_DIM, PURSUER, PursuitBatch
@@ -48,6 +48,7 @@ class PursuitEnv(RenderedFace, gym.Env):
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         """Start an episode; returns (observation, info)."""
+        seed = check_seed(seed)
         super().reset(seed=seed)
         obs = self._batch.reset(seed=seed)
         if self._renderer is not None:
@@ -92,6 +93,7 @@ class PursuitVectorEnv(VectorEnv):
 
     def reset(self, *, seed: int | list[int | None] | None = None, options: dict | None = None):
         """Reset every sub-environment; returns (observations (B, 5), infos)."""
+        seed = check_seed(seed, self.num_envs)
         super().reset(seed=seed)
         obs = self._batch.reset(seed=seed)
         self._autoreset[:] = False

@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 from pettingzoo import ParallelEnv
 
-from mozzie_envs.core.validation import check_action
+from mozzie_envs.core.validation import check_action, check_seed, require_action_dict
 from mozzie_envs.faces import RENDER_FPS, StatefulFace, parallel_metadata
 from mozzie_envs.pursuit import spaces
 from mozzie_envs.pursuit.batch import ACT_DIM, PURSUER, TARGET, PursuitBatch
@@ -55,7 +55,7 @@ class PursuitParallelEnv(StatefulFace, ParallelEnv):
 
     def reset(self, seed: int | None = None, options: dict | None = None):
         """Start an episode; returns (observations, infos) keyed by agent."""
-        self._batch.reset(seed=seed)
+        self._batch.reset(seed=check_seed(seed))
         self.agents = list(self.possible_agents)
         if self._renderer is not None:
             self._renderer.reset()
@@ -69,6 +69,7 @@ class PursuitParallelEnv(StatefulFace, ParallelEnv):
         if not self.agents:
             raise RuntimeError("step() called before reset() or after the episode ended; "
                                "call reset() first")
+        require_action_dict(actions)
         unknown = set(actions) - set(self.agents)
         if unknown:
             raise ValueError(f"actions given for unknown or finished agents {sorted(unknown)}; "

@@ -1,0 +1,269 @@
+"""Bad input: every configuration, seed and action a user can get wrong gives a clear error
+naming the parameter or the agent, or is handled as documented (issue 10, section 7)."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import re
+
+import gymnasium
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from mozzie_envs import guardians_v0, pursuit_v0
+from mozzie_envs.core import validation
+from mozzie_envs.guardians import GuardiansConfig
+from mozzie_envs.guardians.batch import GuardiansBatch
+from mozzie_envs.pursuit import PursuitConfig
+from mozzie_envs.pursuit.batch import PursuitBatch
+from mozzie_envs.pursuit.gym_env import PursuitEnv, PursuitVectorEnv
+from mozzie_envs.sb3 import SharedVecEnv
+
+CONFIGS = (PursuitConfig, GuardiansConfig)
+SHORT = {"warmup": 3.0, "arrival_spread": 1.0, "intruder_distance": 3.0}
+
+
+def _fields(cls, annotation):
+    """The init fields of ``cls`` whose annotation (a string) mentions ``annotation``."""
+    return [f.name for f in dataclasses.fields(cls) if f.init and annotation in str(f.type)]
+
+
+# ------------------------------------------------------------------------ types of fields
+def test_every_bool_field_refuses_what_is_not_a_bool():
+    bools = {cls: _fields(cls, "bool") for cls in CONFIGS}
+    assert bools[GuardiansConfig] == ["full_observation", "alert"]  # not vacuous
+    for cls, names in bools.items():
+        for name in names:
+            for bad in ("False", "no", 0, 1, 1.0, None):
+                with pytest.raises(ValueError, match=rf"{name}={re.escape(repr(bad))} must be a "
+                                                     r"bool \(True or False\)"):
+                    cls(**{name: bad})
+            config = cls(**{name: np.bool_(True)})
+            assert getattr(config, name) is True  # stored as a Python bool
+
+
+@pytest.mark.parametrize("cls", CONFIGS)
+def test_every_number_field_refuses_bools_and_strings(cls):
+    numbers = [f.name for f in dataclasses.fields(cls)
+               if f.init and str(f.type).split(" | ")[0] in ("int", "float")]
+    assert len(numbers) >= 10
+    for name in numbers:
+        for bad in (True, np.bool_(False), "1"):
+            with pytest.raises(ValueError, match=rf"^{name}="):
+                cls(**{name: bad})
+
+
+def test_payoff_tau_true_is_not_one_second_and_numpy_numbers_are_accepted():
+    with pytest.raises(ValueError, match="payoff_tau=True must be a real number"):
+        GuardiansConfig(payoff_tau=True)
+    config = GuardiansConfig(payoff_tau=np.float32(2.0), n_guardians=np.int64(4))
+    assert type(config.payoff_tau) is float and type(config.n_guardians) is int
+    assert config == GuardiansConfig(payoff_tau=2.0, n_guardians=4)
+    assert GuardiansConfig(payoff_tau=math.inf).payoff_tau == math.inf
+
+
+# ------------------------------------------------------------- values that used to blow up
+@pytest.mark.parametrize("make, kwargs, name", [
+    (pursuit_v0.parallel_env, {"command_limit": 1e200}, "command_limit"),
+    (pursuit_v0.parallel_env, {"initial_target_speed": 1e200}, "initial_target_speed"),
+    (pursuit_v0.parallel_env, {"initial_range": (1.0, 1e200)}, "initial_range"),
+    (pursuit_v0.parallel_env, {"energy_weight": 1e300}, "energy_weight"),
+    (pursuit_v0.parallel_env, {"latency": 1e9}, "latency"),
+    (pursuit_v0.parallel_env, {"latency": 20.0, "max_time": 10.0}, "latency"),
+    (guardians_v0.parallel_env, {"latency": 1e9}, "latency"),
+    (guardians_v0.parallel_env, {"accel_bias": 1e200}, "accel_bias"),
+    (guardians_v0.parallel_env, {"ring_radius": 1e200}, "ring_radius"),
+    (guardians_v0.parallel_env, {"guardian_init": {"positions": [[1e200, 0.0]] * 10}},
+     "guardian_init.positions"),
+    (guardians_v0.parallel_env, {"n_guardians": 10**6}, "n_guardians=1000000"),
+    (guardians_v0.parallel_env, {"k_neighbors": 10**12}, "k_neighbors=1000000000000"),
+])
+def test_values_that_would_blow_up_are_refused_naming_the_parameter(make, kwargs, name):
+    with pytest.raises(ValueError, match=re.escape(name)):
+        make(**kwargs)
+
+
+def test_the_largest_accepted_command_limit_keeps_everything_finite():
+    env = pursuit_v0.parallel_env(command_limit=1e6, target="sinusoid")
+    env.reset(seed=0)
+    for _ in range(env.config.max_steps):
+        obs, rew, term, trunc, info = env.step({"pursuer": np.ones(2)})
+        assert np.isfinite(obs["pursuer"]).all() and math.isfinite(rew["pursuer"])
+        if term["pursuer"] or trunc["pursuer"]:
+            break
+    assert all(math.isfinite(v) for k, v in info["pursuer"]["metrics"].items() if k != "T_cap")
+
+
+def test_latency_up_to_the_horizon_is_accepted():
+    assert PursuitConfig(latency=10.0, max_time=10.0).delay == 1000
+    assert GuardiansConfig(latency=1.0, max_time=1.0).delay == 50
+
+
+@pytest.mark.parametrize("cls", CONFIGS)
+def test_dt_longer_than_the_horizon_is_refused_alike(cls):
+    with pytest.raises(ValueError, match=re.escape(
+            "dt=1.0 must be <= the episode horizon max_time=0.5 s")):
+        cls(dt=1.0, max_time=0.5)
+    assert cls(dt=0.5, max_time=0.5).max_steps == 1
+
+
+def test_a_batch_larger_than_memory_is_refused_naming_its_sizes(monkeypatch):
+    monkeypatch.setattr(validation, "physical_memory", lambda: 10**6)
+    with pytest.raises(ValueError, match=r"num_envs=1000 with n_guardians=10, .*more than "
+                                         r"this machine's"):
+        GuardiansBatch(GuardiansConfig(), 1000)
+    with pytest.raises(ValueError, match=r"num_envs=100 with latency=5 s \(500 steps\)"):
+        PursuitBatch(PursuitConfig(latency=5.0), 100)
+    GuardiansBatch(GuardiansConfig(), 1)  # small enough
+    monkeypatch.setattr(validation, "physical_memory", lambda: None)  # unknown: no check
+    PursuitBatch(PursuitConfig(latency=5.0), 100)
+
+
+@pytest.mark.parametrize("make", [
+    lambda n: gymnasium.make_vec("mozzie/Pursuit-v0", num_envs=n),
+    lambda n: PursuitBatch(PursuitConfig(), n),
+    lambda n: GuardiansBatch(GuardiansConfig(), n),
+    lambda n: SharedVecEnv(GuardiansConfig(), n),
+])
+@pytest.mark.parametrize("bad", [True, 2.0, "2", 0])
+def test_num_envs_must_be_a_positive_integer_not_a_bool(make, bad):
+    with pytest.raises(ValueError, match=rf"num_envs={re.escape(repr(bad))} must be an integer"):
+        make(bad)
+
+
+def test_initial_state_needs_its_velocities():
+    with pytest.raises(ValueError, match=r"initial_state=.* is missing the key\(s\) "
+                                         r"\['velocities'\]"):
+        pursuit_v0.parallel_env(initial_state={"positions": [[0, 0], [1, 0]]})
+    with pytest.raises(ValueError, match="initial_state.velocities"):
+        PursuitConfig(initial_state={"positions": [[0, 0], [1, 0]],
+                                     "velocities": [[0, 0], [1j, 0]]})
+    # guardian_init documents its velocities as optional (at rest).
+    cfg = GuardiansConfig(n_guardians=2, guardian_init={"positions": [[0.1, 0], [0, 0.1]]})
+    assert cfg.guardian_init.velocities == ((0.0, 0.0), (0.0, 0.0))
+
+
+# -------------------------------------------------------------------------------- seeds
+def _seed_entry_points():
+    cfg = GuardiansConfig(n_guardians=3, **SHORT)
+    return {
+        "pursuit parallel": lambda s: pursuit_v0.parallel_env().reset(seed=s),
+        "pursuit aec": lambda s: pursuit_v0.env().reset(seed=s),
+        "guardians parallel": lambda s: guardians_v0.parallel_env(**SHORT).reset(seed=s),
+        "gymnasium env": lambda s: gymnasium.make("mozzie/Pursuit-v0").reset(seed=s),
+        "gymnasium vector env": lambda s: PursuitVectorEnv(num_envs=2).reset(seed=s),
+        "pursuit batch": lambda s: PursuitBatch(PursuitConfig(), 2).reset(seed=s),
+        "guardians batch": lambda s: GuardiansBatch(cfg, 2).reset(seed=s),
+        "sb3": lambda s: SharedVecEnv(cfg, 2, seed=s).reset(),
+    }
+
+
+@pytest.mark.parametrize("entry", list(_seed_entry_points()))
+@pytest.mark.parametrize("bad", [-1, 1.5, "5", True, np.float64(3.0)])
+def test_bad_seeds_are_refused_naming_seed_and_the_rule(entry, bad):
+    with pytest.raises(ValueError, match=rf"^seed={re.escape(repr(bad))} must be None or a "
+                                         "non-negative integer"):
+        _seed_entry_points()[entry](bad)
+
+
+@pytest.mark.parametrize("entry", list(_seed_entry_points()))
+def test_numpy_integer_seeds_equal_python_ones(entry):
+    reset = _seed_entry_points()[entry]
+    first, second = reset(np.int64(5)), reset(5)
+    obs = [r[0] if isinstance(r, tuple) else r for r in (first, second)]
+    if isinstance(obs[0], dict):
+        obs = [np.stack(list(o.values())) for o in obs]
+    np.testing.assert_array_equal(obs[0], obs[1])
+
+
+def test_batches_take_one_seed_per_environment():
+    batch = PursuitBatch(PursuitConfig(), 2)
+    np.testing.assert_array_equal(batch.reset(seed=[7, 8]), batch.reset(seed=7))
+    batch.reset(seed=[np.int64(3), None])
+    with pytest.raises(ValueError, match=r"seed\[1\]=-2 must be None or a non-negative"):
+        batch.reset(seed=[1, -2])
+    with pytest.raises(ValueError, match=r"seed=\[1, 2, 3\] must give one entry per "
+                                         r"environment \(2\)"):
+        batch.reset(seed=[1, 2, 3])
+    with pytest.raises(ValueError, match=r"seed=\[1\] must be None or a non-negative integer"):
+        pursuit_v0.parallel_env().reset(seed=[1])  # a single environment takes one seed
+
+
+# ------------------------------------------------------------------------------ actions
+def test_complex_actions_are_refused_naming_the_agent():
+    env = pursuit_v0.parallel_env()
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="action for agent 'target' must be real numbers"):
+        env.step({"pursuer": np.zeros(2), "target": np.array([0.5 + 0.5j, 0])})
+    env = guardians_v0.parallel_env(**SHORT)
+    env.reset(seed=0)
+    actions = {a: np.zeros(2) for a in env.agents}
+    actions["guardian_3"] = np.array([0.5 + 1j, 0.0])
+    with pytest.raises(ValueError, match="action for agent 'guardian_3' must be real numbers"):
+        env.step(actions)
+    actions["guardian_3"] = ["0.5", "0"]  # text is not a number either
+    with pytest.raises(ValueError, match="'guardian_3' must be real numbers"):
+        env.step(actions)
+    gym_env = PursuitEnv()
+    gym_env.reset(seed=0)
+    with pytest.raises(ValueError, match="'pursuer' must be real numbers"):
+        gym_env.step(np.array([1j, 0]))
+    vec = PursuitVectorEnv(num_envs=2)
+    vec.reset(seed=0)
+    with pytest.raises(ValueError, match="'pursuer' must be real numbers"):
+        vec.step(np.zeros((2, 2), complex))
+
+
+@pytest.mark.parametrize("make", [lambda: pursuit_v0.parallel_env(),
+                                  lambda: guardians_v0.parallel_env(**SHORT)])
+@pytest.mark.parametrize("bad", [[0.0, 0.0], np.zeros((10, 2)), None, "pursuer"])
+def test_step_takes_a_dict(make, bad):
+    env = make()
+    env.reset(seed=0)
+    with pytest.raises(TypeError, match="actions must be a dict mapping each live agent"):
+        env.step(bad)
+
+
+def test_shared_vec_env_takes_exactly_one_row_per_agent():
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-1, 1, (6, 2))  # 2 environments × 3 guardians, 2-D actions
+    venv = SharedVecEnv(GuardiansConfig(n_guardians=3, **SHORT), 2, seed=0)
+    venv.reset()
+    for bad in (actions.T.copy(), actions.ravel(), actions[None]):
+        with pytest.raises(ValueError, match=re.escape(f"actions have shape {bad.shape}, but "
+                                                       "should have shape (6, 2)")):
+            venv.step(bad)
+    with pytest.raises(ValueError, match="actions must be real numbers"):
+        venv.step(actions + 1j)
+    obs, *_ = venv.step(actions)
+    assert obs.shape == (6, venv.observation_space.shape[0])
+
+
+# --------------------------------------------------------------------------- fuzzing
+_ANY = st.one_of(st.none(), st.booleans(), st.integers(-10**7, 10**7),
+                 st.floats(allow_nan=True, allow_infinity=True), st.text(max_size=3),
+                 st.complex_numbers(max_magnitude=10), st.lists(st.floats(-2, 2), max_size=3))
+
+
+@settings(max_examples=150, deadline=None)
+@given(cls=st.sampled_from(CONFIGS), data=st.data())
+def test_fuzzed_fields_either_raise_naming_the_field_or_give_a_finite_episode(cls, data):
+    names = [f.name for f in dataclasses.fields(cls) if f.init]
+    picked = data.draw(st.lists(st.sampled_from(names), min_size=1, max_size=2, unique=True))
+    kwargs = {name: data.draw(_ANY, label=name) for name in picked}
+    make = pursuit_v0.parallel_env if cls is PursuitConfig else guardians_v0.parallel_env
+    try:
+        env = make(**kwargs)
+    except ValueError as err:
+        assert any(name in str(err) for name in picked), err
+        return
+    obs, _ = env.reset(seed=0)
+    for _ in range(5):
+        if not env.agents:
+            break
+        obs, rewards, *_ = env.step({a: np.ones(env.action_space(a).shape) for a in env.agents})
+        assert all(np.isfinite(o).all() for o in obs.values())
+        assert all(math.isfinite(r) for r in rewards.values())
