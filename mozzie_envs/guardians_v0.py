@@ -16,7 +16,10 @@ Agents
     agents too (see :mod:`mozzie_envs.guardians_vs_intruders_v0`). Agents that leave the game
     — a guardian that captures (it leaves the swarm with its intruder, §5.3.4), an intruder
     captured or gone — are removed from ``agents`` on the step they leave, with
-    ``terminated=True``; the episode ends when every intruder is out of the game.
+    ``terminated=True``; the episode ends when every intruder is out of the game. From that
+    step on they are not perceived: in the observations of the step of a capture, neither the
+    capturer nor its intruder fills a slot of the other guardians (and the capturer's own last
+    observation has no slot filled).
 
 Observation space — ``Box(-inf, inf, (4 + 7K,), float32)``
     =============  ==========================================================  ======

@@ -14,9 +14,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mozzie_envs import guardians_v0, pursuit_v0
-from mozzie_envs.core import validation
-from mozzie_envs.guardians import GuardiansConfig
+from mozzie_envs.core import kernels, validation
+from mozzie_envs.guardians import GuardiansConfig, sensing
 from mozzie_envs.guardians.batch import GuardiansBatch
+from mozzie_envs.guardians.intruders import BreakAway
 from mozzie_envs.pursuit import PursuitConfig
 from mozzie_envs.pursuit.batch import PursuitBatch
 from mozzie_envs.pursuit.gym_env import PursuitEnv, PursuitVectorEnv
@@ -240,6 +241,117 @@ def test_shared_vec_env_takes_exactly_one_row_per_agent():
         venv.step(actions + 1j)
     obs, *_ = venv.step(actions)
     assert obs.shape == (6, venv.observation_space.shape[0])
+
+
+# ------------------------------------------------------------------ adaptive intruders, K_T = 0
+def test_adaptive_intruders_without_neighbour_slots_fly_straight():
+    """With intruder_k_neighbors=0 BreakAway sees no guardian: it flies as "random" does."""
+    runs = []
+    for intruders in ("adaptive", "random"):
+        env = guardians_v0.parallel_env(intruders=intruders, intruder_k_neighbors=0,
+                                        n_intruders=2, **SHORT)
+        env.reset(seed=3)
+        trace = []
+        while env.agents:
+            env.step({a: np.full(2, 0.3) for a in env.agents})
+            trace.append(env.unwrapped._batch.pos[0].copy())
+        runs.append(np.array(trace))
+    np.testing.assert_array_equal(runs[0], runs[1])
+    policy = BreakAway().bind(GuardiansConfig(intruders="agents", intruder_k_neighbors=0))
+    np.testing.assert_array_equal(policy(np.ones((4, 3, 6))), np.zeros((4, 3, 2)))
+
+
+def test_break_away_as_the_opponent_of_learning_guardians_with_no_slots():
+    cfg = GuardiansConfig(n_guardians=3, intruders="agents", intruder_k_neighbors=0, **SHORT)
+    venv = SharedVecEnv(cfg, 2, opponent=BreakAway(), seed=0)
+    venv.reset()
+    for _ in range(20):
+        venv.step(np.zeros((6, 2)))
+
+
+# ------------------------------------------------------- who is perceived on a capture step
+def _capture_scene(**kwargs):
+    """Guardian 0 closes in slowly on the intruder (from ψ = 0, at x = 6 − 3t) along its path
+    and captures it; guardian 1 flies beside, 0.4 m off the path, and never recognises it."""
+    init = {"positions": [[5.3, 0.0], [5.3, 0.4]], "velocities": [[-2.9, 0.0], [-2.9, 0.0]]}
+    return guardians_v0.parallel_env(
+        n_guardians=2, guardian_init=init, intruders="schedule", intruder_distance=3.0,
+        intruder_schedule={"arrival_times": [2.0], "azimuths": [0.0]}, max_time=4.0, **kwargs)
+
+
+def _slots(obs):
+    return obs[4:].reshape(-1, 7)
+
+
+@pytest.mark.parametrize("full_observation", [False, True])
+def test_the_capturer_and_its_intruder_leave_the_others_observations_at_once(
+        full_observation):
+    env = _capture_scene(full_observation=full_observation)
+    obs, _ = env.reset(seed=0)
+    filled = []  # guardian 1's filled slots after each step
+    while True:
+        before = obs
+        obs, _, term, _, _ = env.step({a: np.zeros(2) for a in env.agents})
+        if term["guardian_0"]:
+            break
+        filled.append(_slots(obs["guardian_1"])[:, 6].sum())
+    b = env.unwrapped._batch
+    assert b.metrics()["capturer"][0, 0] == 0 and b.retired[0].tolist() == [True, False]
+    # Up to the step before: guardian 0, and the intruder once it has appeared (with the full
+    # observation it is recognised, hence captured, on the step it appears).
+    assert filled[-1] == (1 if full_observation else 2) and filled[0] == 1
+    assert _slots(before["guardian_0"])[:, 6].sum() >= 1
+    # On the capture step guardian 1 perceives neither the capturer nor the captured intruder,
+    # and the capturer's own last observation has no slot filled.
+    np.testing.assert_array_equal(_slots(obs["guardian_1"]), 0.0)
+    np.testing.assert_array_equal(_slots(obs["guardian_0"]), 0.0)
+
+
+def test_capture_step_observations_agree_between_the_kernel_and_the_reference(monkeypatch):
+    def episode():
+        env = _capture_scene(k_neighbors=3)
+        out = [np.stack(list(env.reset(seed=0)[0].values()))]
+        while env.agents:
+            obs = env.step({a: np.zeros(2) for a in env.agents})[0]
+            out.append(np.stack([obs[a] for a in sorted(obs)]))
+        return out
+
+    fast = episode()
+    monkeypatch.setattr(sensing, "nearest_slots", kernels.nearest_slots_numpy)
+    reference = episode()
+    assert len(fast) == len(reference)
+    for a, b in zip(fast, reference, strict=True):
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
+
+
+def test_a_captured_intruder_never_appears_unflagged_in_random_swarms():
+    """Repro r15: across seeds, no observation on a capture step holds the captured intruder."""
+    from mozzie_baselines.guardians import RandomSwarming
+
+    env = guardians_v0.parallel_env(**SHORT)
+    cfg = env.config
+    policy = RandomSwarming(k_r=0.2).bind(cfg)
+    captures = 0
+    for seed in range(6):
+        obs, _ = env.reset(seed=seed)
+        policy.reset(seed=seed)
+        while env.agents:
+            full = np.zeros((1, cfg.n_guardians, env.observation_space("guardian_0").shape[0]))
+            for a in env.agents:
+                full[0, int(a.split("_")[1])] = obs[a]
+            act = policy(full)[0]
+            obs, _, term, _, _ = env.step({a: act[int(a.split("_")[1])] for a in env.agents})
+            b = env.unwrapped._batch
+            if b.metrics()["captured"][0, 0] and any(term.values()):
+                captures += 1
+                intruder = b.pos[0, cfg.n_guardians]
+                for a, o in obs.items():
+                    i = int(a.split("_")[1])
+                    filled = _slots(o)[_slots(o)[:, 6] > 0]
+                    gaps = np.linalg.norm(b.pos[0, i] + filled[:, :2] - intruder, axis=1)
+                    assert not np.any(gaps < 1e-6), (seed, a)
+                break
+    assert captures > 0
 
 
 # --------------------------------------------------------------------------- fuzzing

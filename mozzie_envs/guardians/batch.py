@@ -15,7 +15,9 @@ One step k → k+1 (time t = k·dt):
 4. everything is integrated exactly (zero-order hold);
 5. perception (A2, A3), locks, close encounters, intrusions, captures and departures are booked
    on the new state. A guardian that captures leaves the swarm with its intruder (§5.3.4):
-   both are out of the game from then on (not perceived, no longer acting).
+   both are out of the game from then on (no longer acting, and not perceived already in the
+   observations of the step of the capture; the capturer perceives nothing either). Likewise
+   an intruder that has gone is not perceived from the step it leaves.
 """
 
 from __future__ import annotations
@@ -219,6 +221,8 @@ class GuardiansBatch:
         present = self.present
         self._sense(present)
         reward, intruder_reward = self._book(previous, t_before, present)
+        if (self.resolved & present).any():  # who left in this step is no longer perceived
+            self.visible &= self._in_game(self.present)
         if cfg.station_cost and cfg.reward == "capture":
             reward = reward - self._station_cost()
         if cfg.certificate_shaping and cfg.reward == "capture":
@@ -304,15 +308,20 @@ class GuardiansBatch:
         present = self.present if present is None else present
         # (B, N_P, N, 4): [i, j] = (r_j − r_i, v_j − v_i) for every guardian i and agent j.
         self.rel, self.dist = kernels.relative_states(self.pos, self.vel, NP)
-        exists = np.concatenate([~self.retired, present], axis=1)
         in_range = True if cfg.full_observation else self.dist <= cfg.rho_s
-        self.visible = in_range & exists[:, None, :] & self._not_self & ~self.retired[..., None]
+        self.visible = in_range & self._in_game(present)
         to_intruder = self.dist[:, :, NP:]
         if cfg.full_observation:
             lock = np.broadcast_to(present[:, None, :], self.lock.shape)
         else:
             lock = (self.lock & (to_intruder <= cfg.rho_s)) | (to_intruder < cfg.rho_p)
         self.lock = lock & present[:, None, :] & ~self.retired[..., None]
+
+    def _in_game(self, present: np.ndarray) -> np.ndarray:
+        """(B, N_P, N): guardian i is in the swarm and agent j ≠ i is in the game (a guardian
+        that left with its intruder, and an intruder captured or gone, are not)."""
+        exists = np.concatenate([~self.retired, present], axis=1)
+        return exists[:, None, :] & self._not_self & ~self.retired[..., None]
 
     @property
     def resolved(self) -> np.ndarray:

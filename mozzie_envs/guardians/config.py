@@ -182,7 +182,8 @@ class GuardiansConfig(EnvConfig):
     """An intruder perceives guardians and teammates within this range (m); None: 3ρ_s (it must
     see a swarm early enough to react at v_T)."""
     intruder_k_neighbors: int = 10
-    """Neighbour slots in an intruder's observation."""
+    """Neighbour slots in an intruder's observation; 0: it sees no one (an "adaptive" intruder
+    then flies straight)."""
     intrusion_radius: float = 0.1
     """An intruder intrudes when its path comes this close to O (m)."""
     reward: str = "capture"

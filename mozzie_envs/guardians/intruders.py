@@ -98,7 +98,8 @@ class BreakAway(IntruderPolicy):
     matched its velocity. So once it has intruded, it turns away from the nearest guardian it
     sees at full ū_T, keeping its speed (a constant-speed turn), which undoes the match. Against
     VelocityAlignment (Γ = 0.9, N_T = 3) this cuts captures after intrusion from 0.51 to 0.38
-    per intruder (``tests/test_payoff_game.py``; ``mozzie-payoff-matrix``).
+    per intruder (``tests/test_payoff_game.py``; ``mozzie-payoff-matrix``). With no
+    neighbour slots (``intruder_k_neighbors=0``) it sees no guardian, so it flies straight.
     """
 
     def __init__(self, gain: float = 4.0):
@@ -106,6 +107,8 @@ class BreakAway(IntruderPolicy):
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         view = unpack_intruder(obs)
+        if view.mask.shape[-1] == 0:  # K_T = 0: nothing seen, nothing to break away from
+            return np.zeros(view.own_vel.shape)
         guardians = view.guardian * view.mask > 0
         distance = np.where(guardians, norm(view.rel_pos), np.inf)
         nearest = np.argmin(distance, axis=-1)[..., None, None]

@@ -17,7 +17,10 @@ index          meaning                                                     units
 =============  ==========================================================  ======
 
 Slots are ordered nearest first; empty slots are all zeros. An intruder that is perceived but
-not yet recognised looks like any other agent (flag 0, alert 0).
+not yet recognised looks like any other agent (flag 0, alert 0). Agents out of the game fill no
+slot, already in the observations of the step they leave: a guardian that captured (it left with
+its intruder), that intruder, an intruder that has gone. The capturer's own last observation
+has no slot filled.
 
 Action: [a_x, a_y] in [−1, 1]², scaled by ū_P and saturated to ‖a‖ ≤ ū_P keeping its direction
 (5.19); with the alert channel on, a third entry whose sign is the alert bit (> 0: alerted).
