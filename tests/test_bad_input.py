@@ -142,6 +142,12 @@ def test_initial_state_needs_its_velocities():
     with pytest.raises(ValueError, match="initial_state.velocities"):
         PursuitConfig(initial_state={"positions": [[0, 0], [1, 0]],
                                      "velocities": [[0, 0], [1j, 0]]})
+    with pytest.raises(ValueError, match=r"guardian_init=.* is missing the key\(s\) "
+                                         r"\['positions'\]"):
+        GuardiansConfig(guardian_init={"velocities": [[0, 0]] * 10})
+    with pytest.raises(ValueError, match=r"intruder_schedule=.* is missing the key\(s\) "
+                                         r"\['azimuths'\]"):
+        GuardiansConfig(intruders="schedule", intruder_schedule={"arrival_times": [12.0]})
     # guardian_init documents its velocities as optional (at rest).
     cfg = GuardiansConfig(n_guardians=2, guardian_init={"positions": [[0.1, 0], [0, 0.1]]})
     assert cfg.guardian_init.velocities == ((0.0, 0.0), (0.0, 0.0))

@@ -67,7 +67,8 @@ class IntruderSchedule:
         if value is None or isinstance(value, cls):
             return value
         if isinstance(value, Mapping):
-            check_known_keys(value, ("arrival_times", "azimuths"), "intruder_schedule")
+            keys = ("arrival_times", "azimuths")
+            check_known_keys(value, keys, "intruder_schedule", required=keys)
             return cls(arrival_times=value["arrival_times"], azimuths=value["azimuths"])
         raise ValueError(f"intruder_schedule={value!r} must be None, an IntruderSchedule, or a "
                          "mapping with 'arrival_times' and 'azimuths'")
@@ -97,7 +98,8 @@ class GuardianInit:
         if value is None or isinstance(value, cls):
             return value
         if isinstance(value, Mapping):
-            check_known_keys(value, ("positions", "velocities"), "guardian_init")
+            check_known_keys(value, ("positions", "velocities"), "guardian_init",
+                             required=("positions",))
             velocities = value.get("velocities", np.zeros_like(np.asarray(value["positions"])))
             return cls(positions=value["positions"], velocities=velocities)
         raise ValueError(f"guardian_init={value!r} must be None, a GuardianInit, or a mapping "
