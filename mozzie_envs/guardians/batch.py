@@ -15,7 +15,9 @@ One step k → k+1 (time t = k·dt):
 4. everything is integrated exactly (zero-order hold);
 5. perception (A2, A3), locks, close encounters, intrusions, captures and departures are booked
    on the new state. A guardian that captures leaves the swarm with its intruder (§5.3.4):
-   both are out of the game from then on (not perceived, no longer acting).
+   both are out of the game from then on (no longer acting, and not perceived already in the
+   observations of the step of the capture; the capturer perceives nothing either). Likewise
+   an intruder that has gone is not perceived from the step it leaves.
 """
 
 from __future__ import annotations
@@ -28,7 +30,8 @@ import numpy as np
 from mozzie_envs.core import kernels
 from mozzie_envs.core.dynamics import integrate_zoh, saturate_norm
 from mozzie_envs.core.latency import LatencyBuffer
-from mozzie_envs.core.streams import ChunkedStream, env_generators
+from mozzie_envs.core.streams import DEFAULT_CHUNK, ChunkedStream, env_generators
+from mozzie_envs.core.validation import check_memory, require_int
 from mozzie_envs.core.vectors import norm, unit
 from mozzie_envs.guardians import intruders, layout, payoff, sensing
 from mozzie_envs.guardians.config import GuardiansConfig
@@ -59,16 +62,19 @@ class GuardiansBatch:
     """B guardian-swarm environments stepped in array operations."""
 
     def __init__(self, config: GuardiansConfig, num_envs: int):
-        if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
-            raise ValueError(f"num_envs={num_envs!r} must be an integer >= 1")
         self.config = cfg = config
-        self.num_envs = B = int(num_envs)
+        self.num_envs = B = require_int("num_envs", num_envs, 1)
         self.n_guardians = NP = cfg.n_guardians
         self.n_intruders = NT = cfg.n_intruders
         N = NP + NT
         self.obs_size = layout.observation_size(cfg.k_neighbors)
         self.act_size = layout.action_size(cfg.alert)
         self.intruder_obs_size = layout.intruder_observation_size(cfg.intruder_k_neighbors)
+        check_memory(B * self._bytes_per_env(),
+                     f"num_envs={B} with n_guardians={NP}, n_intruders={NT}, "
+                     f"k_neighbors={cfg.k_neighbors}, intruder_k_neighbors="
+                     f"{cfg.intruder_k_neighbors}, latency={cfg.latency:g} s ({cfg.delay} steps), "
+                     f"alert_delay={cfg.alert_delay}")
         self.pos = np.zeros((B, N, 2))
         self.vel = np.zeros((B, N, 2))
         self.steps = np.zeros(B, dtype=np.int64)
@@ -99,6 +105,21 @@ class GuardiansBatch:
         self._not_self = ~np.eye(NP, N, dtype=bool)
         self._was_reset = False
         self._sense()
+
+    def _bytes_per_env(self) -> int:
+        """A rough count of one environment's array bytes, to refuse what cannot fit.
+
+        Sensing holds, per guardian and agent, relative states, distances and their
+        temporaries (about 64 bytes); observations 8 bytes per entry (built twice per step);
+        the alert channel a bit per guardian pair per step of delay (and random-drop chunks);
+        the latency buffer 16 bytes per guardian per step of delay.
+        """
+        cfg, NP, NT = self.config, self.n_guardians, self.n_intruders
+        N = NP + NT
+        drops = 8 * DEFAULT_CHUNK if cfg.alert and cfg.alert_drop > 0 else 0
+        return (64 * NP * N + 40 * NT * N + 16 * NP * self.obs_size
+                + 8 * NT * self.intruder_obs_size + NP * NP * (2 + cfg.alert_delay + drops)
+                + 16 * NP * cfg.delay + 64 * N)
 
     # ------------------------------------------------------------------ reset
     def reset(self, seed: int | Sequence[int | None] | None = None,
@@ -200,6 +221,8 @@ class GuardiansBatch:
         present = self.present
         self._sense(present)
         reward, intruder_reward = self._book(previous, t_before, present)
+        if (self.resolved & present).any():  # who left in this step is no longer perceived
+            self.visible &= self._in_game(self.present)
         if cfg.station_cost and cfg.reward == "capture":
             reward = reward - self._station_cost()
         if cfg.certificate_shaping and cfg.reward == "capture":
@@ -285,15 +308,20 @@ class GuardiansBatch:
         present = self.present if present is None else present
         # (B, N_P, N, 4): [i, j] = (r_j − r_i, v_j − v_i) for every guardian i and agent j.
         self.rel, self.dist = kernels.relative_states(self.pos, self.vel, NP)
-        exists = np.concatenate([~self.retired, present], axis=1)
         in_range = True if cfg.full_observation else self.dist <= cfg.rho_s
-        self.visible = in_range & exists[:, None, :] & self._not_self & ~self.retired[..., None]
+        self.visible = in_range & self._in_game(present)
         to_intruder = self.dist[:, :, NP:]
         if cfg.full_observation:
             lock = np.broadcast_to(present[:, None, :], self.lock.shape)
         else:
             lock = (self.lock & (to_intruder <= cfg.rho_s)) | (to_intruder < cfg.rho_p)
         self.lock = lock & present[:, None, :] & ~self.retired[..., None]
+
+    def _in_game(self, present: np.ndarray) -> np.ndarray:
+        """(B, N_P, N): guardian i is in the swarm and agent j ≠ i is in the game (a guardian
+        that left with its intruder, and an intruder captured or gone, are not)."""
+        exists = np.concatenate([~self.retired, present], axis=1)
+        return exists[:, None, :] & self._not_self & ~self.retired[..., None]
 
     @property
     def resolved(self) -> np.ndarray:
