@@ -16,7 +16,10 @@ Agents
     agents too (see :mod:`mozzie_envs.guardians_vs_intruders_v0`). Agents that leave the game
     — a guardian that captures (it leaves the swarm with its intruder, §5.3.4), an intruder
     captured or gone — are removed from ``agents`` on the step they leave, with
-    ``terminated=True``; the episode ends when every intruder is out of the game.
+    ``terminated=True``; the episode ends when every intruder is out of the game. ``step()``
+    takes one action per agent in ``agents``; actions given for agents that have already left
+    are ignored, as in PettingZoo's reference environments, while a name never in
+    ``possible_agents`` raises ValueError naming it.
 
 Observation space — ``Box(-inf, inf, (4 + 7K,), float32)``
     =============  ==========================================================  ======
@@ -58,7 +61,10 @@ Rewards (per team, zero-sum)
     may still be captured (capture after intrusion, V_int − η).
 
 Episode end
-    Terminated when every intruder is captured or has left; truncated at ``max_time``.
+    Terminated when every intruder is captured or has left; truncated at ``max_time``, or
+    after ``max_cycles`` steps: PettingZoo's horizon keyword, accepted beside the fields below
+    and meaning ``max_time = max_cycles·dt``; giving both with ceil(max_time/dt) ≠ max_cycles
+    raises ValueError naming both.
     Capture ``"energy"``: V_i = ½‖r_T/i‖² + ‖v_T/i‖²/(2c) < ½ρ_s² for a guardian with the
     intruder locked (the certificate of Prop. 5.2, §5.3.3; c = ``capture_gain``, default ū_P/ρ_s);
     ``"hold"``: a locked guardian keeps it within ρ_s for ``hold_time`` (Definition 5.1).

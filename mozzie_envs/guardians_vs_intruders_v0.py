@@ -12,8 +12,10 @@ teammates within ``intruder_sense_range``.
 Per team, paid as events happen: an intrusion earns the intruders V_int(t) (6.2), a capture costs
 them η (Fig. 6.1); the guardians get the negative, so the returns are J_I and J_G = −J_I (6.1).
 A guardian that captures leaves the swarm with its intruder (§5.3.4); leaving agents are removed
-from ``agents`` with ``terminated=True``. The scripted strategies of
-:mod:`mozzie_envs.guardians.intruders` act through the same observations and actions.
+from ``agents`` with ``terminated=True``; actions still given for them are ignored. The
+horizon is ``max_time`` (s) or, PettingZoo's way, ``max_cycles`` (steps). The scripted
+strategies of :mod:`mozzie_envs.guardians.intruders` act through the same observations and
+actions.
 
 Version History
     v0: initial release.

@@ -8,7 +8,11 @@ Description
 Agents
     ``parallel_env()``: ``["pursuer", "target"]`` (default ``target="agent"``); with a scripted
     ``target`` only ``["pursuer"]``. Gymnasium ``mozzie/Pursuit-v0``: the pursuer, against the
-    scripted target (default ``"sinusoid"``, the Fig. 4.6 maneuver).
+    scripted target (default ``"sinusoid"``, the Fig. 4.6 maneuver). Both agents leave
+    together when the episode ends. ``step()`` takes one action per agent in ``agents``;
+    actions for agents that have left are ignored (PettingZoo's convention) and a name never in
+    ``possible_agents`` raises ValueError naming it. The Gymnasium env refuses ``step()`` after
+    termination or truncation until ``reset()``.
 
 Observation space — ``Box(-inf, inf, (5,), float32)``
     =====  ============================================  =====
@@ -37,7 +41,10 @@ Rewards (per step, target = −pursuer)
 
 Episode end
     "intercept": terminated at the first close encounter r < r0 (checked after each step).
-    "tracking": runs through near misses (Fig. 4.7). Both truncate at ``max_time``.
+    "tracking": runs through near misses (Fig. 4.7). Both truncate at ``max_time``, or after
+    ``max_cycles`` steps: PettingZoo's horizon keyword, accepted beside the fields below (also
+    by ``gymnasium.make``) and meaning ``max_time = max_cycles·dt``; giving both with
+    ceil(max_time/dt) ≠ max_cycles raises ValueError naming both.
     The final ``info["metrics"]`` holds T_cap, captured, J = ∫r² dt, and μ_max, U_max,
     E_μ = ∫μ_P² dt, E_σ, E_tot = ∫‖u_P‖² dt of the commanded acceleration (as Table 4.2
     reports them) and the same with ``_applied`` for the delayed, saturated one. Every step's

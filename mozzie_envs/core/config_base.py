@@ -1,4 +1,9 @@
-"""What every environment configuration shares: keywords, the step delay, the horizon."""
+"""What every environment configuration shares: keywords, the step delay, the horizon.
+
+The horizon is a time, ``max_time`` (s). PettingZoo's convention is a number of steps,
+``max_cycles``: every ``from_kwargs`` accepts it too and turns it into ``max_time = max_cycles·dt``
+(so ``max_steps == max_cycles``); given both, they must agree.
+"""
 
 from __future__ import annotations
 
@@ -6,8 +11,18 @@ import dataclasses
 import math
 from typing import Any
 
+import numpy as np
+
 from mozzie_envs.core.latency import delay_steps
-from mozzie_envs.core.validation import check_known_keys
+from mozzie_envs.core.validation import check_known_keys, require
+
+#: Tolerance of the step count of a horizon: max_time/dt within this of an integer is that integer.
+_STEP_TOLERANCE = 1e-9
+
+
+def steps_in(horizon: float, dt: float) -> int:
+    """Steps of ``dt`` needed to reach ``horizon``: ceil(horizon/dt), forgiving rounding error."""
+    return int(math.ceil(horizon / dt - _STEP_TOLERANCE))
 
 
 class EnvConfig:
@@ -16,7 +31,13 @@ class EnvConfig:
 
     @classmethod
     def from_kwargs(cls, config: Any = None, **kwargs: Any):
-        """Build a config from keywords (over ``config`` if given); unknown keys raise."""
+        """Build a config from keywords (over ``config`` if given); unknown keys raise.
+
+        ``max_cycles`` (steps, PettingZoo's horizon) is accepted beside the fields and sets
+        ``max_time = max_cycles·dt``; with ``max_time`` as well, both must give the same steps.
+        """
+        if "max_cycles" in kwargs:
+            kwargs = _resolve_max_cycles(config if config is not None else cls(), kwargs)
         check_known_keys(kwargs, cls.field_names(), cls.__name__)
         base = config if config is not None else cls()
         return dataclasses.replace(base, **kwargs) if kwargs else base
@@ -39,4 +60,30 @@ class EnvConfig:
     @property
     def max_steps(self) -> int:
         """Steps per episode before truncation."""
-        return int(math.ceil(self.horizon / self.dt - 1e-9))
+        return steps_in(self.horizon, self.dt)
+
+
+def _resolve_max_cycles(base: Any, kwargs: dict[str, Any]) -> dict[str, Any]:
+    """Replace ``max_cycles`` in ``kwargs`` by the ``max_time`` it means (checked if both)."""
+    kwargs = dict(kwargs)
+    cycles = kwargs.pop("max_cycles")
+    if cycles is None:
+        return kwargs
+    ok = isinstance(cycles, (int, np.integer)) and not isinstance(cycles, bool)
+    require(ok and cycles >= 1, "max_cycles", cycles, "be an integer >= 1 (steps)")
+    dt = kwargs.get("dt", base.dt)
+    if kwargs.get("max_time") is not None:
+        max_time = kwargs["max_time"]
+        try:
+            agree = steps_in(float(max_time), float(dt)) == cycles
+        except (TypeError, ValueError, ZeroDivisionError, OverflowError):
+            agree = True  # a bad max_time or dt: the config's own check names it
+        require(agree, "max_cycles", cycles,
+                f"agree with max_time={max_time!r} (ceil(max_time/dt) steps of dt={dt!r}); "
+                "give one of max_cycles and max_time")
+        return kwargs
+    try:
+        kwargs["max_time"] = int(cycles) * float(dt)
+    except (TypeError, ValueError):
+        kwargs["max_time"] = None  # a bad dt: the config's own check names it
+    return kwargs

@@ -47,6 +47,7 @@ class GuardiansParallelEnv(StatefulFace, ParallelEnv):
         self.action_spaces.update({a: intruder_act for a in self.intruders})
         self.state_space = spaces.Box(-np.inf, np.inf, (4 * cfg.n_agents,), np.float32)
         self._guardian_set = frozenset(self.guardians)
+        self._possible = frozenset(self.possible_agents)
         self._index = {a: i for i, a in enumerate(self.guardians)}
         self._index.update({a: j for j, a in enumerate(self.intruders)})
         self.render_mode = render_mode
@@ -71,13 +72,20 @@ class GuardiansParallelEnv(StatefulFace, ParallelEnv):
         return self._observations(self.agents, guardian_obs), self._infos(self.agents, False)
 
     def step(self, actions: dict[str, Any]):
-        """Apply one action per live agent; returns the five PettingZoo dictionaries."""
+        """Apply one action per live agent; returns the five PettingZoo dictionaries.
+
+        Actions for agents that have left the game are ignored (as in PettingZoo's reference
+        environments); a name never in ``possible_agents`` raises ValueError.
+        """
         if not self.agents:
             raise RuntimeError("step() called before reset() or after the episode ended; "
                                "call reset() first")
-        unknown = set(actions) - set(self.agents)
+        unknown = set(actions) - self._possible
         if unknown:
-            raise ValueError(f"actions given for unknown or finished agents {sorted(unknown)}")
+            raise ValueError(f"actions given for unknown agents {sorted(unknown)}; "
+                             f"the agents are guardian_0 … guardian_{len(self.guardians) - 1}"
+                             + (f" and intruder_0 … intruder_{len(self.intruders) - 1}"
+                                if self.intruders else ""))
         b = self._batch
         missing = [a for a in self.agents if a not in actions]
         if missing:

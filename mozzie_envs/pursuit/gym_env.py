@@ -45,23 +45,33 @@ class PursuitEnv(RenderedFace, gym.Env):
         self._renderer = (None if render_mode is None else
                           PursuitRenderer(render_mode, self.config.capture_radius, RENDER_FPS))
         self._batch = PursuitBatch(self.config, 1)
+        self._needs_reset = True
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         """Start an episode; returns (observation, info)."""
         super().reset(seed=seed)
         obs = self._batch.reset(seed=seed)
+        self._needs_reset = False
         if self._renderer is not None:
             self._renderer.reset()
             self._renderer.record(self._batch.pos[0])
         return obs[0, PURSUER].astype(np.float32), pursuit_info(self._batch, 0, "pursuer", False)
 
     def step(self, action):
-        """Apply the pursuer's action; returns (obs, reward, terminated, truncated, info)."""
+        """Apply the pursuer's action; returns (obs, reward, terminated, truncated, info).
+
+        Stepping before the first ``reset()``, or after the episode terminated or was
+        truncated, raises RuntimeError: call ``reset()`` first.
+        """
+        if self._needs_reset:
+            raise RuntimeError("step() called before reset() or after the episode terminated "
+                               "or was truncated; call reset() first")
         act = check_action(action, (ACT_DIM,), "pursuer")
         r = self._batch.step(act[None])
         if self._renderer is not None:
             self._renderer.record(self._batch.pos[0])
         terminated, truncated = bool(r.terminated[0]), bool(r.truncated[0])
+        self._needs_reset = terminated or truncated
         info = pursuit_info(self._batch, 0, "pursuer", terminated or truncated)
         return (r.obs[0, PURSUER].astype(np.float32), float(r.reward[0, PURSUER]),
                 terminated, truncated, info)
@@ -91,8 +101,13 @@ class PursuitVectorEnv(VectorEnv):
         self._autoreset = np.zeros(self.num_envs, bool)
 
     def reset(self, *, seed: int | list[int | None] | None = None, options: dict | None = None):
-        """Reset every sub-environment; returns (observations (B, 5), infos)."""
-        super().reset(seed=seed)
+        """Reset every sub-environment; returns (observations (B, 5), infos).
+
+        ``seed``: None, an int (sub-environment b gets ``seed + b``) or a list of one int or
+        None per sub-environment (None: keep its stream), as for ``SyncVectorEnv``.
+        """
+        if seed is None or isinstance(seed, (int, np.integer)):
+            super().reset(seed=None if seed is None else int(seed))
         obs = self._batch.reset(seed=seed)
         self._autoreset[:] = False
         return obs[:, PURSUER].astype(np.float32), self._infos(np.zeros(self.num_envs, bool))

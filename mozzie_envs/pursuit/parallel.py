@@ -65,14 +65,18 @@ class PursuitParallelEnv(StatefulFace, ParallelEnv):
                 {a: self._info(a, final=False) for a in self.agents})
 
     def step(self, actions: dict[str, Any]):
-        """Apply one action per live agent; returns the five PettingZoo dictionaries."""
+        """Apply one action per live agent; returns the five PettingZoo dictionaries.
+
+        Actions for agents that have left are ignored; an agent never in ``possible_agents``
+        raises ValueError.
+        """
         if not self.agents:
             raise RuntimeError("step() called before reset() or after the episode ended; "
                                "call reset() first")
-        unknown = set(actions) - set(self.agents)
+        unknown = set(actions) - set(self.possible_agents)
         if unknown:
-            raise ValueError(f"actions given for unknown or finished agents {sorted(unknown)}; "
-                             f"live agents are {self.agents}")
+            raise ValueError(f"actions given for unknown agents {sorted(unknown)}; "
+                             f"the agents are {self.possible_agents}")
         for agent in self.agents:
             if agent not in actions:
                 raise ValueError(f"no action given for agent {agent!r}")
