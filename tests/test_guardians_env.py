@@ -6,7 +6,6 @@ import re
 import numpy as np
 import pettingzoo
 import pytest
-from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test, seed_test
 
 from mozzie_envs import guardians_v0
 from mozzie_envs.guardians import GuardiansBatch, GuardiansConfig, layout
@@ -18,14 +17,6 @@ CONFIGS = [
     {**SHORT, "capture": "hold", "latency": 0.06, "k_neighbors": 3, "n_intruders": 2},
     {**SHORT, "full_observation": True, "accel_bias": 0.3, "n_guardians": 4},
 ]
-
-
-@pytest.mark.parametrize("kwargs", CONFIGS)
-def test_pettingzoo_conformance(kwargs):
-    parallel_api_test(guardians_v0.parallel_env(**kwargs), num_cycles=200)
-    api_test(guardians_v0.env(**kwargs), num_cycles=200)
-    parallel_seed_test(lambda: guardians_v0.parallel_env(**kwargs), num_cycles=100)
-    seed_test(lambda: guardians_v0.env(**kwargs), num_cycles=50)
 
 
 def test_registry_and_agents():

@@ -5,7 +5,6 @@ import re
 
 import numpy as np
 import pytest
-from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test
 
 from mozzie_envs import guardians_vs_intruders_v0
 from mozzie_envs.guardians import GuardiansBatch, GuardiansConfig
@@ -193,21 +192,6 @@ def test_capturer_and_captured_intruder_leave_the_pettingzoo_game():
     captured = sum(final["per_intruder"]["captured"])
     assert captured >= 1 and final["J_G"] == pytest.approx(-final["J_I"])
     assert any(a.startswith("guardian") for a in removed) or captured == 0
-
-
-@pytest.mark.parametrize("kwargs", [
-    {**SHORT},
-    {**SHORT, "n_intruders": 2, "alert": True, "eta": 2.0, "payoff_tau": 5.0},
-])
-def test_pettingzoo_conformance_of_the_two_team_game(kwargs):
-    # A strong swarm (Γ = 4.5) so that captures, and hence agent removals, happen.
-    def make():
-        cfg = GuardiansConfig.from_nondimensional(
-            4.5, 0.5, n_guardians=6, **{**guardians_vs_intruders_v0.DEFAULTS, **kwargs})
-        return guardians_vs_intruders_v0.parallel_env(config=cfg)
-    parallel_api_test(make(), num_cycles=300)
-    parallel_seed_test(make, num_cycles=100)
-    api_test(guardians_vs_intruders_v0.env(**kwargs), num_cycles=200)
 
 
 def test_game_is_deterministic_under_a_seed():

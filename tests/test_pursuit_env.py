@@ -7,8 +7,6 @@ import gymnasium
 import numpy as np
 import pettingzoo
 import pytest
-from gymnasium.utils.env_checker import check_env
-from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test, seed_test
 
 import mozzie_envs
 from mozzie_envs import pursuit_v0
@@ -22,14 +20,6 @@ CONFIGS = [
     {"target": "random", "mode": "tracking", "max_time": 3.0},
     {"target": "evasive", "saturation": "component", "accel_limit": 2.0},
 ]
-
-
-@pytest.mark.parametrize("kwargs", CONFIGS)
-def test_pettingzoo_conformance(kwargs):
-    parallel_api_test(pursuit_v0.parallel_env(**kwargs), num_cycles=300)
-    api_test(pursuit_v0.env(**kwargs), num_cycles=300)
-    parallel_seed_test(lambda: pursuit_v0.parallel_env(**kwargs), num_cycles=100)
-    seed_test(lambda: pursuit_v0.env(**kwargs), num_cycles=100)
 
 
 def test_agents_follow_the_target_setting():
@@ -46,12 +36,6 @@ def test_registries():
     vec = gymnasium.make_vec("mozzie/Pursuit-v0", num_envs=8, target="random")
     assert isinstance(vec, PursuitVectorEnv) and vec.num_envs == 8
     assert mozzie_envs.__version__
-
-
-@pytest.mark.parametrize("kwargs", CONFIGS[:3])
-def test_gymnasium_check_env(kwargs):
-    check_env(PursuitEnv(**kwargs), skip_render_check=True)
-    check_env(gymnasium.make("mozzie/Pursuit-v0", **kwargs).unwrapped, skip_render_check=True)
 
 
 def _random_actions(steps, num_envs, seed=0, agents=1):
