@@ -19,7 +19,9 @@ Agents
     ``terminated=True``; the episode ends when every intruder is out of the game. From that
     step on they are not perceived: in the observations of the step of a capture, neither the
     capturer nor its intruder fills a slot of the other guardians (and the capturer's own last
-    observation has no slot filled).
+    observation has no slot filled). ``step()`` takes one action per agent in ``agents``;
+    actions given for agents that have already left are ignored, as in PettingZoo's reference
+    environments, while a name never in ``possible_agents`` raises ValueError naming it.
 
 Observation space — ``Box(-inf, inf, (4 + 7K,), float32)``
     =============  ==========================================================  ======
@@ -61,7 +63,10 @@ Rewards (per team, zero-sum)
     may still be captured (capture after intrusion, V_int − η).
 
 Episode end
-    Terminated when every intruder is captured or has left; truncated at ``max_time``.
+    Terminated when every intruder is captured or has left; truncated at ``max_time``, or
+    after ``max_cycles`` steps: PettingZoo's horizon keyword, accepted beside the fields below
+    and meaning ``max_time = max_cycles·dt``; giving both with ceil(max_time/dt) ≠ max_cycles
+    raises ValueError naming both.
     Capture ``"energy"``: V_i = ½‖r_T/i‖² + ‖v_T/i‖²/(2c) < ½ρ_s² for a guardian with the
     intruder locked (the certificate of Prop. 5.2, §5.3.3; c = ``capture_gain``, default ū_P/ρ_s);
     ``"hold"``: a locked guardian keeps it within ρ_s for ``hold_time`` (Definition 5.1).
