@@ -2,7 +2,9 @@
 
 Each writer puts the content in a temporary file in the destination's directory (so the final
 ``os.replace`` is a same-filesystem rename, which POSIX makes atomic) and then renames it over the
-destination. On any error the temporary file is removed and the destination is left untouched.
+destination. On any error the temporary file is removed and the destination is left untouched;
+a process killed mid-write leaves its ``.<name>.<random>.tmp`` behind, which
+:func:`remove_stale_temps` clears when a run starts or resumes.
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ import json
 import math
 import os
 import tempfile
+import warnings
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import IO, Any
@@ -20,6 +23,10 @@ import numpy as np
 
 #: Mode of new result files: mkstemp creates 0600, which would hide results from other users.
 _NEW_FILE_MODE = 0o644
+
+
+#: Name pattern of the temporary files of :func:`_atomic_target` (``.<name>.<random>.tmp``).
+_TEMP_GLOB = ".?*.*.tmp"
 
 
 @contextlib.contextmanager
@@ -107,3 +114,44 @@ def write_json_atomic(path: str | os.PathLike, obj: Any, indent: int = 2) -> Pat
     """Write ``obj`` as strict JSON (see :func:`to_jsonable`) to ``path`` atomically."""
     text = json.dumps(to_jsonable(obj), indent=indent, allow_nan=False, sort_keys=False)
     return write_text_atomic(path, text + "\n")
+
+
+def remove_stale_temps(folder: str | os.PathLike) -> list[Path]:
+    """Delete the temporary files a killed writer left in ``folder`` (not in subfolders);
+    returns them. Call it only where no other process is writing into ``folder``."""
+    folder = Path(folder)
+    stale = sorted(p for p in folder.glob(_TEMP_GLOB) if p.is_file()) if folder.is_dir() else []
+    for path in stale:
+        with contextlib.suppress(FileNotFoundError):
+            path.unlink()
+    return stale
+
+
+def read_json(path: str | os.PathLike, expect: type = dict) -> Any:
+    """The JSON content of ``path``, which must be an ``expect`` (a dict by default).
+
+    A truncated or malformed file, or one of the wrong shape, raises ``ValueError`` naming the
+    file (never a bare ``JSONDecodeError``); a missing file raises ``FileNotFoundError``.
+    """
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as err:
+        raise ValueError(f"{path} is truncated or damaged: not valid JSON ({err})") from err
+    if not isinstance(data, expect):
+        raise ValueError(f"{path} holds a {type(data).__name__} where a {expect.__name__} is "
+                         "expected: not a file this program wrote")
+    return data
+
+
+def read_json_cache(path: str | os.PathLike) -> dict[str, Any]:
+    """A JSON cache file (a dict), or ``{}`` if it is missing; a damaged one is warned about
+    (naming the file) and read as empty, so that its entries are recomputed."""
+    path = Path(path)
+    if not path.is_file():
+        return {}
+    try:
+        return read_json(path)
+    except ValueError as err:
+        warnings.warn(f"{err}; ignoring it: its entries will be recomputed", stacklevel=2)
+        return {}
