@@ -6,13 +6,17 @@ Usage::
     mozzie-evaluate --task pursuit-noisy --policy runs/pursuit-noisy/ppo_seed0/model.zip
     mozzie-evaluate --task guardians-vs-intruders --team intruders --policy BreakAway \\
         --opponent RandomSwarming:k_r=0.2
-        [--episodes N] [--seed S] [--quick] [--workers N] [--out results] [--json-only]
+        [--episodes N] [--seed S] [--quick] [--workers N] [--out results]
 
 ``--policy`` is a scripted spec or a saved SB3 model (see :mod:`mozzie_eval.policies`); ``--team``
 picks the side of a two-team task (default: the task's first side); ``--opponent`` plays the
 other team where it learns too (default: the side's ``opponent``). Episode t is the environment
 seeded ``task.seed + t`` (``--seed`` overrides the task's), the same for every policy, so two
 policies' numbers are paired. ``--quick`` plays the task's ``quick_episodes``.
+
+A model file is a pickle: loading it runs whatever code it holds, so pass only models you trust
+(each one loaded is named in an ``UntrustedModelWarning``). A model whose observation or action
+shape is not the side's (trained for another task) is refused before it plays.
 
 Writes, atomically, ``<out>/evaluate/<task id>/<team>__<policy label>.json`` (everything) and
 ``.csv`` (one row per metric). :func:`evaluate` is the same computation from Python: the CLI
@@ -115,9 +119,11 @@ def evaluate(task: Task | str, policy: Any, team: str | None = None, opponent: A
     """
     task = get_task(task) if isinstance(task, str) else task
     side = task.side(team)
-    episodes = int(episodes or (task.quick_episodes if quick else task.episodes))
-    if episodes < 1:
-        raise ValueError(f"episodes={episodes!r} must be >= 1")
+    if episodes is None:
+        episodes = task.quick_episodes if quick else task.episodes
+    if isinstance(episodes, bool) or not float(episodes).is_integer() or episodes < 1:
+        raise ValueError(f"episodes={episodes!r} must be an integer >= 1")
+    episodes = int(episodes)
     seed = task.seed if seed is None else int(seed)
     start = time.perf_counter()
     own = task_policy(policy, side.team, task)
@@ -187,7 +193,8 @@ def write_result(result: dict[str, Any], out: Path) -> list[Path]:
 def add_policy_arguments(parser: argparse.ArgumentParser) -> None:
     """``--task``, ``--policy``, ``--team``, ``--opponent``: what the policy CLIs share."""
     parser.add_argument("--task", required=True, help="task name or id (mozzie_envs.tasks)")
-    parser.add_argument("--policy", required=True, help="scripted spec or SB3 model path")
+    parser.add_argument("--policy", required=True,
+                        help="scripted spec or SB3 model path (a pickle: load only trusted files)")
     parser.add_argument("--team", default=None, help="side of the task (default: its first)")
     parser.add_argument("--opponent", default=None, help="the other team's policy (game)")
 
@@ -196,7 +203,8 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(prog="mozzie-evaluate", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     add_policy_arguments(parser)
-    parser.add_argument("--episodes", type=int, default=None)
+    parser.add_argument("--episodes", type=int, default=None,
+                        help="episodes to play, >= 1 (default: the task's protocol)")
     parser.add_argument("--seed", type=int, default=None, help="seed of episode 0")
     parser.add_argument("--quick", action="store_true", help="the task's quick_episodes")
     parser.add_argument("--workers", type=int, default=1)

@@ -191,7 +191,7 @@ def test_crossplay_cells_are_evaluate_results(tiny_game):
     from mozzie_train.game import load_frozen
 
     run_dir, result = tiny_game
-    model = load_frozen(run_dir / "round0_intruders" / "model.zip", SHORT_GAME)
+    model = load_frozen(run_dir / "round0_intruders" / "model.zip", SHORT_GAME, "intruders")
     direct = evaluate(SHORT_GAME, "VelocityAlignment", team="guardians", opponent=model,
                       episodes=2)
     cell = result["crossplay"]["cells"]["VelocityAlignment"]["ppo_round0"]

@@ -66,7 +66,7 @@ import mozzie_envs
 from mozzie_envs.sb3 import FrozenPolicy
 from mozzie_envs.tasks import Task, get_task
 from mozzie_eval.evaluate import evaluate
-from mozzie_eval.io import to_jsonable, write_json_atomic, write_text_atomic
+from mozzie_eval.io import read_json, to_jsonable, write_json_atomic, write_text_atomic
 from mozzie_eval.payoff_matrix import (
     PROBABILITIES,
     jg_matrix,
@@ -156,8 +156,8 @@ def crossplay(task: Task | str, guardians: Mapping[str, Any], intruders: Mapping
         raise ValueError("crossplay needs at least one guardian and one intruder policy")
     seed = task.seed if seed is None else int(seed)
     # Load each model once; scripted specs stay strings (evaluate builds a fresh copy per cell).
-    g_pol = {label: _loaded(spec, task) for label, spec in guardians.items()}
-    i_pol = {label: _loaded(spec, task) for label, spec in intruders.items()}
+    g_pol = {label: _loaded(spec, task, "guardians") for label, spec in guardians.items()}
+    i_pol = {label: _loaded(spec, task, "intruders") for label, spec in intruders.items()}
     start = time.perf_counter()
     cells: dict[str, dict[str, Any]] = {}
     for g, g_policy in g_pol.items():
@@ -196,14 +196,15 @@ def crossplay(task: Task | str, guardians: Mapping[str, Any], intruders: Mapping
     return report
 
 
-def load_frozen(path: str | Path, task: Task) -> FrozenPolicy:
-    """A saved model as a deterministic batch policy, deciding at the task's action repeat."""
-    return task_policy(str(path), "guardians", task)  # the team only matters for scripted specs
+def load_frozen(path: str | Path, task: Task, team: str) -> FrozenPolicy:
+    """A saved model of ``team`` as a deterministic batch policy, deciding at the task's action
+    repeat (its spaces checked against the team's)."""
+    return task_policy(str(path), team, task)
 
 
-def _loaded(spec: Any, task: Task) -> Any:
+def _loaded(spec: Any, task: Task, team: str) -> Any:
     if isinstance(spec, (str, Path)) and is_model_path(spec):
-        return load_frozen(spec, task)
+        return load_frozen(spec, task, team)
     return spec
 
 
@@ -314,7 +315,7 @@ def _write_run_info(game_dir: Path, task: Task, args: dict[str, Any]) -> None:
     path = game_dir / RUN_INFO_FILE
     invocations = []
     if path.is_file():
-        invocations = json.loads(path.read_text(encoding="utf-8")).get("invocations", [])
+        invocations = read_json(path).get("invocations", [])
     invocations.append({"start_time": now(), "argv": list(sys.argv), "args": args})
     # The same records as a phase's run.json (mozzie_train.runs), for the game as a whole.
     write_json_atomic(path, {"script": "mozzie_train.game", "task": task.to_dict(),
@@ -326,7 +327,7 @@ def _write_run_info(game_dir: Path, task: Task, args: dict[str, Any]) -> None:
 def _load_state(game_dir: Path, task: Task, algo: str, seed: int, settings: dict[str, Any],
                 ) -> dict[str, Any]:
     """game.json, checked against this invocation; settings not given (None) are filled in."""
-    state = json.loads((game_dir / STATE_FILE).read_text(encoding="utf-8"))
+    state = read_json(game_dir / STATE_FILE)
     expected = {"task": task.id, "algo": algo, "seed": seed}
     for key, value in expected.items():
         if state.get(key) != value:
@@ -405,7 +406,7 @@ def train_game(task: Task | str = DEFAULT_TASK, algo: str = "ppo", rounds: int |
         if isinstance(spec, Path):
             key = str(spec)
             if key not in frozen:
-                frozen[key] = load_frozen(key, task)
+                frozen[key] = load_frozen(key, task, team)
             return frozen[key]
         return make_policy(spec, team, task.config)  # a fresh scripted policy per pool
 
@@ -452,7 +453,7 @@ def train_game(task: Task | str = DEFAULT_TASK, algo: str = "ppo", rounds: int |
     previous = state.get("crossplay") or {}
     json_path = game_dir / f"{CROSSPLAY_STEM}.json"
     if {k: previous.get(k) for k in wanted} == wanted and json_path.is_file():
-        report = json.loads(json_path.read_text(encoding="utf-8"))
+        report = read_json(json_path)
         print(f"[game] cross-play up to date: {json_path}", flush=True)
     else:
         print(f"[game] cross-play: {len(guardians)} × {len(intruders)} cells × {episodes} "
