@@ -246,3 +246,50 @@ def test_cli(tmp_path, capsys):
     hp = json.loads((run_dir / "run.json").read_text())["hyperparams"]
     assert hp["policy_kwargs"] == {"net_arch": [8], "activation_fn": "relu"}
     assert hp["buffer_size"] == 500 and hp["eval_episodes"] == 1
+
+
+# --------------------------------------------------------------------- after a crash (kill -9)
+@pytest.fixture
+def killed_run(tmp_path):
+    """A run checkpointed at 128 timesteps whose process then died while logging and saving:
+    rows past the checkpoint and a cut-off line in progress.csv, a model save's temp file."""
+    task = short("pursuit-intercept")
+    run_dir = tmp_path / "run"
+    quick(task, "ppo", run_dir, timesteps=128, eval_freq=0)
+    with open(run_dir / "progress.csv", newline="") as f:
+        rows = list(csv.reader(f))
+    column = rows[0].index(runs.TIMESTEPS_COLUMN)
+    ghost = ["0"] * len(rows[0])
+    ghost[column] = "150"  # (not on the grid of 64-timestep rollouts)
+    with open(run_dir / "progress.csv", "a") as f:
+        f.write(",".join(ghost) + "\n" + ",".join(ghost)[:7])  # no newline: killed mid-write
+    (run_dir / ".model.zip.x81k2.tmp").write_bytes(b"PK\x03\x04 half a model")
+    return task, run_dir
+
+
+def test_resume_after_a_kill_continues_one_clean_curve(killed_run):
+    task, run_dir = killed_run
+    quick(task, "ppo", run_dir, timesteps=256, eval_freq=0, resume=True)
+    with open(run_dir / "progress.csv", newline="") as f:
+        header, *rows = list(csv.reader(f))
+    assert all(len(row) == len(header) for row in rows)
+    steps = [int(float(row[header.index(runs.TIMESTEPS_COLUMN)])) for row in rows]
+    assert steps == sorted(steps) and steps[-1] == 256 and 150 not in steps  # one curve
+    assert not list(run_dir.glob(".*.tmp"))
+
+
+def test_resume_with_damaged_or_missing_files(killed_run):
+    import shutil
+
+    task, run_dir = killed_run
+    for name in ("checkpoint.zip", "vecnormalize.pkl"):
+        copy = run_dir.with_name(f"cut_{name}")
+        shutil.copytree(run_dir, copy)
+        data = (copy / name).read_bytes()
+        (copy / name).write_bytes(data[: len(data) // 2])
+        with pytest.raises(ValueError, match="truncated or damaged") as err:
+            quick(task, "ppo", copy, timesteps=256, resume=True)
+        assert str(copy / name) in str(err.value)
+    (run_dir / "vecnormalize.pkl").unlink()
+    with pytest.warns(UserWarning, match="vecnormalize.pkl is missing.*fresh reward"):
+        quick(task, "ppo", run_dir, timesteps=256, eval_freq=0, resume=True)

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 import math
 import pickle
 import time
@@ -22,7 +21,13 @@ from stable_baselines3.common.callbacks import BaseCallback
 from mozzie_envs.sb3 import FrozenPolicy
 from mozzie_envs.tasks import Task
 from mozzie_eval.evaluate import evaluate
-from mozzie_eval.io import to_jsonable, write_json_atomic, write_text_atomic, write_with_atomic
+from mozzie_eval.io import (
+    read_json,
+    to_jsonable,
+    write_json_atomic,
+    write_text_atomic,
+    write_with_atomic,
+)
 from mozzie_train.runs import (
     BEST_MODEL_ZIP,
     CHECKPOINT_JSON,
@@ -201,11 +206,16 @@ def read_evaluations(run_dir: Path, up_to: int) -> list[dict[str, Any]]:
 
     A run resumed from a checkpoint at ``up_to`` timesteps drops the evaluations made after that
     checkpoint: the model they evaluated is gone, and the resumed run evaluates again.
+    A damaged file, or one of another shape, is a ValueError naming it.
     """
     path = Path(run_dir) / EVALUATIONS_JSON
     if not path.exists():
         return []
-    records = json.loads(path.read_text(encoding="utf-8")).get("evaluations", [])
+    records = read_json(path).get("evaluations", [])
+    if not (isinstance(records, list) and all(isinstance(r, dict) and isinstance(
+            r.get("timesteps"), int) for r in records)):
+        raise ValueError(f"{path}: 'evaluations' must be a list of records with their "
+                         "'timesteps'; not a file this program wrote")
     return [record for record in records if record["timesteps"] <= up_to]
 
 

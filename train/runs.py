@@ -7,6 +7,7 @@ code and software) and builds the logger that writes ``progress.csv`` and ``tb/`
 
 from __future__ import annotations
 
+import csv
 import datetime
 import importlib.metadata
 import json
@@ -24,7 +25,7 @@ from stable_baselines3.common.logger import (
     TensorBoardOutputFormat,
 )
 
-from mozzie_eval.io import to_jsonable, write_json_atomic
+from mozzie_eval.io import read_json, to_jsonable, write_json_atomic, write_text_atomic
 
 RUN_JSON = "run.json"
 HYPERPARAMS_YML = "hyperparams.yml"
@@ -38,6 +39,8 @@ MODEL_ZIP = "model.zip"
 BEST_MODEL_ZIP = "best_model.zip"
 EVALUATIONS_JSON = "evaluations.json"
 EVALUATIONS_CSV = "evaluations.csv"
+#: The column of progress.csv that holds a row's timesteps (the step of its TensorBoard events).
+TIMESTEPS_COLUMN = "time/total_timesteps"
 
 #: Distributions whose versions are recorded (a number depends on all of them).
 PACKAGES = ("numpy", "torch", "stable_baselines3", "gymnasium", "pettingzoo", "mozzie_envs")
@@ -102,8 +105,8 @@ def read_run_json(run_dir: Path) -> dict[str, Any]:
     """``run.json`` of ``run_dir`` (ValueError if it is missing or unreadable)."""
     path = Path(run_dir) / RUN_JSON
     try:
-        return json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, json.JSONDecodeError) as err:
+        return read_json(path)
+    except (OSError, ValueError) as err:
         raise ValueError(f"cannot resume from {run_dir}: {path.name} is missing or unreadable "
                          f"({err})") from err
 
@@ -130,6 +133,41 @@ def check_same_run(meta: dict[str, Any], task: Any, algo: str, team: str, seed: 
                          + "; ".join(diff) + "); pick another --run-dir")
 
 
+def truncate_progress(path: Path, up_to: int) -> int:
+    """Cut ``progress.csv`` back to the rows logged at ``<= up_to`` timesteps; returns how many
+    lines were dropped.
+
+    A process killed after its last checkpoint has logged rows the resumed run will log again
+    (from the checkpoint's timesteps on), and may have left a partial last line. Dropped: rows
+    past ``up_to``, a last line without its newline and any row whose cell count is not the
+    header's. The file is rewritten atomically, keeping the other lines as they were.
+    """
+    text = Path(path).read_text(encoding="utf-8")
+    lines = text.split("\n")
+    complete, partial = lines[:-1], lines[-1]  # "" when the file ends with its newline
+    if not complete:  # not even a whole header: start the file afresh
+        if partial:
+            write_text_atomic(path, "")
+        return int(bool(partial))
+    header = next(csv.reader([complete[0]]))
+    column = header.index(TIMESTEPS_COLUMN) if TIMESTEPS_COLUMN in header else None
+
+    def keep(line: str) -> bool:
+        cells = next(csv.reader([line]), [])
+        if len(cells) != len(header):
+            return False
+        try:
+            return column is None or not cells[column] or float(cells[column]) <= up_to
+        except ValueError:
+            return False
+
+    kept = [complete[0], *filter(keep, complete[1:])]
+    dropped = len(complete) - len(kept) + bool(partial)
+    if dropped:
+        write_text_atomic(path, "".join(line + "\n" for line in kept))
+    return dropped
+
+
 class _AppendingCSV(CSVOutputFormat):
     """SB3's CSV writer, continuing an existing ``progress.csv`` instead of truncating it.
 
@@ -146,15 +184,39 @@ class _AppendingCSV(CSVOutputFormat):
         self.file.seek(0, 2)
 
 
-def make_logger(run_dir: Path, tensorboard: bool, verbose: int, resume: bool = False) -> Logger:
-    """The SB3 logger of a run: ``progress.csv`` (continued with ``resume``), ``tb/`` (a
-    resumed run adds an event file, which TensorBoard merges by step), stdout if verbose."""
+class _PurgingTensorBoard(TensorBoardOutputFormat):
+    """SB3's TensorBoard writer, opened with a ``purge_step``: TensorBoard then hides the
+    events of earlier files in the folder at steps ``>= purge_step`` (those of a killed process
+    after its checkpoint), so the resumed run's events continue one curve."""
+
+    def __init__(self, folder: str, purge_step: int):
+        from torch.utils.tensorboard import SummaryWriter
+
+        self.writer = SummaryWriter(log_dir=folder, purge_step=purge_step)
+        self._is_closed = False
+
+
+def make_logger(run_dir: Path, tensorboard: bool, verbose: int,
+                resume_from: int | None = None) -> Logger:
+    """The SB3 logger of a run: ``progress.csv``, ``tb/`` (TensorBoard), stdout if verbose.
+
+    ``resume_from``: the checkpoint's timesteps of a resumed run. Its logs continue as one
+    learning curve: ``progress.csv`` is cut back to the rows at ``<= resume_from`` timesteps
+    (:func:`truncate_progress`) and then appended to; ``tb/`` gets a new event file whose
+    ``purge_step`` (``resume_from + 1``) makes TensorBoard drop the earlier files' events logged
+    after the checkpoint (SB3 logs at step = timesteps).
+    """
     run_dir = Path(run_dir)
     csv_path = run_dir / PROGRESS_CSV
+    resume = resume_from is not None
+    if resume and csv_path.exists():
+        truncate_progress(csv_path, resume_from)
     formats: list[KVWriter] = [_AppendingCSV(str(csv_path)) if resume and csv_path.exists()
                                else CSVOutputFormat(str(csv_path))]
     if tensorboard:
-        formats.append(TensorBoardOutputFormat(str(run_dir / TENSORBOARD_DIR)))
+        folder = str(run_dir / TENSORBOARD_DIR)
+        formats.append(_PurgingTensorBoard(folder, resume_from + 1) if resume
+                       else TensorBoardOutputFormat(folder))
     if verbose:
         formats.append(HumanOutputFormat(sys.stdout))
     return Logger(folder=str(run_dir), output_formats=formats)
@@ -162,5 +224,6 @@ def make_logger(run_dir: Path, tensorboard: bool, verbose: int, resume: bool = F
 
 __all__ = ["BEST_MODEL_ZIP", "CHECKPOINT_JSON", "CHECKPOINT_ZIP", "EVALUATIONS_CSV",
            "EVALUATIONS_JSON", "HYPERPARAMS_YML", "MODEL_ZIP", "PROGRESS_CSV", "REPLAY_BUFFER",
-           "RUN_JSON", "TENSORBOARD_DIR", "check_same_run", "git_state", "make_logger", "now",
-           "read_run_json", "run_metadata", "versions", "write_run_json"]
+           "RUN_JSON", "TENSORBOARD_DIR", "TIMESTEPS_COLUMN", "check_same_run", "git_state",
+           "make_logger", "now", "read_run_json", "run_metadata", "truncate_progress", "versions",
+           "write_run_json"]

@@ -61,8 +61,22 @@ evaluation/checkpoint settings may change at a resume. The environments restart 
 and every random generator is reseeded with ``seed + checkpoint timesteps``, so a resumed run is
 reproducible but not bit-identical to an uninterrupted one; nothing saved is lost: earlier
 evaluations are kept (except those made after the checkpoint, whose model is gone), and
-``progress.csv`` and ``tb/`` are continued. Without ``--resume`` a run directory that holds a
-checkpoint is refused. Ctrl-C saves a checkpoint before stopping.
+``progress.csv`` and ``tb/`` continue as one learning curve: the rows a killed process logged
+after the checkpoint are cut from ``progress.csv`` (with a partial last line) and hidden from
+TensorBoard by the new event file's purge step (see :func:`mozzie_train.runs.make_logger`). A
+missing ``replay_buffer.pkl`` or ``vecnormalize.pkl`` is warned about (training goes on with an
+empty buffer / fresh reward statistics); a damaged one, or a damaged ``checkpoint.zip``, is an
+error naming the file. Temporary files left by a killed save (``.model.zip.*.tmp``) are removed
+when a run starts or resumes. Without ``--resume`` a run directory that holds a checkpoint is
+refused. Ctrl-C saves a checkpoint before stopping.
+
+Off-policy algorithms (SAC, TD3) learn only after ``learning_starts`` timesteps: a budget that
+does not exceed it is refused.
+
+Loading runs code: ``checkpoint.zip``, ``replay_buffer.pkl``, ``vecnormalize.pkl`` and an
+``--opponent`` model are pickles, and a crafted file executes code when it is loaded. Resume
+only run directories, and play only models, that you trust (each file loaded is named in an
+``UntrustedModelWarning``).
 """
 
 from __future__ import annotations
@@ -91,8 +105,8 @@ from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
 from mozzie_envs.sb3 import SharedVecEnv
 from mozzie_envs.tasks import TASKS, Task, get_task
-from mozzie_eval.io import to_jsonable, write_text_atomic
-from mozzie_eval.policies import policy_label, task_policy
+from mozzie_eval.io import remove_stale_temps, to_jsonable, write_text_atomic
+from mozzie_eval.policies import policy_label, task_policy, warn_untrusted
 from mozzie_train.callbacks import (
     CheckpointCallback,
     ValidationCallback,
@@ -244,6 +258,41 @@ def _activation_name(cls: type[torch.nn.Module]) -> str:
     return next((name for name, c in ACTIVATIONS.items() if c is cls), cls.__name__)
 
 
+#: Hyperparameters that must be integers >= 1 (SB3 asserts some, fails late on others).
+POSITIVE_INTEGERS = ("n_steps", "batch_size", "n_epochs", "buffer_size")
+
+
+def _check_types(hp: dict[str, Any], cls: type[BaseAlgorithm]) -> None:
+    """Each keyword argument of ``cls`` has the type of its default (a number for a number, a
+    bool for a bool; ``lin_<value>`` for a schedule), so that a bad ``--set`` value is refused
+    here, naming its key, rather than by an assertion or a TypeError deep inside SB3."""
+    defaults = {name: p.default for name, p in inspect.signature(cls.__init__).parameters.items()}
+    for key in POSITIVE_INTEGERS:
+        if key in hp:
+            _integer(hp, key, 1)
+    for key, value in hp.items():
+        default = defaults.get(key)
+        if key in SCHEDULES and isinstance(value, str):
+            try:
+                float(value.removeprefix("lin_"))
+                ok = value.startswith("lin_")
+            except ValueError:
+                ok = False
+            if not ok:
+                raise ValueError(f"{key}={value!r} must be a number or lin_<number> (linear decay)")
+        elif isinstance(default, bool):
+            if not isinstance(value, bool):
+                raise ValueError(f"{key}={value!r} must be true or false")
+        elif isinstance(default, (int, float)) and key != "train_freq":
+            number = isinstance(value, (int, float)) and not isinstance(value, bool)
+            if not number or not math.isfinite(value):
+                raise ValueError(f"{key}={value!r} must be a finite number (default {default!r})")
+            if isinstance(default, int):
+                if not float(value).is_integer():
+                    raise ValueError(f"{key}={value!r} must be an integer (default {default!r})")
+                hp[key] = int(value)
+
+
 def check_hyperparams(hp: dict[str, Any], algo: str) -> dict[str, Any]:
     """Validate effective hyperparameters; returns them normalised (ints as ints, activation
     classes as names), as they are recorded. ValueError names the offending key."""
@@ -276,6 +325,15 @@ def check_hyperparams(hp: dict[str, Any], algo: str) -> dict[str, Any]:
     if unknown:
         raise ValueError(f"hyperparameters {unknown} are neither mozzie-train's {list(TRAIN_KEYS)} "
                          f"nor keyword arguments of {cls.__name__}: {sorted(accepted)}")
+    _check_types(hp, cls)
+    starts = inspect.signature(cls.__init__).parameters.get("learning_starts")
+    if starts is not None:
+        learning_starts = hp.get("learning_starts", starts.default)
+        if hp["n_timesteps"] <= learning_starts:
+            raise ValueError(f"timesteps={hp['n_timesteps']} must exceed learning_starts="
+                             f"{learning_starts}: {cls.__name__} would collect random experience "
+                             "and never learn (raise --timesteps or lower it with --set "
+                             "learning_starts=N)")
     return to_jsonable(hp)
 
 
@@ -297,18 +355,33 @@ def _make_model(cls: type[BaseAlgorithm], hp: dict[str, Any], venv: Any, seed: i
         dim = venv.action_space.shape[-1]
         kwargs["action_noise"] = NormalActionNoise(np.zeros(dim), float(hp["noise_std"])
                                                    * np.ones(dim))
-    return cls(hp["policy"], venv, policy_kwargs=policy_kwargs, seed=seed, device=device,
-               verbose=verbose, tensorboard_log=tensorboard_log, **kwargs)
+    try:
+        return cls(hp["policy"], venv, policy_kwargs=policy_kwargs, seed=seed, device=device,
+                   verbose=verbose, tensorboard_log=tensorboard_log, **kwargs)
+    except (AssertionError, TypeError, ValueError) as err:  # SB3 asserts on its arguments
+        raise ValueError(f"{cls.__name__} refuses the hyperparameters: {err}") from err
+
+
+def _unpickling(path: Path, load: Any) -> Any:
+    """``load()`` of the pickle-holding file ``path``, after an :class:`UntrustedModelWarning`;
+    a damaged file (whatever unpickling raises) becomes a ValueError naming it."""
+    warn_untrusted(path, stacklevel=3)
+    try:
+        return load()
+    except Exception as err:  # unpickling a truncated file can raise almost anything
+        raise ValueError(f"cannot resume: {path} is truncated or damaged "
+                         f"({type(err).__name__}: {err})") from err
 
 
 def _load_checkpoint(cls: type[BaseAlgorithm], run_dir: Path, venv: Any, seed: int, device: str,
                      verbose: int, tensorboard_log: str | None) -> BaseAlgorithm:
-    model = cls.load(run_dir / CHECKPOINT_ZIP, env=venv, device=device, verbose=verbose,
-                     tensorboard_log=tensorboard_log)
+    path = run_dir / CHECKPOINT_ZIP
+    model = _unpickling(path, lambda: cls.load(path, env=venv, device=device, verbose=verbose,
+                                               tensorboard_log=tensorboard_log))
     if hasattr(model, "replay_buffer"):
         buffer = run_dir / REPLAY_BUFFER
         if buffer.exists():
-            model.load_replay_buffer(buffer)
+            _unpickling(buffer, lambda: model.load_replay_buffer(buffer))
         else:
             warnings.warn(f"{buffer} is missing: training resumes with an empty replay buffer",
                           stacklevel=3)
@@ -319,9 +392,13 @@ def _load_checkpoint(cls: type[BaseAlgorithm], run_dir: Path, venv: Any, seed: i
 
 def normalized_rewards(venv: Any, gamma: float, saved: Path | None) -> VecNormalize:
     """Rewards scaled by the running SD of the discounted return (observations untouched, so
-    the trained policy needs no statistics to act); ``saved`` restores a checkpoint's."""
-    if saved is not None and saved.exists():
-        return VecNormalize.load(str(saved), venv)
+    the trained policy needs no statistics to act); ``saved`` restores a checkpoint's (a missing
+    file is warned about and the statistics start afresh)."""
+    if saved is not None:
+        if saved.exists():
+            return _unpickling(saved, lambda: VecNormalize.load(str(saved), venv))
+        warnings.warn(f"{saved} is missing: training resumes with fresh reward-normalisation "
+                      "statistics", stacklevel=3)
     return VecNormalize(venv, norm_obs=False, norm_reward=True, gamma=float(gamma))
 
 
@@ -405,7 +482,7 @@ def train(task: Task | str, algo: str = "ppo", *, timesteps: int | None = None, 
     if hp.get("normalize_reward"):
         venv = normalized_rewards(venv, hp.get("gamma", 0.99),
                                   run_dir / VECNORMALIZE_PKL if resume else None)
-    run_dir.mkdir(parents=True, exist_ok=True)
+    remove_stale_temps(run_dir)  # of a save that a killed process left unfinished
     tb_dir = str(run_dir / TENSORBOARD_DIR) if tensorboard else None
     if meta is not None:
         model = _load_checkpoint(cls, run_dir, venv, seed, device, verbose, tb_dir)
@@ -419,6 +496,7 @@ def train(task: Task | str, algo: str = "ppo", *, timesteps: int | None = None, 
         evaluations = []
         meta = run_metadata(task, algo, team, seed, hp["n_timesteps"], hp, opponent_label,
                             device)
+    run_dir.mkdir(parents=True, exist_ok=True)  # once the model is made: a refusal leaves none
     write_run_json(run_dir, meta)
     write_text_atomic(run_dir / HYPERPARAMS_YML, yaml.safe_dump(hp, sort_keys=False))
 
@@ -427,7 +505,8 @@ def train(task: Task | str, algo: str = "ppo", *, timesteps: int | None = None, 
         task.seed + VALIDATION_OFFSET, hp.get("eval_freq"), run_dir, evaluations)
     checkpoint = CheckpointCallback(run_dir, hp.get("checkpoint_freq"),
                                     done_at=model.num_timesteps if resume else None)
-    logger = make_logger(run_dir, tensorboard, verbose, resume=resume)
+    logger = make_logger(run_dir, tensorboard, verbose,
+                         resume_from=int(model.num_timesteps) if resume else None)
     model.set_logger(logger)
     try:
         model.learn(max(hp["n_timesteps"] - model.num_timesteps, 0),
@@ -458,9 +537,12 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--team", default=None, help="learning side (default: the task's first)")
     parser.add_argument("--opponent", default=None,
-                        help="the other team of a game: scripted spec or model .zip")
+                        help="the other team of a game: scripted spec or model .zip (a pickle: "
+                        "load only trusted files)")
     parser.add_argument("--run-dir", type=Path, default=None)
-    parser.add_argument("--resume", action="store_true", help="continue from checkpoint.zip")
+    parser.add_argument("--resume", action="store_true",
+                        help="continue from checkpoint.zip (pickles: resume only run "
+                        "directories you trust)")
     parser.add_argument("--hyperparams", type=Path, default=None,
                         help="YAML mapping merged over the task's entry")
     parser.add_argument("--set", dest="assignments", action="append", default=[],
