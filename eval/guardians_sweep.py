@@ -41,7 +41,7 @@ from typing import Any
 
 import mozzie_envs
 from mozzie_envs.guardians.config import GuardiansConfig
-from mozzie_eval.io import save_figure_atomic, write_json_atomic
+from mozzie_eval.io import read_json, remove_stale_temps, save_figure_atomic, write_json_atomic
 from mozzie_eval.sweep import CaptureResult, capture_probability, default_workers, make_executor
 
 STRATEGIES = ("random", "alignment")
@@ -109,10 +109,11 @@ def load_store(path: Path, strategy: str) -> dict[str, Any]:
     if not path.exists():
         return {"script": "mozzie_eval.guardians_sweep", "strategy": strategy, "runs": 0,
                 "cells": {}}
-    try:
-        store = json.loads(path.read_text(encoding="utf-8"))
-    except json.JSONDecodeError as err:
-        raise ValueError(f"{path} is not valid JSON ({err}); move it away to start afresh") from err
+    store = read_json(path)  # ValueError naming the file if truncated or not a mapping
+    if not isinstance(store.get("cells"), dict) or not all(
+            isinstance(cell, dict) and "p_cap" in cell for cell in store["cells"].values()):
+        raise ValueError(f"{path}: 'cells' must map cell keys to finished cells; not a sweep "
+                         "file of this program (move it away to start afresh)")
     if store.get("strategy") != strategy:
         raise ValueError(f"{path} holds strategy {store.get('strategy')!r}, not {strategy!r}")
     return store
@@ -243,6 +244,7 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     env = dict(QUICK_ENV) if args.quick else {}
     cells = grid(args.kr, args.gamma, args.n_guardians, args.layout, args.ref_gamma, args.ref_np)
     path = args.out / "guardians_sweep" / f"{args.strategy}.json"
+    remove_stale_temps(path.parent)  # of a write that a killed sweep left unfinished
     store = load_store(path, args.strategy)
     store["runs"] = run = int(store.get("runs", 0)) + 1
     store["version"] = mozzie_envs.__version__

@@ -24,9 +24,13 @@ from __future__ import annotations
 
 import concurrent.futures
 import copy
+import ctypes
 import math
 import multiprocessing
 import os
+import signal
+import sys
+import threading
 import time
 import warnings
 from collections.abc import Callable
@@ -220,15 +224,54 @@ def _run_chunk_star(args: tuple) -> dict[str, np.ndarray]:
     return run_chunk(*args)
 
 
+#: ``PR_SET_PDEATHSIG`` of Linux's ``prctl`` (<linux/prctl.h>): a signal on the parent's death.
+_PR_SET_PDEATHSIG = 1
+#: Seconds between a worker's checks that its parent lives, where prctl is not available.
+PARENT_POLL = 0.5
+
+
+def _die_with_parent(parent: int) -> None:
+    """Worker initializer: end this worker when ``parent`` (the pool's owner) dies, even by
+    ``kill -9``, which gives the parent no chance to stop its pool.
+
+    On Linux the kernel sends the worker SIGKILL (``prctl(PR_SET_PDEATHSIG)``; it fires when the
+    thread that started the worker ends, and :func:`make_executor`'s pools are started and used
+    by the thread that made them). Elsewhere a daemon thread polls ``os.getppid()``: the worker
+    is re-parented once its parent is gone.
+    """
+    armed = False
+    if sys.platform.startswith("linux"):
+        try:
+            armed = ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG,
+                                                            signal.SIGKILL) == 0
+        except (OSError, AttributeError):
+            armed = False
+    if os.getppid() != parent:  # the parent died before the signal was armed
+        os._exit(1)
+    if not armed:
+        threading.Thread(target=_watch_parent, args=(parent,), name="watch-parent",
+                         daemon=True).start()
+
+
+def _watch_parent(parent: int) -> None:
+    while os.getppid() == parent:
+        time.sleep(PARENT_POLL)
+    os._exit(1)
+
+
 def make_executor(workers: int) -> concurrent.futures.ProcessPoolExecutor:
     """A process pool for :func:`capture_probability`; reuse it across calls to avoid start-up.
 
     'fork' is used where available (fast, no re-import); elsewhere 'spawn', which works because
-    the worker function is top-level and the configuration and policies pickle.
+    the worker function is top-level and the configuration and policies pickle. The workers die
+    with this process, however it ends (:func:`_die_with_parent`), so that an interrupted sweep
+    leaves no orphans computing on.
     """
     methods = multiprocessing.get_all_start_methods()
     context = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
-    return concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=context)
+    return concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=context,
+                                                  initializer=_die_with_parent,
+                                                  initargs=(os.getpid(),))
 
 
 def default_workers() -> int:
