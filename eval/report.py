@@ -33,7 +33,12 @@ curve to show. Default ``--out``: ``results/report`` (``results/report_quick`` w
 Resumable: each evaluation is cached in ``<out>/cache.json`` under a key of everything it
 depends on (task id, team, policy, the model file's SHA-256, opponent, episodes, seed), rewritten
 atomically after each one; a rerun reuses finished evaluations, so an interrupted report
-continues where it stopped. Every file is written atomically.
+continues where it stopped; a damaged ``cache.json`` is warned about and its evaluations are
+recomputed. Every file is written atomically.
+
+Loading a model runs code (an SB3 zip holds pickles): the report prints every model file it will
+load before loading any, and each one loaded is named in an ``UntrustedModelWarning``. Point
+``--runs`` only at folders whose models you trust.
 """
 
 from __future__ import annotations
@@ -44,6 +49,7 @@ import functools
 import hashlib
 import json
 import math
+import shlex
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -56,7 +62,15 @@ from mozzie_envs import analysis
 from mozzie_envs.guardians.config import GuardiansConfig
 from mozzie_envs.tasks import TASKS, Task, get_task
 from mozzie_eval.evaluate import evaluate, format_interval
-from mozzie_eval.io import new_figure, save_figure_atomic, write_json_atomic, write_text_atomic
+from mozzie_eval.io import (
+    new_figure,
+    read_json,
+    read_json_cache,
+    remove_stale_temps,
+    save_figure_atomic,
+    write_json_atomic,
+    write_text_atomic,
+)
 from mozzie_eval.policies import is_model_path, task_policy
 from mozzie_eval.sweep import default_workers
 
@@ -93,11 +107,9 @@ class Run:
 
     def evaluations(self) -> list[dict[str, Any]]:
         """The run's learning curve (``evaluations.json``), [] if it has none."""
-        path = self.folder / "evaluations.json"
-        if not path.is_file():
-            return []
-        data = json.loads(path.read_text())
-        return data.get("evaluations", data) if isinstance(data, dict) else data
+        from mozzie_train.callbacks import read_evaluations
+
+        return read_evaluations(self.folder, up_to=sys.maxsize)
 
 
 def find_runs(folders: Sequence[Path]) -> list[Run]:
@@ -108,7 +120,7 @@ def find_runs(folders: Sequence[Path]) -> list[Run]:
             model = meta.parent / "model.zip"
             if not model.is_file():
                 continue
-            info = json.loads(meta.read_text())
+            info = read_json(meta)
             task = info.get("task", {})
             task_id = task.get("id") if isinstance(task, dict) else str(task)
             runs.append(Run(task=str(task_id), team=str(info.get("team")),
@@ -124,7 +136,7 @@ class Cache:
 
     def __init__(self, path: Path):
         self.path = path
-        self.entries: dict[str, Any] = (json.loads(path.read_text()) if path.is_file() else {})
+        self.entries: dict[str, Any] = read_json_cache(path)
         self.computed = self.reused = 0
 
     def get_or_run(self, key: str, compute: Callable[[], dict[str, Any]]) -> dict[str, Any]:
@@ -535,7 +547,7 @@ def quick_train(task_name: str, timesteps: int, out: Path,
     run_dir = out / "runs" / default_run_dir(task, "ppo", 0, task.team).relative_to("runs")
     meta = run_dir / "run.json"
     if (run_dir / "model.zip").is_file() and meta.is_file():
-        done = json.loads(meta.read_text()).get("num_timesteps") or 0
+        done = read_json(meta).get("num_timesteps") or 0
         if done >= timesteps:  # finished already: keep the model (and its cached results)
             return run_dir
     resume = (run_dir / "checkpoint.zip").is_file()
@@ -547,17 +559,36 @@ def quick_train(task_name: str, timesteps: int, out: Path,
     return result.run_dir
 
 
+#: The console script that trained a run, by the name of the program in its recorded argv.
+TRAINERS = {"sb3.py": "mozzie-train", "mozzie-train": "mozzie-train",
+            "game.py": "mozzie-game", "mozzie-game": "mozzie-game"}
+
+
+def reproduce_command(run: Run) -> str:
+    """A shell command that trains ``run`` again.
+
+    A run trained by ``mozzie-train`` or ``mozzie-game`` (however invoked: console script or
+    ``python -m``) gets that script with its recorded arguments. A run trained from Python (as the
+    quick report's) gets the equivalent ``mozzie-train`` command: its task, algorithm, team, seed
+    and budget, and its own ``hyperparams.yml``. A phase of a game trained from Python has none.
+    """
+    meta = read_json(run.folder / "run.json")
+    argv = [str(a) for a in meta.get("argv") or []]
+    script = TRAINERS.get(Path(argv[0]).name) if argv else None
+    if script is not None:
+        return shlex.join([script, *argv[1:]])
+    hyperparams = run.folder / "hyperparams.yml"
+    if (run.folder.parent / "game.json").is_file() or not hyperparams.is_file():
+        return f"# {run.folder}: trained from Python (see its run.json)"
+    return shlex.join(["mozzie-train", "--task", run.task, "--algo", run.algo, "--team", run.team,
+                       "--seed", str(run.seed), "--timesteps", str(meta["timesteps"]),
+                       "--hyperparams", str(hyperparams)])
+
+
 def reproduce_commands(runs: list[Run], argv: Sequence[str]) -> list[str]:
-    """The training command of every run (from its ``run.json``), then this report's."""
-    commands = []
-    for run in runs:
-        meta = json.loads((run.folder / "run.json").read_text())
-        args = list(meta.get("argv", [])[1:])
-        game = "game" in Path(meta.get("argv", [""])[0]).name
-        module = "mozzie_train.game" if game else "mozzie_train.sb3"
-        commands.append(f"python -m {module} " + " ".join(args) if args else
-                        f"# {run.folder}: trained from Python (see its run.json)")
-    commands.append("mozzie-report " + " ".join(argv))
+    """The training command of every run (:func:`reproduce_command`), then this report's."""
+    commands = [reproduce_command(run) for run in runs]
+    commands.append(shlex.join(["mozzie-report", *argv]))
     return list(dict.fromkeys(commands))  # the phases of one game share its command
 
 
@@ -566,6 +597,7 @@ def build_report(args: argparse.Namespace, argv: Sequence[str] = ()) -> dict[str
     start = time.perf_counter()
     out: Path = args.out
     tasks = [get_task(name) for name in (args.tasks or list(TASKS))]
+    remove_stale_temps(out)  # of a write that a killed report left unfinished
     evaluator = Evaluator(Cache(out / "cache.json"), args.quick, args.episodes, args.workers)
     folders = [Path(f) for f in args.runs]
     train_seconds = None
@@ -577,6 +609,9 @@ def build_report(args: argparse.Namespace, argv: Sequence[str] = ()) -> dict[str
         train_seconds = time.perf_counter() - t0
         folders.append(out / "runs")
     runs = find_runs(folders)
+    if runs:  # loading a model runs its pickles: say which files before loading any
+        print(f"loading {len(runs)} trained model(s) (pickles: only files you trust):",
+              *(f"  {run.model}" for run in runs), sep="\n", flush=True)
     sections: dict[str, Any] = {}
     lines = [f"# mozzie benchmark report{' (quick)' if args.quick else ''}", ""]
     body: list[str] = []
@@ -639,7 +674,8 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     parser.add_argument("--quick", action="store_true", help="quick episodes + a short run")
     parser.add_argument("--tasks", nargs="+", default=None, help="task names (default: all)")
     parser.add_argument("--runs", nargs="*", default=["runs"], type=Path,
-                        help="folders searched for trained models (default: runs)")
+                        help="folders searched for trained models (default: runs); their "
+                        "model.zip files are pickles and are loaded: point only at trusted ones")
     parser.add_argument("--out", type=Path, default=None)
     parser.add_argument("--episodes", type=int, default=None, help="cap on episodes per cell")
     parser.add_argument("--workers", type=int, default=default_workers())
@@ -650,6 +686,10 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
                         help="hyperparameter overrides of the quick run (as mozzie-train --set)")
     parser.add_argument("--no-plots", action="store_true")
     args = parser.parse_args(argv)
+    for name in ("episodes", "workers", "train_timesteps"):
+        value = getattr(args, name)
+        if value is not None and value < 1:
+            raise ValueError(f"--{name.replace('_', '-')} must be >= 1, not {value}")
     if args.out is None:
         args.out = Path("results") / ("report_quick" if args.quick else "report")
     return args

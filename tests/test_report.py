@@ -4,6 +4,7 @@ them."""
 from __future__ import annotations
 
 import json
+from importlib import import_module
 
 import pytest
 
@@ -68,3 +69,57 @@ def test_rerun_reuses_the_cache_and_the_trained_model(tiny_report):
     assert len(json.loads((out / "cache.json").read_text())) == entries
     assert model.stat().st_mtime_ns == stamp
     assert again["sections"].keys() == tiny_report[2]["sections"].keys()
+
+
+def _reproduce_block(out) -> list[str]:
+    text = (out / "report.md").read_text()
+    block = text.split("## Reproduce", 1)[1].split("```bash\n", 1)[1].split("```", 1)[0]
+    return block.strip().splitlines()
+
+
+def test_reproduce_commands_work(tiny_report, tmp_path, monkeypatch):
+    """Every command of the Reproduce block is a console script's valid command line; the quick
+    run's (trained from Python) trains the same run again."""
+    import shlex
+
+    from mozzie_eval.cli import COMMANDS
+    from mozzie_train.sb3 import main as train_main
+
+    out, argv, _ = tiny_report
+    commands = [shlex.split(line) for line in _reproduce_block(out)]
+    assert [c[0] for c in commands] == ["mozzie-train", "mozzie-report"]
+    for command in commands:
+        import_module(COMMANDS[command[0]]).parse_args(command[1:])  # SystemExit if not
+    assert commands[1][1:] == argv
+    monkeypatch.chdir(tmp_path)
+    again = train_main(commands[0][1:] + ["--no-progress"])
+    original = json.loads(next((out / "runs").glob("**/run.json")).read_text())
+    assert again.num_timesteps == original["num_timesteps"]
+    assert json.loads((again.run_dir / "run.json").read_text())["hyperparams"] == \
+        original["hyperparams"]
+
+
+def test_reproduce_command_of_recorded_argv(tmp_path):
+    def run_with(argv, folder):
+        folder.mkdir(parents=True)
+        (folder / "run.json").write_text(json.dumps({"argv": argv, "timesteps": 64}))
+        return report.Run(task="pursuit-intercept-v0", team="pursuer", algo="ppo", seed=0,
+                          model=folder / "model.zip", folder=folder, timesteps=64)
+
+    sb3 = run_with(["/src/train/sb3.py", "--task", "pursuit-noisy", "--seed", "0"], tmp_path / "a")
+    game = run_with(["/venv/bin/mozzie-game", "--rounds", "1"], tmp_path / "g" / "round0_guardians")
+    (tmp_path / "g" / "game.json").write_text("{}")
+    assert report.reproduce_command(sb3) == "mozzie-train --task pursuit-noisy --seed 0"
+    assert report.reproduce_command(game) == "mozzie-game --rounds 1"
+    python = run_with(["/usr/bin/pytest"], tmp_path / "g2" / "round1_intruders")
+    (tmp_path / "g2" / "game.json").write_text("{}")
+    assert report.reproduce_command(python).startswith("# ")
+
+
+def test_report_lists_the_models_before_loading_them(tiny_report, capsys):
+    out, argv, _ = tiny_report
+    report.main(argv)
+    printed = capsys.readouterr().out
+    model = str(next((out / "runs").glob("**/model.zip")))
+    assert "loading 1 trained model(s)" in printed and model in printed
+    assert printed.index(model) < printed.index("evaluating")
