@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import math
 import time
 from collections.abc import Sequence
@@ -40,7 +39,7 @@ import numpy as np
 import mozzie_envs
 from mozzie_envs.guardians.batch import GuardiansBatch
 from mozzie_envs.guardians.config import GuardiansConfig
-from mozzie_eval.io import save_figure_atomic, write_json_atomic
+from mozzie_eval.io import read_json, save_figure_atomic, write_json_atomic
 from mozzie_eval.sweep import default_workers, make_executor
 
 DEFAULT_KR = tuple(round(0.1 * i, 1) for i in range(1, 10))
@@ -189,7 +188,11 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     args = parse_args(argv)
     start = time.perf_counter()
     if args.refit is not None:
-        previous = json.loads(args.refit.read_text(encoding="utf-8"))
+        previous = read_json(args.refit)
+        if not (isinstance(previous.get("rows"), list) and isinstance(previous.get("settings"),
+                                                                        dict)):
+            raise ValueError(f"{args.refit}: not a swarm_speed.json (it needs 'rows' and "
+                             "'settings')")
         rows = previous["rows"]
         settings = previous["settings"]
         args.kr = sorted({r["k_r"] for r in rows})

@@ -164,3 +164,17 @@ def test_resumed_tensorboard_hides_the_dead_process_events(tmp_path):
     events.Reload()
     curve = [(e.step, e.value) for e in events.Scalars("rollout/ep_rew_mean")]
     assert curve == [(100, 100.0), (200, 200.0), (300, -300.0), (400, -400.0), (500, -500.0)]
+
+
+@pytest.mark.parametrize("content,match", [('{"rows": [', "truncated"),
+                                           ('{"rows": []}', "needs 'rows' and 'settings'")])
+def test_damaged_refit_file_is_a_one_line_error(tmp_path, content, match, monkeypatch, capsys):
+    from mozzie_eval import swarm_speed
+    from mozzie_eval.cli import run
+
+    path = tmp_path / "swarm_speed.json"
+    path.write_text(content)
+    monkeypatch.setattr(sys, "argv", ["mozzie-swarm-speed", "--refit", str(path)])
+    assert run(swarm_speed.main) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and str(path) in err and match in err
