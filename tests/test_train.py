@@ -287,7 +287,7 @@ def test_resume_with_damaged_or_missing_files(killed_run):
         shutil.copytree(run_dir, copy)
         data = (copy / name).read_bytes()
         (copy / name).write_bytes(data[: len(data) // 2])
-        with pytest.raises(ValueError, match="truncated or damaged") as err:
+        with pytest.raises(ValueError, match="cannot load .*truncated, damaged") as err:
             quick(task, "ppo", copy, timesteps=256, resume=True)
         assert str(copy / name) in str(err.value)
     (run_dir / "vecnormalize.pkl").unlink()

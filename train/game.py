@@ -66,7 +66,13 @@ import mozzie_envs
 from mozzie_envs.sb3 import FrozenPolicy
 from mozzie_envs.tasks import Task, get_task
 from mozzie_eval.evaluate import evaluate
-from mozzie_eval.io import read_json, to_jsonable, write_json_atomic, write_text_atomic
+from mozzie_eval.io import (
+    read_json,
+    remove_stale_temps,
+    to_jsonable,
+    write_json_atomic,
+    write_text_atomic,
+)
 from mozzie_eval.payoff_matrix import (
     PROBABILITIES,
     jg_matrix,
@@ -365,6 +371,7 @@ def train_game(task: Task | str = DEFAULT_TASK, algo: str = "ppo", rounds: int |
     seed = int(seed)
     game_dir = Path(run_dir) if run_dir is not None else default_run_dir(task, algo, seed)
     state_path = game_dir / STATE_FILE
+    remove_stale_temps(game_dir)  # of a write that a killed game left unfinished
     settings = {"timesteps": timesteps, "hyperparams": hyperparams}
     if state_path.is_file():
         if not resume:

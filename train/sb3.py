@@ -364,13 +364,13 @@ def _make_model(cls: type[BaseAlgorithm], hp: dict[str, Any], venv: Any, seed: i
 
 def _unpickling(path: Path, load: Any) -> Any:
     """``load()`` of the pickle-holding file ``path``, after an :class:`UntrustedModelWarning`;
-    a damaged file (whatever unpickling raises) becomes a ValueError naming it."""
+    a file that does not load (whatever unpickling raises) becomes a ValueError naming it."""
     warn_untrusted(path, stacklevel=3)
     try:
         return load()
     except Exception as err:  # unpickling a truncated file can raise almost anything
-        raise ValueError(f"cannot resume: {path} is truncated or damaged "
-                         f"({type(err).__name__}: {err})") from err
+        raise ValueError(f"cannot resume: cannot load {path}, truncated, damaged or not this "
+                         f"run's ({type(err).__name__}: {err})") from err
 
 
 def _load_checkpoint(cls: type[BaseAlgorithm], run_dir: Path, venv: Any, seed: int, device: str,
