@@ -89,7 +89,9 @@ def test_gymnasium_infos_single_and_vector_agree():
     spec = _signature(info)
     assert set(vinfo) == set(spec) | {"_" + k for k in spec}
     for _ in range(60):
-        *_, info = single.step(np.ones(2))
+        *_, terminated, truncated, info = single.step(np.ones(2))
+        if terminated or truncated:
+            _, info = single.reset()
         *_, vinfo = vec.step(np.ones((2, 2)))
         assert _signature(info) == spec
         for key in spec:
