@@ -798,14 +798,23 @@ def run_pursuit(args: argparse.Namespace, machine: dict[str, Any]) -> dict[str, 
     return report
 
 
-def run_guardians(args: argparse.Namespace, machine: dict[str, Any]) -> dict[str, Any]:
-    """Time the guardians batch and its PettingZoo face, print the table, write guardians.json."""
+def run_face(args: argparse.Namespace) -> list[dict[str, Any]] | None:
+    """Time the guardians' PettingZoo face at B = 1 (None with ``--no-face``)."""
+    if args.no_face:
+        return None
+    steps = args.guardians_steps
+    return measure_throughput(guardians_face_bench(guardians_config(steps)), [1], steps=steps,
+                              repeats=args.repeats, warmup=args.warmup)
+
+
+def run_guardians(args: argparse.Namespace, machine: dict[str, Any],
+                  face: list[dict[str, Any]] | None) -> dict[str, Any]:
+    """Time the guardians batch, print it with the face's rows (:func:`run_face`), write
+    guardians.json."""
     steps = args.guardians_steps
     config = guardians_config(steps)
     timing = {"steps": steps, "repeats": args.repeats, "warmup": args.warmup}
     rows = measure_throughput(guardians_bench(config), args.sizes, **timing)
-    face = None if args.no_face else measure_throughput(guardians_face_bench(config), [1],
-                                                        **timing)
     print(f"GuardiansBatch.step, N_P={config.n_guardians}, K={config.k_neighbors}, "
           f"N_T={config.n_intruders}, alert on, {steps} steps × {args.repeats} repeats (median), "
           "random actions; agent-steps count the guardians")
@@ -868,11 +877,16 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
                                     for name, version in machine["libraries"].items()))
     out: dict[str, Any] = {"machine": machine, "pursuit": None, "guardians": None, "mpe": None,
                            "memory": None, "ppo": None}
+    face = None
+    if "guardians" in args.envs:
+        # The one-environment faces first, ours and the peer alike: after the large batches
+        # (GiBs allocated and freed) the same B = 1 code ran up to 1.5x slower in one process.
+        out["mpe"] = run_mpe(args)
+        face = run_face(args)
     if "pursuit" in args.envs:
         out["pursuit"] = run_pursuit(args, machine)
     if "guardians" in args.envs:
-        out["guardians"] = run_guardians(args, machine)
-        out["mpe"] = run_mpe(args)
+        out["guardians"] = run_guardians(args, machine, face)
         out["memory"] = run_memory(args)
         out["ppo"] = run_ppo(args)
     out["summary"] = run_summary(args, out)

@@ -4,6 +4,7 @@ to the episode's metrics (which the cores keep with NaN for "not yet")."""
 
 from __future__ import annotations
 
+import copy
 import math
 
 import numpy as np
@@ -37,7 +38,7 @@ def _signature(info: dict) -> dict:
 
 @pytest.mark.parametrize("make", FACES)
 def test_parallel_infos_keep_their_keys_and_stay_finite(make):
-    env = make()
+    env = copy.deepcopy(make())  # as vectorising wrappers copy it: the copy keeps its records
     _, infos = env.reset(seed=3)
     spec = {a: _signature(i) for a, i in infos.items()}
     rng = np.random.default_rng(0)

@@ -47,6 +47,29 @@ _BOOL_RECORDS = ("captured", "gone", "encounter", "aligned", "intruded", "captur
                  "captured_after")
 
 
+class _Records(dict):
+    """The per-intruder records, name -> (B, N_T) array, all rows of one (names, B, N_T)
+    table: assigning a name writes into its row, so the table always holds every record."""
+
+    def __init__(self, names: Sequence[str], num_envs: int, n_intruders: int):
+        self.table = np.zeros((len(names), num_envs, n_intruders))
+        super().__init__(zip(names, self.table, strict=True))
+
+    def __setitem__(self, name: str, values: np.ndarray) -> None:
+        self[name][...] = values
+
+    def __reduce__(self):
+        # Pickled (or deep-copied) as its table, so that the copy's rows are views of its own.
+        return _Records._from_table, (tuple(self), self.table.copy())
+
+    @classmethod
+    def _from_table(cls, names: tuple[str, ...], table: np.ndarray) -> _Records:
+        records = cls.__new__(cls)
+        records.table = table
+        dict.update(records, zip(names, table, strict=True))
+        return records
+
+
 @dataclass
 class StepResult:
     """Arrays returned by a batched step."""
@@ -91,7 +114,7 @@ class GuardiansBatch:
         self.received = np.zeros((B, NP, NP), bool)  # [sender, receiver] bits arriving now
         self._hold_since = np.full((B, NP, NT), np.nan)
         self._met = np.zeros((B, NP, NT), bool)  # guardian i has had its close encounter with j
-        self._records = {name: np.zeros((B, NT)) for name in METRICS}
+        self._records = _Records(METRICS, B, NT)
         self._resolved = np.zeros((B, NT), bool)  # captured or gone, kept beside the records
         self._potential = np.zeros(B)  # Φ of certificate_shaping after the last step
         self._latency = LatencyBuffer(cfg.delay, (B, NP, 2))
@@ -461,10 +484,10 @@ class GuardiansBatch:
         self._resolved |= left
         self.lock &= ~left[:, None, :]
 
-    def records_stamp(self, env: int) -> np.ndarray:
-        """Every record of environment ``env`` in one flat array: it changes exactly when one of
-        the records does (at events, a few times an episode), so a face can cache on it."""
-        return np.concatenate([values[env] for values in self._records.values()])
+    def records_stamp(self, env: int) -> bytes:
+        """Every record of environment ``env`` as bytes: they change exactly when one of the
+        records does (at events, a few times an episode), so a face can cache on them."""
+        return self._records.table[:, env].tobytes()
 
     def metrics(self) -> dict[str, np.ndarray]:
         """Per-intruder records (B, N_T).

@@ -37,7 +37,8 @@ class GuardiansParallelEnv(StatefulFace, ParallelEnv):
         self.agents: list[str] = []
         self._batch = GuardiansBatch(cfg, 1)
         self._summary: dict[str, Any] | None = None
-        self._summary_stamp: np.ndarray | None = None
+        self._summary_stamp: bytes | None = None
+        self._roster_key: tuple[str, ...] | None = None
         b = self._batch
         guardian_obs = spaces.Box(-np.inf, np.inf, (b.obs_size,), np.float32)
         guardian_act = spaces.Box(-1.0, 1.0, (b.act_size,), np.float32)
@@ -93,23 +94,23 @@ class GuardiansParallelEnv(StatefulFace, ParallelEnv):
         missing = [a for a in self.agents if a not in actions]
         if missing:
             raise ValueError(f"no action given for agent {missing[0]!r}")
-        live_guardians = [a for a in self.agents if a in self._guardian_set]
-        live_intruders = [a for a in self.agents if a not in self._guardian_set]
+        live_guardians, guardian_index, live_intruders, intruder_index = self._roster()
         guardian_actions = np.zeros((1, b.n_guardians, b.act_size))
-        guardian_actions[0, [self._index[a] for a in live_guardians]] = stack_actions(
-            actions, live_guardians, (b.act_size,))
+        guardian_actions[0, guardian_index] = stack_actions(actions, live_guardians,
+                                                            (b.act_size,))
         intruder_actions = None
         if self.intruders:
             intruder_actions = np.zeros((1, b.n_intruders, layout.INTRUDER_ACT_SIZE))
             if live_intruders:
-                intruder_actions[0, [self._index[a] for a in live_intruders]] = stack_actions(
+                intruder_actions[0, intruder_index] = stack_actions(
                     actions, live_intruders, (layout.INTRUDER_ACT_SIZE,))
         result = b.step(guardian_actions, intruder_actions)
         ended = bool(result.terminated[0] or result.truncated[0])
         agents = self.agents
         obs = self._observations(agents, result.obs)
-        rewards = {a: float(result.reward[0] if self._is_guardian(a) else result.intruder_reward[0])
-                   for a in agents}
+        guardian_reward, intruder_reward = float(result.reward[0]), float(result.intruder_reward[0])
+        rewards = dict.fromkeys(live_guardians, guardian_reward)
+        rewards.update(dict.fromkeys(live_intruders, intruder_reward))
         left = self._left(agents)
         all_terminated, all_truncated = bool(result.terminated[0]), bool(result.truncated[0])
         terminated = {a: left[a] or all_terminated for a in agents}
@@ -120,6 +121,19 @@ class GuardiansParallelEnv(StatefulFace, ParallelEnv):
 
     def _is_guardian(self, agent: str) -> bool:
         return agent in self._guardian_set
+
+    def _roster(self, agents: list[str] | None = None
+                ) -> tuple[list[str], list[int], list[str], list[int]]:
+        """The guardians and intruders of ``agents`` (default: the live ones), in that order,
+        with their indices; worked out again only when the agents have changed."""
+        key = tuple(self.agents if agents is None else agents)
+        if key != self._roster_key:
+            guardians = [a for a in key if a in self._guardian_set]
+            intruders = [a for a in key if a not in self._guardian_set]
+            self._roster_cache = (guardians, [self._index[a] for a in guardians],
+                                  intruders, [self._index[a] for a in intruders])
+            self._roster_key = key
+        return self._roster_cache
 
     def _left(self, agents: list[str]) -> dict[str, bool]:
         retired, resolved = self._batch.retired[0].tolist(), self._batch.resolved[0].tolist()
@@ -139,20 +153,20 @@ class GuardiansParallelEnv(StatefulFace, ParallelEnv):
         (:func:`episode_summary`, read-only arrays shared by the agents: intruder j's entries are
         at index j)."""
         b = self._batch
-        time = float(b.time[0])
-        locked, alert = b.lock[0].any(axis=1).tolist(), b.alert_sent[0].tolist()
-        retired = b.retired[0].tolist()
-        active = b.present[0].tolist()
-        summary = self._shared_summary()
+        shared = {"time": float(b.time[0]), **self._shared_summary()}
+        guardians, guardian_index, intruders, intruder_index = self._roster(agents)
         infos = {}
-        for agent in agents:
-            i = self._index[agent]
-            if self._is_guardian(agent):
-                info = {"time": time, "locked": locked[i], "alert": alert[i], "retired": retired[i]}
-            else:
-                info = {"time": time, "active": active[i]}
-            info.update(summary)
-            infos[agent] = info
+        if guardians:
+            locked = b.lock[0].any(axis=1).tolist()
+            alert, retired = b.alert_sent[0].tolist(), b.retired[0].tolist()
+            for agent, i in zip(guardians, guardian_index, strict=True):
+                infos[agent] = info = shared.copy()  # a copy is cheaper than a fresh dict
+                info["locked"], info["alert"], info["retired"] = locked[i], alert[i], retired[i]
+        if intruders:
+            active = b.present[0].tolist()
+            for agent, j in zip(intruders, intruder_index, strict=True):
+                infos[agent] = info = shared.copy()
+                info["active"] = active[j]
         return infos
 
     def episode_metrics(self) -> dict[str, Any]:
@@ -163,7 +177,7 @@ class GuardiansParallelEnv(StatefulFace, ParallelEnv):
         """:meth:`episode_metrics` for the infos: read-only, since every agent's info shares it,
         and rebuilt only when a record has changed."""
         stamp = self._batch.records_stamp(0)
-        if self._summary is None or not np.array_equal(stamp, self._summary_stamp, equal_nan=True):
+        if self._summary is None or stamp != self._summary_stamp:
             self._summary, self._summary_stamp = self.episode_metrics(), stamp
             for value in self._summary.values():
                 if isinstance(value, np.ndarray):
