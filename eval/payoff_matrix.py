@@ -16,7 +16,9 @@ arrivals), "grouped" (all reach O together) or "adaptive" (gap seeking). The pre
 
 Each cell (guardian × intruder) is ``--episodes`` episodes of
 ``GuardiansConfig.from_nondimensional(Γ, α, N_P, n_intruders=N_T, reward="payoff", eta=η,
-payoff_tau=τ, intruders=<intruder>)``, environment defaults otherwise (warm-up, horizon, …), plus
+payoff_tau=τ, capture="hold", intruders=<intruder>)``, environment defaults otherwise (warm-up,
+horizon, …): one capture criterion for every cell, valid for the adaptive intruder that
+accelerates (the "energy" certificate (5.6) is not; Definition 5.1, dated at the hold's start), plus
 what the guardian strategy needs: ``alert=True`` for ``VelocityAlignment`` (it listens to the
 alert bits) and the matching ``guardian_init`` for ``Orbiting`` / ``Circling`` (their steady
 motion from t = 0). The payoff of an episode is J_G = −J_I = −Σ_i J_i (6.1), J_i of Fig. 6.1 read
@@ -118,9 +120,9 @@ def make_policy(spec: str):
 def base_config(gamma: float, alpha: float, n_guardians: int, n_intruders: int, eta: float,
                 tau: float, env: dict[str, Any] | None = None) -> GuardiansConfig:
     """The game's configuration before the strategies: Γ, α, N_P, N_T, η, τ, payoff rewards."""
+    env = {"capture": "hold", **(env or {})}  # one criterion, valid for every column
     return GuardiansConfig.from_nondimensional(gamma, alpha, n_guardians, n_intruders=n_intruders,
-                                               reward="payoff", eta=eta, payoff_tau=tau,
-                                               **(env or {}))
+                                               reward="payoff", eta=eta, payoff_tau=tau, **env)
 
 
 def make_config(base: GuardiansConfig, guardian: str, intruder: str) -> GuardiansConfig:

@@ -58,6 +58,7 @@ __all__ = [
     "orbit_parameters",
     "orbit_from_parameters",
     "capture_certificate",
+    "certificate_level",
     "certificate_captures",
 ]
 
@@ -422,7 +423,38 @@ def capture_certificate(r_rel, v_rel, c):
     return _out(0.5 * rr + vv / (2.0 * c))
 
 
-def certificate_captures(r_rel, v_rel, c, rho_s):
-    """The "energy" capture criterion of §5.3.3/§5.4.4: V < ½ ρ_s² (then ‖r_T/P‖ < ρ_s for all
-    later time under (5.5) with (5.3))."""
-    return _out(_f(capture_certificate(r_rel, v_rel, c)) < 0.5 * _f(rho_s) ** 2)
+def certificate_level(rho_s, c, intruder_accel=0.0):
+    """The capture threshold on V: ½(ρ_s − ū_T/c)², which is ½ρ_s² for ū_T = 0 (Prop. 5.2).
+
+    See :func:`certificate_captures` for where the margin ū_T/c comes from; it is 0 (a level
+    that accepts nothing) when ū_T ≥ cρ_s.
+    """
+    margin = np.maximum(_f(rho_s) - _f(intruder_accel) / _f(c), 0.0)
+    return _out(0.5 * margin**2)
+
+
+def certificate_captures(r_rel, v_rel, c, rho_s, intruder_accel=0.0):
+    """The capture criterion V < ½(ρ_s − ū_T/c)²: "energy" (ū_T = 0, §5.3.3/§5.4.4) or
+    "robust" (an intruder with ‖a_T‖ ≤ ū_T).
+
+    ū_T = 0 is the proof of Prop. 5.2: under (5.5) with (5.3) and a non-accelerating target,
+    cV̇ = −βb‖v‖² ≤ 0, so ½‖r(t)‖² ≤ V(t0) < ½ρ_s². An accelerating target adds v·a_T:
+    cV̇ = v·a_T − βb‖v‖², which is positive where ‖v‖ < ū_T/b (near a velocity match, exactly
+    where a capture is certified), so V alone proves nothing and the old threshold is not valid
+    (``tests/test_capture_certificate.py`` has an intruder escaping from V < ½ρ_s²). Instead:
+
+    (i) Unsaturated (β = 1), the relative motion is the forced linear spring
+        r̈ + b ṙ + c r = a_T. Split r = r_h + r_f: the free part r_h keeps its V nonincreasing
+        (Prop. 5.2's proof), so ‖r_h(t)‖ ≤ √(2V(t0)); the forced part is r_f = h ∗ a_T with the
+        impulse response h, which for an over-damped spring (b² ≥ 4c, as §5.2.2 asks) is ≥ 0
+        with ∫h = 1/c, so ‖r_f(t)‖ ≤ ū_T/c for any ‖a_T‖ ≤ ū_T (equality for a constant push:
+        the spring's steady lag). Hence ‖r(t)‖ ≤ √(2V(t0)) + ū_T/c < ρ_s when
+        V(t0) < ½(ρ_s − ū_T/c)².
+    (ii) Saturated (β < 1), ‖βbv‖ ≥ ū_P − c‖r‖, so cV̇ ≤ ‖v‖(ū_T − ū_P + c‖r‖) < 0 wherever
+        ‖r‖ < (ū_P − ū_T)/c (≥ ρ_s − ū_T/c under (5.3)): full thrust only drains V.
+    (i) and (ii) bound each regime; that their alternation keeps ‖r‖ < ρ_s is checked by
+    simulation against the worst intruders we could script (pushing away along r, pumping
+    along v, turning), from states across the accepted set. Needs ū_T < cρ_s.
+    """
+    level = certificate_level(rho_s, c, intruder_accel)
+    return _out(_f(capture_certificate(r_rel, v_rel, c)) < _f(level))

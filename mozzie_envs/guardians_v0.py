@@ -68,8 +68,14 @@ Episode end
     and meaning ``max_time = max_cycles·dt``; giving both with ceil(max_time/dt) ≠ max_cycles
     raises ValueError naming both.
     Capture ``"energy"``: V_i = ½‖r_T/i‖² + ‖v_T/i‖²/(2c) < ½ρ_s² for a guardian with the
-    intruder locked (the certificate of Prop. 5.2, §5.3.3; c = ``capture_gain``, default ū_P/ρ_s);
-    ``"hold"``: a locked guardian keeps it within ρ_s for ``hold_time`` (Definition 5.1).
+    intruder locked (the certificate of Prop. 5.2, §5.3.3; c = ``capture_gain``, default ū_P/ρ_s),
+    exact only for an intruder that does not accelerate; ``"robust"``: V_i < ½(ρ_s − ū_T/c)²,
+    its form for intruders with ‖a_T‖ ≤ ū_T < cρ_s (derivation in
+    ``analysis.certificate_captures``); ``"hold"``: a locked guardian keeps it within ρ_s for
+    ``hold_time`` (Definition 5.1), booked when confirmed and dated at the start of the hold
+    (before or after the intrusion by that date). Default (``capture=None``): "energy" for the
+    straight intruders of Chapter 5, "hold" for intruders that can accelerate ("adaptive",
+    "agents" with ū_T > 0; the default ū_T = ū_P = cρ_s leaves "robust" nothing to certify).
 
 Infos
     Every info of an agent has the same keys at every step, from ``reset`` on, and holds only
@@ -104,7 +110,8 @@ Arguments (all fields of :class:`mozzie_envs.guardians.GuardiansConfig`)
     intruder_distance 8.0          appearance distance and area radius, m
     intruder_azimuth  None         ψ, rad (None: uniform)
     intruder_offset   0.0          distance of the path from O, m
-    capture           "energy"     "energy" (§5.3.3) or "hold" (Definition 5.1)
+    capture           None         "energy" (§5.3.3), "robust" or "hold" (Definition 5.1);
+                                   None: by the intruders (see Episode end)
     capture_gain      None         c of the certificate (None: ū_P/ρ_s, (5.3))
     hold_time         3.0          "hold": time to stay within ρ_s, s
     k_neighbors       10           K neighbour slots

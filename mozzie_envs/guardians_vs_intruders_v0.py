@@ -11,6 +11,12 @@ teammates within ``intruder_sense_range``.
 
 Per team, paid as events happen: an intrusion earns the intruders V_int(t) (6.2), a capture costs
 them η (Fig. 6.1); the guardians get the negative, so the returns are J_I and J_G = −J_I (6.1).
+Capture: these intruders accelerate, which the certificate of Prop. 5.2 (5.6) assumes they do
+not, so the default criterion is "hold" (Definition 5.1): a guardian that keeps its intruder
+within ρ_s for ``hold_time`` captures it, dated at the start of the hold. It is paid (−η) when
+confirmed; an intrusion during a hold so confirmed came after the capture, so it was no
+successful intrusion (Fig. 6.1: J_i = −η) and the V_int paid for it is taken back with the −η.
+``capture="robust"`` (V < ½(ρ_s − ū_T/c)², valid for ū_T < cρ_s) is the certificate form.
 A guardian that captures leaves the swarm with its intruder (§5.3.4); leaving agents are removed
 from ``agents`` with ``terminated=True``; actions still given for them are ignored. The
 horizon is ``max_time`` (s) or, PettingZoo's way, ``max_cycles`` (steps). The scripted

@@ -133,8 +133,10 @@ def test_energy_capture_certificate_and_hold_capture():
                 break
         m = batch.metrics()
         assert res.terminated[0] and m["captured"][0, 0] and m["capturer"][0, 0] == 0
-        expected = cfg.dt if capture == "energy" else 0.5
-        assert m["capture_time"][0, 0] == pytest.approx(expected, abs=cfg.dt + 1e-9)
+        # "hold" is confirmed after hold_time but dated at the start of the hold (Def. 5.1).
+        assert m["capture_time"][0, 0] == pytest.approx(cfg.dt, abs=cfg.dt + 1e-9)
+        confirmed = cfg.dt if capture == "energy" else 0.5
+        assert batch.time[0] == pytest.approx(confirmed, abs=cfg.dt + 1e-9)
         assert sum(rewards) == 1.0
         assert m["encounter"][0, 0] and m["aligned"][0, 0]
         assert m["encounter_speed"][0, 0] == pytest.approx(0.0, abs=1e-9)

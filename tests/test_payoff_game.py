@@ -140,12 +140,14 @@ def test_grouped_intruders_arrive_together_random_ones_do_not():
 def test_break_away_intruders_escape_velocity_matching_guardians_after_intruding():
     """The adaptive strategy exploits that velocity-aligning guardians make many captures after
     the intrusion, by matching velocities: a constant-speed turn away after intruding undoes
-    the match, so fewer are captured after intrusion and the intruders' payoff J_I rises."""
+    the match, so fewer are captured after intrusion and the intruders' payoff J_I rises.
+    Both under "hold", the criterion valid for both (the default differs between them)."""
     from mozzie_baselines.guardians import VelocityAlignment
 
     outcomes = {}
     for strategy in ("random", "adaptive"):
-        cfg = GuardiansConfig(n_intruders=3, intruders=strategy, reward="payoff", alert=True)
+        cfg = GuardiansConfig(n_intruders=3, intruders=strategy, reward="payoff", alert=True,
+                              capture="hold")
         outcomes[strategy] = play(cfg, VelocityAlignment().bind(cfg).reset(seed=0),
                                   num_envs=48, seed=4)
     straight, adaptive = outcomes["random"][0], outcomes["adaptive"][0]

@@ -396,14 +396,15 @@ class GuardiansBatch:
         new_encounter = (self._book_encounters(present, close, dist, rel_speed, t)
                          if close.any() else none)
         new_intrusion, value = self._book_intrusions(present, previous, t_before)
+        voided = np.zeros((self.num_envs, self.n_intruders))
         if self.lock.any():
-            new_capture = self._book_captures(present, dist, rel_speed, t)
+            new_capture = self._book_captures(present, dist, rel_speed, t, voided)
         else:
             new_capture = none
-            if cfg.capture == "hold":
+            if cfg.capture_rule == "hold":
                 self._hold_since.fill(np.nan)
         self._book_departures(present, new_capture, t)
-        return payoff.team_rewards(cfg, new_capture, new_encounter, new_intrusion, value)
+        return payoff.team_rewards(cfg, new_capture, new_encounter, new_intrusion, value, voided)
 
     def _book_encounters(self, present, close, dist, rel_speed, t) -> np.ndarray:
         """First close encounters (< ρ_p): P_enctr, and P_align from each guardian's own."""
@@ -435,34 +436,48 @@ class GuardiansBatch:
         when = t_before[:, None] + fraction * cfg.dt
         value = payoff.intrusion_value(when, cfg.warmup, cfg.payoff_tau)  # (6.2)
         self.intruded |= new_intrusion
-        rec["intruded"] = self.intruded.astype(float)
+        rec["intruded"] = np.where(new_intrusion, 1.0, rec["intruded"])
         rec["intrusion_time"] = np.where(new_intrusion, when, rec["intrusion_time"])
         rec["payoff_intrusion"] = np.where(new_intrusion, value, rec["payoff_intrusion"])
         rec["payoff"] = rec["payoff_intrusion"] + rec["payoff_capture"]  # Fig. 6.1
         return new_intrusion, value
 
-    def _book_captures(self, present, dist, rel_speed, t) -> np.ndarray:
-        """Capture by a guardian that has the intruder locked; the capturer leaves the swarm."""
+    def _book_captures(self, present, dist, rel_speed, t, voided) -> np.ndarray:
+        """Capture by a guardian that has the intruder locked; the capturer leaves the swarm.
+
+        "hold" captures are confirmed ``hold_time`` after the hold began and dated at its start
+        (Definition 5.1: from then on the intruder stays within ρ_s). An intrusion during the
+        hold came after the capture, so it was no successful intrusion (Fig. 6.1, §6.2.3): its
+        records are cleared, and the V_int paid for it is taken back (``voided``, paid with −η
+        at the confirmation), so J_i = −η.
+        """
         cfg, rec = self.config, self._records
-        if cfg.capture == "energy":  # certificate of Prop. 5.2's proof, used in §5.3.3
-            score = 0.5 * dist**2 + rel_speed**2 / (2 * cfg.certificate_gain)
-            holds = self.lock & (score < 0.5 * cfg.rho_s**2)
-        else:  # Definition 5.1: stay within ρ_s (a lock is kept only within ρ_s)
+        if cfg.capture_rule == "hold":  # Definition 5.1 (a lock is kept only within ρ_s)
             self._hold_since = np.where(self.lock, np.fmin(self._hold_since, t[:, None]), np.nan)
             score = self._hold_since
             holds = self.lock & (t[:, None] - self._hold_since >= cfg.hold_time - 1e-9)
+        else:  # the certificate of Prop. 5.2's proof (§5.3.3), or its "robust" form
+            score = 0.5 * dist**2 + rel_speed**2 / (2 * cfg.certificate_gain)
+            holds = self.lock & (score < cfg.certificate_level)
         new_capture = present & holds.any(axis=1)
         if not new_capture.any():
             return new_capture
         capturer = np.argmin(np.where(holds, score, np.inf), axis=1)
+        when = (np.take_along_axis(score, capturer[:, None], axis=1)[:, 0]
+                if cfg.capture_rule == "hold" else np.broadcast_to(t, capturer.shape))
         rec["capturer"] = np.where(new_capture, capturer, rec["capturer"])
-        rec["capture_time"] = np.where(new_capture, t, rec["capture_time"])
+        rec["capture_time"] = np.where(new_capture, when, rec["capture_time"])
         rec["captured"] = np.where(new_capture, 1.0, rec["captured"])
         self._resolved |= new_capture
-        # Within one step an intrusion is booked before a capture (it happened mid-step).
-        rec["captured_after"] = np.where(new_capture & self.intruded, 1.0, rec["captured_after"])
-        rec["captured_before"] = np.where(new_capture & ~self.intruded, 1.0,
-                                          rec["captured_before"])
+        # An intrusion up to the capture's time (within its step, too) came first.
+        after = new_capture & (rec["intruded"] > 0) & (rec["intrusion_time"] <= when + 1e-9)
+        void = new_capture & (rec["intruded"] > 0) & ~after
+        voided[...] = np.where(void, rec["payoff_intrusion"], 0.0)
+        for name, cleared in (("intruded", 0.0), ("intrusion_time", np.nan),
+                              ("payoff_intrusion", 0.0)):
+            rec[name] = np.where(void, cleared, rec[name])
+        rec["captured_after"] = np.where(after, 1.0, rec["captured_after"])
+        rec["captured_before"] = np.where(new_capture & ~after, 1.0, rec["captured_before"])
         rec["payoff_capture"] = np.where(new_capture, -cfg.eta, rec["payoff_capture"])
         rec["payoff"] = rec["payoff_intrusion"] + rec["payoff_capture"]  # Fig. 6.1
         # The capturer leaves the swarm to keep tracking its intruder (§5.3.4).

@@ -26,7 +26,9 @@ from mozzie_envs.core.validation import (
     require_positive,
 )
 
-CAPTURE_CRITERIA = ("energy", "hold")
+CAPTURE_CRITERIA = ("energy", "robust", "hold")
+#: Intruder strategies whose intruders can accelerate (the others fly straight, §5.1.2).
+ACCELERATING_INTRUDERS = ("adaptive", "agents")
 #: Intruder strategies (§5.1.2, §6.2.3): scripted ones, or "agents" (learning intruders).
 INTRUDER_STRATEGIES = ("random", "schedule", "grouped", "adaptive", "agents")
 REWARDS = ("capture", "payoff")
@@ -141,9 +143,13 @@ class GuardiansConfig(EnvConfig):
     """ψ, direction (rad) the intruder comes from; None: uniform on [0, 2π) (§5.1.2)."""
     intruder_offset: float = 0.0
     """Distance of the intruder's path from O (m); 0 passes through O."""
-    capture: str = "energy"
-    """"energy": V_i < ½ρ_s² for a guardian with the intruder locked (§5.3.3); "hold": a locked
-    guardian keeps it within ρ_s for ``hold_time`` (Definition 5.1)."""
+    capture: str | None = None
+    """"energy": V_i < ½ρ_s² for a guardian with the intruder locked (§5.3.3, exact for an
+    intruder that does not accelerate); "robust": V_i < ½(ρ_s − ū_T/c)², its form for intruders
+    with ‖a_T‖ ≤ ū_T (:func:`mozzie_envs.analysis.certificate_captures`); "hold": a locked
+    guardian keeps it within ρ_s for ``hold_time``, dated at the start of the hold (Definition
+    5.1). None: "energy" for straight-flying intruders, "hold" for intruders that can accelerate
+    (``ACCELERATING_INTRUDERS`` with ū_T > 0), see ``capture_rule``."""
     capture_gain: float | None = None
     """c of the capture certificate V = ½‖r‖² + ‖v‖²/(2c); None: the bound ū_P/ρ_s of (5.3)."""
     hold_time: float = 3.0
@@ -233,7 +239,8 @@ class GuardiansConfig(EnvConfig):
             require_positive("max_time", self.max_time)
         if self.intruder_azimuth is not None:
             require_bounded("intruder_azimuth", self.intruder_azimuth)
-        require_choice("capture", self.capture, CAPTURE_CRITERIA)
+        if self.capture is not None:
+            require_choice("capture", self.capture, CAPTURE_CRITERIA)
         if self.capture_gain is not None:
             require_positive("capture_gain", self.capture_gain)
         for name in ("phi1", "phi2"):
@@ -272,6 +279,8 @@ class GuardiansConfig(EnvConfig):
         require(self.intruders != "schedule" or schedule is not None, "intruders",
                 self.intruders, "come with an intruder_schedule")
         require_nonnegative("intruder_accel_limit", self.intruder_accel_limit)
+        if self.capture_rule == "robust":
+            self._check_robust()
         if self.intruder_sense_range is not None:
             require_positive("intruder_sense_range", self.intruder_sense_range)
         require_int("intruder_k_neighbors", self.intruder_k_neighbors, 0)
@@ -279,6 +288,17 @@ class GuardiansConfig(EnvConfig):
         require_nonnegative("eta", self.eta)
         require(self.payoff_tau > 0, "payoff_tau", self.payoff_tau, "be > 0 (math.inf allowed)")
         self._check_time_scales()
+
+    def _check_robust(self) -> None:
+        """The "robust" certificate needs (5.3) and a spring that outpulls ū_T within ρ_s."""
+        bound = self.accel_limit / self.rho_s
+        require(self.certificate_gain <= bound, "capture_gain", self.certificate_gain,
+                f"be <= accel_limit/rho_s = {bound:.4g} ((5.3)) for capture='robust'")
+        most = self.certificate_gain * self.rho_s
+        require(self.intruder_accel_limit < most, "intruder_accel_limit",
+                self.intruder_accel_limit,
+                f"be < capture_gain·rho_s = {most:.4g} for capture='robust' (the certificate "
+                "½(ρ_s − ū_T/c)² accepts no state otherwise; use capture='hold')")
 
     def _check_bias(self) -> None:
         bias = self.accel_bias
@@ -331,6 +351,25 @@ class GuardiansConfig(EnvConfig):
         return float(analysis.v0(self.gamma, self.alpha, self.intruder_speed))
 
     @property
+    def capture_rule(self) -> str:
+        """The capture criterion in force: ``capture``, or by default "hold" where the intruders
+        can accelerate (the certificate of (5.6) assumes they do not) and "energy" otherwise."""
+        if self.capture is not None:
+            return self.capture
+        return "hold" if self.intruders_accelerate else "energy"
+
+    @property
+    def intruders_accelerate(self) -> bool:
+        """Whether the intruders can accelerate: adaptive or learning ones with ū_T > 0."""
+        return self.intruders in ACCELERATING_INTRUDERS and self.intruder_accel_limit > 0
+
+    @property
+    def certificate_level(self) -> float:
+        """The capture threshold on V: ½ρ_s² ("energy"), ½(ρ_s − ū_T/c)² ("robust")."""
+        margin = self.intruder_accel_limit if self.capture_rule == "robust" else 0.0
+        return float(analysis.certificate_level(self.rho_s, self.certificate_gain, margin))
+
+    @property
     def certificate_gain(self) -> float:
         """c of the capture certificate (default ū_P/ρ_s, the bound of (5.3))."""
         return self.accel_limit / self.rho_s if self.capture_gain is None else self.capture_gain
@@ -340,7 +379,7 @@ class GuardiansConfig(EnvConfig):
         """The episode horizon in seconds (``max_time`` or its default)."""
         if self.max_time is not None:
             return self.max_time
-        hold = self.hold_time if self.capture == "hold" else 0.0
+        hold = self.hold_time if self.capture_rule == "hold" else 0.0
         last = (max(self.intruder_schedule.arrival_times) if self.intruder_schedule is not None
                 else self.warmup + self.arrival_spread)
         return last + 2 * self.intruder_distance / self.intruder_speed + hold + 5.0
@@ -366,5 +405,6 @@ class GuardiansConfig(EnvConfig):
         for name in ("guardian_init", "intruder_schedule"):
             if getattr(self, name) is not None:
                 out[name] = dataclasses.asdict(getattr(self, name))
-        out.update(gamma=self.gamma, alpha=self.alpha, gamma_prime=self.gamma_prime, v0=self.v0)
+        out.update(gamma=self.gamma, alpha=self.alpha, gamma_prime=self.gamma_prime, v0=self.v0,
+                   capture_rule=self.capture_rule)
         return out

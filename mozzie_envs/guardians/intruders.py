@@ -97,8 +97,8 @@ class BreakAway(IntruderPolicy):
     *after* the intrusion (Fig. 6.1's V_int − η), when a guardian moving with the intruder has
     matched its velocity. So once it has intruded, it turns away from the nearest guardian it
     sees at full ū_T, keeping its speed (a constant-speed turn), which undoes the match. Against
-    VelocityAlignment (Γ = 0.9, N_T = 3) this cuts captures after intrusion from 0.51 to 0.38
-    per intruder (``tests/test_payoff_game.py``; ``mozzie-payoff-matrix``). With no
+    VelocityAlignment (Γ = 0.9, N_T = 3, capture "hold") this cuts captures after intrusion from
+    0.18 to 0.10 per intruder (``tests/test_payoff_game.py``; ``mozzie-payoff-matrix``). With no
     neighbour slots (``intruder_k_neighbors=0``) it sees no guardian, so it flies straight.
     """
 

@@ -35,16 +35,19 @@ def disc_entry(start: np.ndarray, end: np.ndarray, radius: float
 
 
 def team_rewards(config, new_capture: np.ndarray, new_encounter: np.ndarray,
-                 new_intrusion: np.ndarray, value: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+                 new_intrusion: np.ndarray, value: np.ndarray, voided: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray]:
     """Per-step (guardian, intruder) team rewards (B,), zero-sum.
 
     ``"payoff"``: the intruders earn V_int(t) at each intrusion and lose η at each capture, as
     they happen, so an episode's intruder return is J_I = Σ J_i (6.1) and the guardians' is
-    J_G = −J_I. ``"capture"``: the guardians earn ``capture_reward`` per capture and
-    ``encounter_reward`` per first close encounter (the intruders the negative).
+    J_G = −J_I. ``voided`` (B, N_T) is the V_int of an intrusion taken back at this step: a
+    "hold" capture confirmed now but dated before it (Fig. 6.1: a capture before intrusion).
+    ``"capture"``: the guardians earn ``capture_reward`` per capture and ``encounter_reward``
+    per first close encounter (the intruders the negative).
     """
     if config.reward == "payoff":
-        intruder = (np.where(new_intrusion, value, 0.0).sum(axis=1)
+        intruder = (np.where(new_intrusion, value, 0.0).sum(axis=1) - voided.sum(axis=1)
                     - config.eta * new_capture.sum(axis=1))
         return -intruder, intruder
     guardian = (config.capture_reward * new_capture.sum(axis=1)
