@@ -249,6 +249,29 @@ def test_random_swarming_forces():
     assert spring[0] < 0  # repulsive: away from the neighbour at +x
 
 
+@pytest.mark.parametrize("cls", [RandomSwarming, VelocityAlignment])
+def test_an_unrecognised_intruder_is_not_a_swarm_neighbour(cls):
+    """(5.16) ranges over the swarm (MODEL.md): an intruder perceived within ρ_s but not yet
+    recognised (flag ½) adds no spacing force, and is not pursued; a guardian in its slot would
+    push, and a recognised intruder (flag 1) switches to pursuit (5.9)."""
+    config = ALERT_CONFIG if cls is VelocityAlignment else CONFIG
+    own_pos, own_vel = np.array([0.2, -0.1]), np.array([0.1, 0.3])
+    mate = (np.array([[0.0, 0.6]]), np.array([[0.2, 0.0]]))
+    stranger = (np.array([[0.3, 0.0]]), np.array([[-3.0, 0.0]]))
+
+    def act(slots, flags):
+        policy = cls(k_r=0.0, b_s=0.3).bind(config).reset(seed=0)
+        k = len(flags)
+        obs = pack(own_pos, own_vel, *(np.concatenate(x) for x in zip(*slots)), np.zeros(k),
+                   np.array(flags), np.ones(k))
+        return policy(obs)
+
+    alone = act([mate], [0.0])
+    np.testing.assert_array_equal(act([mate, stranger], [0.0, 0.5]), alone)
+    assert not np.allclose(act([mate, stranger], [0.0, 0.0]), alone)  # as a guardian: a push
+    assert not np.allclose(act([mate, stranger], [0.0, 1.0]), alone)  # recognised: pursuit
+
+
 def test_random_heading_is_brownian_and_seeded():
     policy = RandomSwarming(k_r=0.5, w=1.3, k_c=0.0, b_c=0.0, k_s=0.0).bind(CONFIG)
     obs = synthetic_obs(np.random.default_rng(0), (2000,), k=0)

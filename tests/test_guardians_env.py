@@ -90,7 +90,8 @@ def test_intruder_flies_straight_through_O_at_its_arrival_time():
 
 
 def test_perception_lock_and_recognition_follow_A2_A3():
-    """The intruder is an anonymous agent within ρ_s, recognised within ρ_p, kept within ρ_s."""
+    """The intruder is perceived within ρ_s as a non-member of the swarm (flag ½), recognised
+    within ρ_p (flag 1), kept while within ρ_s."""
     cfg = _one_guardian(intruder_offset=0.3, arrival_spread=0.0)
     batch = GuardiansBatch(cfg, 1)
     batch.reset(seed=0)
@@ -106,10 +107,11 @@ def test_perception_lock_and_recognition_follow_A2_A3():
     approaching = seen[:, 3] < 0
     np.testing.assert_array_equal(seen[:, 1], seen[:, 0] <= 1.0)  # perceived within ρ_s
     # Approaching: unrecognised until within ρ_p; leaving: recognised while within ρ_s.
-    assert not np.any(seen[approaching & (seen[:, 0] >= 0.5), 2])
-    assert np.all(seen[approaching & (seen[:, 0] < 0.5), 2])
+    perceived = approaching & (seen[:, 0] >= 0.5) & (seen[:, 0] <= 1.0)
+    assert perceived.any() and np.all(seen[perceived, 2] == layout.PERCEIVED_INTRUDER)
+    assert np.all(seen[approaching & (seen[:, 0] < 0.5), 2] == layout.RECOGNISED_INTRUDER)
     leaving = ~approaching & (seen[:, 0] <= 1.0)
-    assert np.all(seen[leaving, 2]) and not np.any(seen[seen[:, 0] > 1.0, 2])
+    assert np.all(seen[leaving, 2] == 1.0) and not np.any(seen[seen[:, 0] > 1.0, 2])
 
 
 def test_energy_capture_certificate_and_hold_capture():

@@ -126,3 +126,17 @@ def test_circling_with_the_appendix_count_captures_from_every_direction(alpha, g
 def test_a_single_circling_guardian_is_not_enough():
     """The count matters: one guardian on the same circle misses part of the directions."""
     assert _circling_capture_rate(1.5, 0.5, 1, "hold") < 0.8
+
+
+def test_crystallised_formation_does_not_capture_below_gamma_one():
+    """Prop. 5.1 / Fig. 5.9: random swarming with K_r = 0 (the crystallised formation, nearly
+    static) at Γ = 0.9, N_P = 10 captures almost never. It captured 0.46 of the trials while the
+    perceived, unrecognised intruder counted as a neighbour in (5.16) and pushed the lattice
+    along its path."""
+    from mozzie_baselines.guardians import RandomSwarming
+    from mozzie_eval.sweep import capture_probability
+
+    cfg = GuardiansConfig.from_nondimensional(0.9, 0.5, n_guardians=10)
+    result = capture_probability(cfg, RandomSwarming(k_r=0.0), trials=100, seed=0)
+    assert result.p_enctr.estimate == 1.0
+    assert result.p_cap.estimate <= 0.03

@@ -20,9 +20,12 @@ def _random_case(rng, B=7, M=5, N=9, k=6):
 
 @needs_numba
 @pytest.mark.parametrize("k", [0, 3, 9, 12])
-def test_nearest_slots_kernel_equals_numpy(k):
+@pytest.mark.parametrize("graded", [False, True])
+def test_nearest_slots_kernel_equals_numpy(k, graded):
     rng = np.random.default_rng(k)
     visible, dist, rel, first, second, _ = _random_case(rng)
+    if graded:  # the guardians' intruder flag takes 0, ½ or 1
+        second = second * 0.5 + (rng.uniform(size=second.shape) < 0.3) * 0.5
     expected = np.full(visible.shape[:2] + (7 * k,), np.nan)
     got = expected.copy()
     kernels.nearest_slots_numpy(expected, visible, dist, rel, first, second)

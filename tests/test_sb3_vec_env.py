@@ -42,7 +42,7 @@ def pursue(cfg: GuardiansConfig):
     """Guardians that wait and pursue a recognised intruder with (5.5): (..., D) → (..., 2)."""
     def act(obs: np.ndarray) -> np.ndarray:
         view = layout.unpack(np.asarray(obs, dtype=float))
-        flagged = view.intruder > 0
+        flagged = view.recognised
         slot = np.argmax(flagged, axis=-1)[..., None, None]
         r = np.take_along_axis(view.rel_pos, slot, axis=-2)[..., 0, :]
         v = np.take_along_axis(view.rel_vel, slot, axis=-2)[..., 0, :]

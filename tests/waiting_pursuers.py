@@ -18,7 +18,7 @@ def pursuit_policy(cfg, law="pursuit"):
 
     def act(obs):
         view = layout.unpack(obs)
-        flagged = view.intruder > 0
+        flagged = view.recognised
         slot = np.argmax(flagged, axis=-1)[..., None, None]
         r = np.take_along_axis(view.rel_pos, slot, axis=-2)[..., 0, :]
         v = np.take_along_axis(view.rel_vel, slot, axis=-2)[..., 0, :]

@@ -92,9 +92,9 @@ class GuardianPolicy:
 
     @staticmethod
     def target(view: GuardianObservation) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(locked (...), r_T/P (..., 2), v_T/P (..., 2)) of the nearest flagged slot (zeros if
-        none is flagged)."""
-        flagged = (view.intruder > 0.5) & (view.mask > 0.5)
+        """(locked (...), r_T/P (..., 2), v_T/P (..., 2)) of the nearest recognised intruder
+        (A3; zeros if none is recognised)."""
+        flagged = view.recognised
         locked = flagged.any(axis=-1)
         if view.rel_pos.shape[-2] == 0:
             zeros = np.zeros(locked.shape + (2,))

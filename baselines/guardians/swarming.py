@@ -37,7 +37,9 @@ class RandomSwarming(GuardianPolicy):
     * (5.15) F_cent = −k_c r − b_c v;
     * (5.16) F_spac = −k_s Σ_{j: ‖r_i/j‖ ≤ ρ_0} (1 − x_0/‖r_i/j‖) r_i/j − b_s Σ_j v_i/j, with the
       b_s term inside the sum (MODEL.md), r_i/j = −``rel_pos``, v_i/j = −``rel_vel``, over the
-      perceived slots (an unrecognised intruder looks like a guardian and is included);
+      perceived guardians only: a perceived intruder, recognised or not, is not a member of the
+      swarm (MODEL.md; otherwise the spacing push moves a static lattice along the intruder's
+      path before recognition and K_r = 0 captures below Γ = 1, against Prop. 5.1);
     * (5.17) F_rand = K_r ū_P [cos θ_i, sin θ_i], (5.18) θ_i Brownian: θ uniform at the first
       call after reset, then θ += W √dt N(0, 1) each call, W in rad/√s (MODEL.md's
       continuous-time reading of Table 5.3's W = 0.13 per 0.01 s step ≈ 1.3 rad/√s).
@@ -96,7 +98,7 @@ class RandomSwarming(GuardianPolicy):
         """(5.16), b_s inside the sum; (1 − x_0/d) r_i/j written as (d − x_0) r̂_i/j."""
         r_ij = -view.rel_pos
         dist = norm(r_ij)
-        near = (view.mask > 0.5) & (dist <= self.rho_0)
+        near = view.swarm_mates & (dist <= self.rho_0)
         weight = np.where(near, dist - self.x_0, 0.0)[..., None]
         spring = -self.k_s * np.sum(weight * unit(r_ij), axis=-2)
         damping = self.b_s * np.sum(np.where(near[..., None], view.rel_vel, 0.0), axis=-2)
@@ -165,7 +167,7 @@ class VelocityAlignment(RandomSwarming):
         return memory
 
     def _swarm(self, view, memory):
-        alerted = (view.alert > 0.5) & (view.mask > 0.5)
+        alerted = (view.alert > 0.5) & view.swarm_mates
         aligning = alerted.any(axis=-1)  # (5.23); pursuit overrides it in command()
         elapsed = np.where(memory["aligning"], memory["align_time"] + self.dt, 0.0)
         memory["align_time"] = np.where(aligning, elapsed, 0.0)  # time since it began aligning

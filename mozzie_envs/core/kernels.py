@@ -33,7 +33,8 @@ def nearest_slots_numpy(out: np.ndarray, visible: np.ndarray, dist: np.ndarray, 
 
     ``out`` (B, M, 7K) view; ``visible``/``dist``/``first``/``second`` (B, M, N); ``rel``
     (B, M, N, 4) relative positions and velocities. Slot: [rel (4), first, second, mask];
-    nearest first; empty slots zeros.
+    nearest first; empty slots zeros. ``first`` and ``second`` are bool or float (written as
+    float values).
     """
     B, M, N = dist.shape
     k = out.shape[-1] // SLOT_SIZE
@@ -45,8 +46,8 @@ def nearest_slots_numpy(out: np.ndarray, visible: np.ndarray, dist: np.ndarray, 
     slots = np.empty((B * M * take, SLOT_SIZE))
     # np.take is several times faster than fancy indexing for gathering whole rows.
     np.multiply(np.take(rel.reshape(-1, 4), flat, axis=0), weight[:, None], out=slots[:, 0:4])
-    slots[:, 4] = np.take(first.reshape(-1), flat) & mask
-    slots[:, 5] = np.take(second.reshape(-1), flat) & mask
+    slots[:, 4] = np.take(first.reshape(-1), flat) * weight
+    slots[:, 5] = np.take(second.reshape(-1), flat) * weight
     slots[:, 6] = weight
     view = out.reshape(B, M, k, SLOT_SIZE)
     view[:, :, :take] = slots.reshape(B, M, take, SLOT_SIZE)
@@ -78,8 +79,8 @@ if numba is not None:
                         j = order[s]
                         for c in range(4):
                             out[b, i, base + c] = rel[b, i, j, c]
-                        out[b, i, base + 4] = 1.0 if first[b, i, j] else 0.0
-                        out[b, i, base + 5] = 1.0 if second[b, i, j] else 0.0
+                        out[b, i, base + 4] = 1.0 * first[b, i, j]
+                        out[b, i, base + 5] = 1.0 * second[b, i, j]
                         out[b, i, base + 6] = 1.0
                     else:
                         for c in range(SLOT_SIZE):

@@ -11,13 +11,17 @@ index          meaning                                                     units
                perceived agent (within ρ_s, A2)
 4 + 7k + 2–3   slot k: relative velocity v_j − v_i                         m/s
 4 + 7k + 4     slot k: alert bit received from that agent (§5.3.5)         0/1
-4 + 7k + 5     slot k: intruder flag — set once the intruder came within   0/1
-               ρ_p (A3), kept while it stays within ρ_s
+4 + 7k + 5     slot k: intruder flag — 0 a guardian (a member of the       0/½/1
+               swarm), ½ an intruder perceived but not recognised, 1 an
+               intruder recognised: it came within ρ_p (A3), and the flag
+               is kept while it stays within ρ_s
 4 + 7k + 6     slot k: mask (1 = a perceived agent fills the slot)         0/1
 =============  ==========================================================  ======
 
 Slots are ordered nearest first; empty slots are all zeros. An intruder that is perceived but
-not yet recognised looks like any other agent (flag 0, alert 0). Agents out of the game fill no
+not yet recognised (flag ½) is not a member of the swarm: the swarming forces range over the
+guardians only (MODEL.md's reading of (5.16)), and only a recognised one (flag 1) is pursued
+(A3). It stays in the observation, so that a learner may use what it perceives. Agents out of the game fill no
 slot, already in the observations of the step they leave: a guardian that captured (it left with
 its intruder), that intruder, an intruder that has gone. The capturer's own last observation
 has no slot filled.
@@ -56,6 +60,9 @@ OWN_SIZE = 4
 SLOT_SIZE = 7
 INTRUDER_OWN_SIZE = 6
 INTRUDER_ACT_SIZE = 2
+#: Values of a guardian slot's intruder flag.
+PERCEIVED_INTRUDER = 0.5
+RECOGNISED_INTRUDER = 1.0
 
 
 class GuardianObservation(NamedTuple):
@@ -68,6 +75,16 @@ class GuardianObservation(NamedTuple):
     alert: np.ndarray  # (..., K)
     intruder: np.ndarray  # (..., K)
     mask: np.ndarray  # (..., K)
+
+    @property
+    def recognised(self) -> np.ndarray:
+        """(..., K) bool: the slot holds a recognised intruder (A3), the one to pursue."""
+        return (self.intruder > 0.75) & (self.mask > 0.5)
+
+    @property
+    def swarm_mates(self) -> np.ndarray:
+        """(..., K) bool: the slot holds a guardian, a neighbour in the swarming forces."""
+        return (self.intruder < 0.25) & (self.mask > 0.5)
 
 
 def observation_size(k_neighbors: int) -> int:

@@ -13,8 +13,8 @@ def guardian_observations(batch) -> np.ndarray:
     NP, NT, B = batch.n_guardians, batch.n_intruders, batch.num_envs
     alert = np.zeros((B, NP, NP + NT), bool)
     alert[:, :, :NP] = batch.received.transpose(0, 2, 1)  # the bit from sender j to receiver i
-    flag = np.zeros((B, NP, NP + NT), bool)
-    flag[:, :, NP:] = batch.lock
+    flag = np.zeros((B, NP, NP + NT))
+    flag[:, :, NP:] = np.where(batch.lock, layout.RECOGNISED_INTRUDER, layout.PERCEIVED_INTRUDER)
     out = np.empty((B, NP, batch.obs_size))
     out[..., 0:2] = batch.pos[:, :NP]
     out[..., 2:4] = batch.vel[:, :NP]
