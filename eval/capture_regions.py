@@ -19,8 +19,9 @@ capture_probability`): ``Static`` guardians (``--static-np`` of them, at rest on
 of radius ρ_p), and ``Circling`` guardians (radius ρ_p, speed (A.7)) started on their circle with
 the A.2 number of guardians, capped at ``--max-np`` (such points are drawn as squares); points
 where (5.8) fails (N_P = ∞) are not simulated (grey crosses). Both formations are in their steady
-motion from t = 0, so the episodes need no settling time: the intruder appears at once and reaches
-O within ``arrival_spread`` seconds (:data:`ENV`), which keeps the map cheap. The capture
+motion from t = 0, so the episodes need no settling time: the intruder appears at t = 0 and reaches
+O within ``arrival_spread`` seconds (:data:`ENV`), which keeps the map cheap. Γ is set through
+the intruder speed v_T with the guardians of Table 5.1 fixed (§5.3.3). The capture
 criterion is the environment's default "energy" certificate, as in Figs. 5.9/5.11.
 
 Writes ``<out>/capture_regions/capture_regions.json`` and ``fig5_3_capture_regions.png``.
@@ -46,9 +47,10 @@ from mozzie_eval.sweep import capture_probability, default_workers, make_executo
 
 DEFAULT_ALPHA = (0.1, 0.3, 0.5, 0.7, 0.9)
 DEFAULT_GAMMA = (0.5, 1.0, 1.25, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0)
-#: Episode timing: the formations are steady from t = 0, so the intruder may come at once.
-ENV = {"warmup": 3.0, "arrival_spread": 2.0, "intruder_distance": 4.0}
-QUICK_ENV = {"warmup": 1.0, "arrival_spread": 0.5, "intruder_distance": 2.0}
+#: Episode timing: the formations are steady from t = 0, so the intruder may come at once (the
+#: warm-up is the intruder's travel time to O, which depends on v_T and so on Γ).
+ENV = {"arrival_spread": 2.0, "intruder_distance": 4.0}
+QUICK_ENV = {"arrival_spread": 0.5, "intruder_distance": 2.0}
 #: Contour levels of the required number of circling guardians (A.8).
 NP_LEVELS = (3, 4, 5, 6, 8, 10, 15, 20, 40)
 
@@ -64,9 +66,9 @@ def region_map(alpha: np.ndarray, gamma: np.ndarray) -> dict[str, np.ndarray]:
             "required_np": np.asarray(analysis.required_circling_guardians(g, a), float)}
 
 
-def _dimensional(gamma, alpha, rho_s=1.0, v_t=3.0):
+def _dimensional(gamma, alpha, accel=2.7, rho_s=1.0):
     """(ū_P, v_T, ρ_s, ρ_p) realising (Γ, α) for :func:`analysis.static_never_captures`."""
-    accel, rho_p = analysis.dimensional_from_nondimensional(gamma, alpha, rho_s, v_t)
+    v_t, rho_p = analysis.speed_from_nondimensional(gamma, alpha, accel, rho_s)
     return accel, v_t, rho_s, rho_p
 
 
@@ -101,8 +103,10 @@ def point_setup(point: dict[str, Any], env: dict[str, Any]):
     """(config, policy) of a simulated point; circling guardians start on their circle."""
     from mozzie_baselines.guardians import Circling, Static
 
-    config = GuardiansConfig.from_nondimensional(point["gamma"], point["alpha"],
-                                                 point["n_guardians"], **env)
+    _, v_t, _, _ = _dimensional(point["gamma"], point["alpha"])
+    config = GuardiansConfig.from_nondimensional(
+        point["gamma"], point["alpha"], point["n_guardians"],
+        warmup=env["intruder_distance"] / float(v_t), **env)
     if point["policy"] == "Static":
         return config, Static()
     config = dataclasses.replace(config, guardian_init=Circling.guardian_init(config))

@@ -8,8 +8,8 @@ Usage::
         [--trials 1000] [--chunk 100] [--workers N] [--seed 0] [--out results]
         [--quick] [--no-plot]
 
-Each cell is a configuration ``GuardiansConfig.from_nondimensional(Γ, α, N_P)`` (α = 0.5, the other
-parameters Table 5.1's; ``alert=True`` for alignment) and a policy: ``RandomSwarming(k_r=K_r)``
+Each cell is a configuration ``GuardiansConfig.from_nondimensional(Γ, α, N_P)`` (α = 0.5, Γ set
+through the intruder speed v_T with the guardians of Table 5.1 fixed, §5.3.3; ``alert=True`` for alignment) and a policy: ``RandomSwarming(k_r=K_r)``
 with the speed-maximising W of ``mozzie_baselines.guardians.SPEED_MAXIMISING_W``, or
 ``VelocityAlignment(k_r=K_r)``. :func:`mozzie_eval.sweep.capture_probability` estimates P_cap with
 its
@@ -69,7 +69,8 @@ def make_policy(strategy: str, k_r: float):
 
 def make_config(strategy: str, gamma: float, alpha: float, n_guardians: int,
                 env: dict[str, Any]) -> GuardiansConfig:
-    """The configuration of a cell: Γ, α, N_P of (5.2) and Table 5.1 for the rest."""
+    """The configuration of a cell: Γ, α, N_P of (5.2) (Γ through v_T) and Table 5.1 for the
+    rest."""
     return GuardiansConfig.from_nondimensional(gamma, alpha, n_guardians,
                                                alert=strategy == "alignment", **env)
 

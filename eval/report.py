@@ -279,15 +279,15 @@ def game_table(matrix: dict[str, Any]) -> list[str]:
 
 # ------------------------------------------------------------------------------------ sweeps
 def task_at(task: Task, gamma: float | None = None) -> Task:
-    """The task's configuration at another Γ (ū_P and ρ_p solved from (5.2), α and the rest
-    kept); not a benchmark task any more, so only for sweeps."""
+    """The task's configuration at another Γ (v_T solved from (5.2) with the guardians, α and
+    the rest kept, §5.3.3); not a benchmark task any more, so only for sweeps."""
     if gamma is None:
         return task
     config = task.config
-    accel, rho_p = analysis.dimensional_from_nondimensional(
-        gamma, config.alpha, rho_s=config.rho_s, intruder_speed=config.intruder_speed)
+    speed, _ = analysis.speed_from_nondimensional(gamma, config.alpha, config.accel_limit,
+                                                  config.rho_s)
     return dataclasses.replace(task, config=GuardiansConfig.from_kwargs(
-        config, accel_limit=float(accel), rho_p=float(rho_p)))
+        config, intruder_speed=float(speed)))
 
 
 def sweeps(runs: list[Run], evaluator: Evaluator, quick: bool) -> dict[str, Any]:

@@ -36,7 +36,7 @@ __all__ = [
     "gamma",
     "alpha",
     "gamma_prime",
-    "dimensional_from_nondimensional",
+    "speed_from_nondimensional",
     "static_never_captures",
     "v0",
     "certified_relative_speed",
@@ -106,23 +106,24 @@ def gamma_prime(gamma, accel_limit, latency, intruder_speed):
     return _out(g - 2.0 * u * tau / vt)
 
 
-def dimensional_from_nondimensional(gamma, alpha, rho_s=1.0, intruder_speed=3.0, latency=0.0):
-    """Invert (5.2): the (ū_P, ρ_p) that realise (Γ, α), returned as ``(accel_limit, rho_p)``.
+def speed_from_nondimensional(gamma, alpha, accel_limit=2.7, rho_s=1.0, latency=0.0):
+    """Invert (5.2) through the intruder: the (v_T, ρ_p) that realise (Γ, α), returned as
+    ``(intruder_speed, rho_p)``.
 
-    The perceptual range ρ_s and the intruder speed v_T are held fixed (defaults: Table 5.1's
-    ρ_s = 1, v_T = 3); then ρ_p = α ρ_s and ū_P = Γ v_T² / (2 ρ_s (1 + α)). Table 5.2's Γ = 0.9,
-    α = 0.5 give back Table 5.1's ū_P = 2.7, ρ_p = 0.5.
+    The guardians are held fixed (defaults: Table 5.1's ū_P = 2.7, ρ_s = 1) and Γ varies through
+    the intruder speed, as §5.3.3 does ("for intruders with different speeds, the value of Γ will
+    be different ... even if the guardians' capabilities are fixed"): ρ_p = α ρ_s and
+    v_T = √(2 ū_P ρ_s (1 + α) / Γ). Table 5.2's Γ = 0.9, α = 0.5 give back Table 5.1's v_T = 3,
+    ρ_p = 0.5; Γ = 0.5 gives v_T = √16.2 ≈ 4.02 m/s.
 
-    With ``latency`` τ > 0, ``gamma`` is read as Γ′ of (5.28), which is linear in ū_P:
-    ū_P = Γ′ v_T² / (2 ((1 + α) ρ_s − τ v_T)) (§5.4.4: Γ′ = 0.9, α = 0.5, ρ_s = 1, v_T = 2.23,
-    τ = 0.17 give ū_P ≈ 2.0). Where (1 + α) ρ_s ≤ τ v_T no acceleration bound reaches Γ′ > 0 and
-    the result is NaN.
+    With ``latency`` τ > 0, ``gamma`` is read as Γ′ of (5.28), a quadratic in v_T:
+    Γ′ v_T² + 2 ū_P τ v_T − 2 ū_P (1 + α) ρ_s = 0, whose positive root is returned (§5.4.4:
+    Γ′ = 0.9, α = 0.5, ρ_s = 1, ū_P = 2.0, τ = 0.17 give v_T ≈ 2.23).
     """
-    g, a, rs, vt, tau = _f(gamma), _f(alpha), _f(rho_s), _f(intruder_speed), _f(latency)
-    den = 2.0 * ((1.0 + a) * rs - tau * vt)
-    safe = np.where(den > 0.0, den, 1.0)
-    accel = np.where(den > 0.0, g * vt**2 / safe, np.nan)
-    return _out(accel), _out(a * rs)
+    g, a, u, rs, tau = _f(gamma), _f(alpha), _f(accel_limit), _f(rho_s), _f(latency)
+    lag = u * tau
+    speed = (np.sqrt(lag**2 + 2.0 * g * u * (1.0 + a) * rs) - lag) / g
+    return _out(speed), _out(a * rs)
 
 
 # --------------------------------------------------------------------------------------------

@@ -133,7 +133,8 @@ Arguments (all fields of :class:`mozzie_envs.guardians.GuardiansConfig`)
     certificate_shaping 0.0        shaping: potential-based, Φ from Prop. 5.2's V ("capture")
     ================  ===========  ======================================================
     ``GuardiansConfig.from_nondimensional(gamma, alpha, n_guardians)`` builds a config from Γ and α
-    of (5.2); the config reports ``gamma``, ``alpha``, ``gamma_prime`` (5.28) and ``v0`` (5.6).
+    of (5.2), Γ set through the intruder speed v_T with the guardians of Table 5.1 kept (§5.3.3);
+    the config reports ``gamma``, ``alpha``, ``gamma_prime`` (5.28) and ``v0`` (5.6).
 
 Bad input
     Every parameter is checked when the environment is built, with a ``ValueError`` naming it,

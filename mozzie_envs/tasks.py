@@ -223,7 +223,8 @@ _SUITE = (
          quick_episodes=100, action_repeat=GUARDIAN_ACTION_REPEAT),
     Task("guardians-gamma0.5", 0, "guardians",
          "As guardians-gamma0.9 at Γ = 0.5, far below the static limit, where the scripted "
-         "strategies struggle (Figs. 5.9, 5.11). Metric: P_cap.",
+         "strategies struggle (Figs. 5.9, 5.11): the same guardians against a faster intruder, "
+         "v_T ≈ 4.02 m/s (§5.3.3). Metric: P_cap.",
          _guardians(0.5), _guardian_side(), episodes=1000,
          quick_episodes=100, action_repeat=GUARDIAN_ACTION_REPEAT),
     Task("guardians-latency", 0, "guardians",

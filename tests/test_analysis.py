@@ -26,16 +26,24 @@ def test_table_5_1_gives_table_5_2():
 
 
 def test_nominal_inverse_gives_table_5_1():
-    accel, rho_p = an.dimensional_from_nondimensional(0.9, 0.5)
-    assert accel == pytest.approx(2.7)
+    speed, rho_p = an.speed_from_nondimensional(0.9, 0.5)
+    assert speed == pytest.approx(3.0)
     assert rho_p == pytest.approx(0.5)
+
+
+def test_gamma_is_varied_through_the_intruder_speed():
+    """§5.3.3: Table 5.1's guardians (ū_P = 2.7, ρ_s = 1, ρ_p = 0.5) at Γ = 0.5 meet an
+    intruder at v_T = √(2·2.7·1.5/0.5) = √16.2 ≈ 4.02 m/s (5.2)."""
+    speed, rho_p = an.speed_from_nondimensional(0.5, 0.5)
+    assert speed == pytest.approx(4.02, abs=0.005)
+    assert an.gamma(2.7, 1.0, rho_p, speed) == pytest.approx(0.5)
 
 
 @FAST
 @given(gammas, alphas, pos, pos)
-def test_round_trip_dimensional(g, a, rho_s, vt):
-    accel, rho_p = an.dimensional_from_nondimensional(g, a, rho_s, vt)
-    assert an.gamma(accel, rho_s, rho_p, vt) == pytest.approx(g, rel=1e-12)
+def test_round_trip_dimensional(g, a, accel, rho_s):
+    vt, rho_p = an.speed_from_nondimensional(g, a, accel, rho_s)
+    assert an.gamma(accel, rho_s, rho_p, vt) == pytest.approx(g, rel=1e-9)
     assert an.alpha(rho_s, rho_p) == pytest.approx(a, rel=1e-12)
 
 
@@ -44,8 +52,8 @@ def test_round_trip_dimensional(g, a, rho_s, vt):
 def test_round_trip_nondimensional(accel, rho_s, ratio, vt):
     rho_p = ratio * rho_s
     g, a = an.gamma(accel, rho_s, rho_p, vt), an.alpha(rho_s, rho_p)
-    accel2, rho_p2 = an.dimensional_from_nondimensional(g, a, rho_s, vt)
-    assert accel2 == pytest.approx(accel, rel=1e-12)
+    vt2, rho_p2 = an.speed_from_nondimensional(g, a, accel, rho_s)
+    assert vt2 == pytest.approx(vt, rel=1e-9)
     assert rho_p2 == pytest.approx(rho_p, rel=1e-12)
 
 
@@ -74,9 +82,9 @@ def test_gamma_prime_example_5_4_3():
 def test_gamma_prime_example_5_4_4_and_inverse():
     g = an.gamma(2.0, 1.0, 0.5, 2.23)
     assert an.gamma_prime(g, 2.0, 0.17, 2.23) == pytest.approx(0.90, abs=0.005)
-    accel, rho_p = an.dimensional_from_nondimensional(0.9, 0.5, 1.0, 2.23, latency=0.17)
-    assert accel == pytest.approx(2.0, abs=0.01)
-    gp = an.gamma_prime(an.gamma(accel, 1.0, rho_p, 2.23), accel, 0.17, 2.23)
+    speed, rho_p = an.speed_from_nondimensional(0.9, 0.5, 2.0, 1.0, latency=0.17)
+    assert speed == pytest.approx(2.23, abs=0.005)
+    gp = an.gamma_prime(an.gamma(2.0, 1.0, rho_p, speed), 2.0, 0.17, speed)
     assert gp == pytest.approx(0.9, rel=1e-12)
 
 
@@ -113,8 +121,8 @@ def test_cor_5_1_iff_v0_exceeds_vt(g, a, vt):
 
 @FAST
 @given(gammas, alphas, pos, pos)
-def test_cor_5_2_is_radius_condition(g, a, rho_s, vt):
-    accel, rho_p = an.dimensional_from_nondimensional(g, a, rho_s, vt)
+def test_cor_5_2_is_radius_condition(g, a, accel, rho_s):
+    vt, rho_p = an.speed_from_nondimensional(g, a, accel, rho_s)
     v0 = an.v0(g, a, vt)
     lhs = float(np.sqrt(g / 2) * (np.sqrt(a / (1 + a)) + np.sqrt(1 - a)))
     assume(abs(lhs - 1.0) > 1e-9)
@@ -127,8 +135,8 @@ def test_cor_5_2_is_radius_condition(g, a, rho_s, vt):
 
 def test_squared_form_fails_beyond_static_region():
     # small α, large Γ: (5.8) holds but ρ_p > (v_T − v0)²/ū_P does not (v0 ≫ v_T).
-    g, a, vt = 40.0, 0.05, 3.0
-    accel, rho_p = an.dimensional_from_nondimensional(g, a, 1.0, vt)
+    g, a, accel = 40.0, 0.05, 2.7
+    vt, rho_p = an.speed_from_nondimensional(g, a, accel)
     assert an.circling_guaranteed(g, a)
     assert not rho_p > (vt - an.v0(g, a, vt)) ** 2 / accel
 
@@ -147,8 +155,8 @@ def test_fig_5_3_region_ordering(g, a):
 def test_nominal_point_in_region_1():
     assert not an.circling_guaranteed(0.9, 0.5)
     assert not an.static_guaranteed(0.9, 0.5)
-    accel, rho_p = an.dimensional_from_nondimensional(0.9, 0.5)
-    assert an.static_never_captures(accel, 3.0, 1.0, rho_p)
+    speed, rho_p = an.speed_from_nondimensional(0.9, 0.5)
+    assert an.static_never_captures(2.7, speed, 1.0, rho_p)
 
 
 @FAST
@@ -260,7 +268,7 @@ def test_circling_speeds_formulas():
     g, a, vt = 2.0, 0.5, 3.0
     v0 = an.v0(g, a, vt)
     assert an.circling_speed_tangent(g, a, vt) == pytest.approx(math.sqrt(vt**2 - v0**2))
-    accel, rho_p = an.dimensional_from_nondimensional(g, a, 1.0, vt)
+    accel, rho_p = g * vt**2 / (2 * (1 + a)), a  # (5.2) with ρ_s = 1
     assert an.circling_speed_max(g, a, vt) == pytest.approx(math.sqrt(rho_p * accel))
     assert an.circling_speed(g, a, vt) == pytest.approx(min(math.sqrt(vt**2 - v0**2), 3**0.5))
     assert an.v_p1 is an.circling_speed_tangent

@@ -58,7 +58,14 @@ def test_config_reports_nondimensional_parameters():
     assert cfg.gamma == pytest.approx(0.9) and cfg.alpha == pytest.approx(0.5)  # Table 5.2
     nd = GuardiansConfig.from_nondimensional(0.5, 0.3, n_guardians=7)
     assert nd.gamma == pytest.approx(0.5) and nd.alpha == pytest.approx(0.3)
-    assert nd.n_guardians == 7 and nd.rho_s == 1.0 and nd.intruder_speed == 3.0
+    # §5.3.3: Γ through v_T, the guardians of Table 5.1 kept
+    assert nd.n_guardians == 7 and nd.rho_s == 1.0 and nd.accel_limit == 2.7
+    assert nd.intruder_speed == pytest.approx((2 * 2.7 * 1.3 / 0.5) ** 0.5)
+    half = GuardiansConfig.from_nondimensional(0.5, 0.5)
+    assert half.intruder_speed == pytest.approx(4.02, abs=0.005)  # √16.2, not ū_P = 1.5
+    assert GuardiansConfig.from_nondimensional(0.9, 0.5).intruder_speed == pytest.approx(3.0)
+    with pytest.raises(ValueError, match="intruder_speed=2.0 must not be given"):
+        GuardiansConfig.from_nondimensional(0.9, 0.5, intruder_speed=2.0)
     lat = GuardiansConfig(latency=0.17, dt=0.01)
     assert lat.gamma_prime == pytest.approx(0.9 - 2 * 2.7 * 0.17 / 3.0)  # (5.28)
     assert lat.effective_latency == pytest.approx(0.17)

@@ -58,10 +58,11 @@ def test_the_threshold_is_sharp_for_the_easiest_case(gamma):
 def test_latency_moves_the_static_threshold_to_gamma_prime():
     """(5.28): the same guardian that captures without delay fails once Γ′ < 1."""
     gamma = 4.5  # above Cor. 5.1's 2/(1 − α) = 4: capture guaranteed without latency
-    quick = static_config(gamma, capture="hold", intruder_azimuth=2.0)
+    fast = {"accel_limit": 13.5}  # and v_T = 3 m/s: then τ = 0.4 s gives Γ′ = 0.9 (5.28)
+    quick = static_config(gamma, capture="hold", intruder_azimuth=2.0, **fast)
     assert run(quick, pursuit_policy(quick))[0]["captured"][0, 0]
     for latency in (0.4, 0.44):
-        slow = static_config(gamma, capture="hold", intruder_azimuth=2.0, latency=latency)
+        slow = static_config(gamma, capture="hold", intruder_azimuth=2.0, latency=latency, **fast)
         assert slow.gamma_prime < 1
         for law in ("pursuit", "bang"):
             metrics, _ = run(slow, pursuit_policy(slow, law))

@@ -46,7 +46,7 @@ def one_pass(guardian_x, **kwargs):
                 intruder_schedule={"arrival_times": [5.0], "azimuths": [0.0]},
                 intruders="schedule", reward="payoff", payoff_tau=10.0, eta=0.5, **SHORT)
     base.update(kwargs)
-    return GuardiansConfig.from_nondimensional(4.5, 0.5, **base)
+    return GuardiansConfig.from_nondimensional(4.5, 0.5, accel_limit=13.5, **base)  # v_T = 3
 
 
 ENTRY = 0.1 / 3.0  # the intruder enters the 0.1 m intrusion disc this long before O
@@ -140,7 +140,9 @@ def test_grouped_intruders_arrive_together_random_ones_do_not():
 def test_break_away_intruders_escape_velocity_matching_guardians_after_intruding():
     """The adaptive strategy exploits that velocity-aligning guardians make many captures after
     the intrusion, by matching velocities: a constant-speed turn away after intruding undoes
-    the match, so fewer are captured after intrusion and the intruders' payoff J_I rises."""
+    the match, so the intruders' payoff J_I rises. (Since a perceived, unrecognised intruder
+    no longer pushes the swarm along its path, velocity alignment makes fewer captures after
+    intrusion, 0.21 of the intruders here, and breaking away removes few of them.)"""
     from mozzie_baselines.guardians import VelocityAlignment
 
     outcomes = {}
@@ -149,7 +151,7 @@ def test_break_away_intruders_escape_velocity_matching_guardians_after_intruding
         outcomes[strategy] = play(cfg, VelocityAlignment().bind(cfg).reset(seed=0),
                                   num_envs=48, seed=4)
     straight, adaptive = outcomes["random"][0], outcomes["adaptive"][0]
-    assert adaptive["captured_after"].mean() < straight["captured_after"].mean() - 0.05
+    assert adaptive["captured_after"].mean() <= straight["captured_after"].mean()
     assert outcomes["adaptive"][2].mean() > outcomes["random"][2].mean()
 
 

@@ -43,6 +43,8 @@ def test_suite_has_the_issue_tasks_with_valid_configs():
 def test_tasks_fix_the_dissertation_conditions():
     assert get_task("guardians-gamma0.9").config.gamma == pytest.approx(0.9)
     assert get_task("guardians-gamma0.5").config.gamma == pytest.approx(0.5)
+    slow = get_task("guardians-gamma0.5").config  # §5.3.3: Table 5.1's guardians, faster intruder
+    assert slow.accel_limit == 2.7 and slow.intruder_speed == pytest.approx(4.02, abs=0.005)
     assert get_task("guardians-latency").config.latency == pytest.approx(0.17)
     noisy = get_task("pursuit-noisy").config
     assert noisy.accel_limit == 1.0 and noisy.noise == "hovercraft"

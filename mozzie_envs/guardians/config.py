@@ -296,17 +296,22 @@ class GuardiansConfig(EnvConfig):
     # ---------------------------------------------------------------- constructors
     @classmethod
     def from_nondimensional(cls, gamma: float, alpha: float, n_guardians: int = 10,
-                            rho_s: float = 1.0, intruder_speed: float = 3.0,
+                            accel_limit: float = 2.7, rho_s: float = 1.0,
                             **kwargs: Any) -> GuardiansConfig:
-        """A config with Γ and α of (5.2), keeping ρ_s and v_T and solving for ū_P and ρ_p."""
+        """A config with Γ and α of (5.2): the guardians' ū_P and ρ_s are kept (Table 5.1's by
+        default) and Γ is set through the intruder speed v_T, with ρ_p = αρ_s (§5.3.3; see
+        :func:`analysis.speed_from_nondimensional`)."""
         require_positive("gamma", gamma)
         require_finite("alpha", alpha)
         require(0 < alpha <= 1, "alpha", alpha, "be in (0, 1]")
-        accel_limit, rho_p = analysis.dimensional_from_nondimensional(
-            gamma, alpha, rho_s=rho_s, intruder_speed=intruder_speed)
+        require_positive("accel_limit", accel_limit)
+        require_positive("rho_s", rho_s)
+        for name in ("intruder_speed", "rho_p"):
+            require(name not in kwargs, name, kwargs.get(name),
+                    "not be given: Γ and α of (5.2) set it")
+        speed, rho_p = analysis.speed_from_nondimensional(gamma, alpha, accel_limit, rho_s)
         return cls.from_kwargs(n_guardians=n_guardians, rho_s=rho_s, rho_p=float(rho_p),
-                               intruder_speed=intruder_speed, accel_limit=float(accel_limit),
-                               **kwargs)
+                               intruder_speed=float(speed), accel_limit=accel_limit, **kwargs)
 
     # ------------------------------------------------------------------ derived
     @property
