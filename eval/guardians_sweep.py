@@ -9,8 +9,8 @@ Usage::
         [--quick] [--no-plot]
 
 Each cell is a configuration ``GuardiansConfig.from_nondimensional(Γ, α, N_P)`` (α = 0.5, Γ set
-through the intruder speed v_T with the guardians of Table 5.1 fixed, §5.3.3; ``alert=True`` for alignment) and a policy: ``RandomSwarming(k_r=K_r)``
-with the speed-maximising W of ``mozzie_baselines.guardians.SPEED_MAXIMISING_W``, or
+through the intruder speed v_T with the guardians of Table 5.1 fixed, §5.3.3; ``alert=True``
+for alignment) and a policy: ``RandomSwarming(k_r=K_r)`` with the speed-maximising W of ``mozzie_baselines.guardians.SPEED_MAXIMISING_W``, or
 ``VelocityAlignment(k_r=K_r)``. :func:`mozzie_eval.sweep.capture_probability` estimates P_cap with
 its
 95 % Wilson interval (and P_enctr, P_align) from ``--trials`` episodes.
