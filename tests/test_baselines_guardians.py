@@ -262,8 +262,8 @@ def test_an_unrecognised_intruder_is_not_a_swarm_neighbour(cls):
     def act(slots, flags):
         policy = cls(k_r=0.0, b_s=0.3).bind(config).reset(seed=0)
         k = len(flags)
-        obs = pack(own_pos, own_vel, *(np.concatenate(x) for x in zip(*slots, strict=True)), np.zeros(k),
-                   np.array(flags), np.ones(k))
+        rel = (np.concatenate(x) for x in zip(*slots, strict=True))
+        obs = pack(own_pos, own_vel, *rel, np.zeros(k), np.array(flags), np.ones(k))
         return policy(obs)
 
     alone = act([mate], [0.0])

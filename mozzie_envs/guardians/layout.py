@@ -23,8 +23,8 @@ not yet recognised (flag ½) is not a member of the swarm: the swarming forces r
 guardians only (MODEL.md's reading of (5.16)), and only a recognised one (flag 1) is pursued
 (A3). It stays in the observation, so that a learner may use what it perceives. Agents out of
 the game fill no slot, already in the observations of the step they leave: a guardian that
-captured (it left with its intruder), that intruder, an intruder that has gone. The capturer's own last observation
-has no slot filled.
+captured (it left with its intruder), that intruder, an intruder that has gone. The
+capturer's own last observation has no slot filled.
 
 Action: [a_x, a_y] in [−1, 1]², scaled by ū_P and saturated to ‖a‖ ≤ ū_P keeping its direction
 (5.19); with the alert channel on, a third entry whose sign is the alert bit (> 0: alerted).
