@@ -12,7 +12,8 @@ Each cell is a configuration ``GuardiansConfig.from_nondimensional(Γ, α, N_P)`
 through the intruder speed v_T with the guardians of Table 5.1 fixed, §5.3.3; ``alert=True``
 for alignment) and a policy: ``RandomSwarming(k_r=K_r)`` with the speed-maximising W of
 ``mozzie_baselines.guardians.SPEED_MAXIMISING_W``, or ``VelocityAlignment(k_r=K_r)``.
-:func:`mozzie_eval.sweep.capture_probability` estimates P_cap with its 95 % Wilson interval (and P_enctr, P_align) from ``--trials`` episodes.
+:func:`mozzie_eval.sweep.capture_probability` estimates P_cap with its 95 % Wilson interval (and
+P_enctr, P_align) from ``--trials`` episodes.
 
 The figures have two panels: (a) Γ varied at N_P = ``--ref-np``; (b) N_P varied at
 Γ = ``--ref-gamma`` (0.9 for random swarming as in Fig. 5.9-b, 0.7 for alignment as in
