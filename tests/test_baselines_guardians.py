@@ -39,6 +39,11 @@ def all_policies() -> dict[str, GuardianPolicy]:
     return out
 
 
+def config_for(name: str, config: GuardiansConfig = CONFIG) -> GuardiansConfig:
+    """``config``, with the alert channel on for the strategy that needs it."""
+    return dataclasses.replace(config, alert=True) if name == "VelocityAlignment" else config
+
+
 def synthetic_obs(rng: np.random.Generator, lead: tuple[int, ...], k: int = 6,
                   flags: np.ndarray | None = None, scale: float = 1.0) -> np.ndarray:
     """Random observations (*lead, 4 + 7k): every slot filled, within ρ_s, unordered."""
@@ -78,8 +83,8 @@ def run_batch(policy: GuardianPolicy, config: GuardiansConfig, steps: int | None
 def test_registry_and_bind():
     assert set(GUARDIAN_POLICIES) == {"Static", "Orbiting", "Circling", "RandomSwarming",
                                       "Elongated", "VelocityAlignment"}
-    for policy in all_policies().values():
-        assert policy.bind(CONFIG) is policy
+    for name, policy in all_policies().items():
+        assert policy.bind(config_for(name)) is policy
         assert policy.c == pytest.approx(CONFIG.certificate_gain)
         assert policy.b**2 > 4 * policy.c  # over-damped (§5.2.2)
     custom = Static(c=1.0, b=3.0).bind(dataclasses.replace(CONFIG, capture_gain=2.0))
@@ -106,7 +111,7 @@ def test_shape_change_needs_reset():
 def test_actions_bounded_with_alert_entry(name):
     rng = np.random.default_rng(1)
     flags = rng.random((5, 7, 6)) < 0.1
-    for config in (CONFIG, ALERT_CONFIG):
+    for config in {config_for(name), ALERT_CONFIG}:
         policy = all_policies()[name].bind(config)
         policy.reset(seed=0)
         for scale in (1.0, 20.0, 1.0):  # far away and fast as well
@@ -125,14 +130,16 @@ def test_actions_bounded_with_alert_entry(name):
 def test_leading_shapes(name):
     rng = np.random.default_rng(2)
     obs = synthetic_obs(rng, (3, 4))
-    policy = all_policies()[name].bind(CONFIG)
+    config = config_for(name)
+    policy = all_policies()[name].bind(config)
     policy.reset(seed=5)
     batched = policy(obs)
-    assert batched.shape == (3, 4, 2)
+    a = 3 if config.alert else 2
+    assert batched.shape == (3, 4, a)
     policy.reset(seed=5)
-    assert policy(obs[1]).shape == (4, 2)
+    assert policy(obs[1]).shape == (4, a)
     policy.reset(seed=5)
-    assert policy(obs[1, 2]).shape == (2,)
+    assert policy(obs[1, 2]).shape == (a,)
     if name in ("Static", "Orbiting", "Circling", "DisturbanceObserver(Static)"):  # no RNG
         policy.reset()
         np.testing.assert_allclose(policy(obs[1]), batched[1], atol=1e-12)
@@ -147,9 +154,9 @@ def test_pursuit_switch_iff_flagged(name):
     flags[:20, 2] = True
     flags[10:20, 4] = True  # two flagged slots: the nearer one is pursued
     obs = synthetic_obs(rng, lead, k=k, flags=flags)
-    policy = all_policies()[name].bind(CONFIG)
+    policy = all_policies()[name].bind(config_for(name))
     policy.reset(seed=0)
-    actions = policy(obs)
+    actions = policy(obs)[..., :2]
     view = unpack(obs)
     dist = np.linalg.norm(view.rel_pos, axis=-1)
     target = np.where(dist[:, 2] <= np.where(flags[:, 4], dist[:, 4], np.inf), 2, 4)
@@ -395,6 +402,14 @@ def test_runs_to_completion_in_env(name):
     assert np.all(np.isfinite(trace))
     ended = (batch.steps >= config.max_steps)[:, None]
     assert np.all(metrics["captured"] | metrics["gone"] | ended)
+
+
+def test_velocity_alignment_refuses_a_config_without_the_alert_channel():
+    """Without the one-bit channel (5.23) never holds: it would silently be random swarming."""
+    with pytest.raises(ValueError, match=r"VelocityAlignment needs config alert=True \(got "
+                                         r"alert=False\)"):
+        VelocityAlignment().bind(CONFIG)
+    assert VelocityAlignment().bind(ALERT_CONFIG).alert
 
 
 def test_velocity_alignment_captures_nominal():

@@ -160,6 +160,13 @@ class VelocityAlignment(RandomSwarming):
         self.relay_timeout = (None if relay_timeout is None
                               else require_nonnegative("relay_timeout", relay_timeout))
 
+    def _on_bind(self, config):
+        if not config.alert:  # without the channel (5.23) never holds: it would be random swarming
+            raise ValueError(f"{type(self).__name__} needs config alert=True (got "
+                             f"alert={config.alert!r}): velocity alignment (5.23)–(5.24) is "
+                             "triggered by the one-bit alert of §5.3.5")
+        super()._on_bind(config)
+
     def _new_memory(self, view):
         memory = super()._new_memory(view)
         memory["aligning"] = np.zeros(view.own_pos.shape[:-1], bool)
