@@ -44,7 +44,8 @@ Observation space — ``Box(-inf, inf, (4 + 7K,), float32)``
 
 Action space — ``Box(-1, 1, (2,), float32)``, or ``(3,)`` with ``alert=True``
     [a_x, a_y] clipped to [−1, 1], times ū_P, saturated to ‖a‖ ≤ ū_P keeping direction (5.19),
-    delayed by round(latency/dt) steps (zero before the first command), plus ``accel_bias``.
+    delayed by latency/dt steps, a whole number (zero before the first command), plus
+    ``accel_bias``.
     The third entry's sign is the alert bit (> 0: alerted). A bit reaches the guardians within
     ``alert_range`` (default ρ_s), through the cones (5.29)–(5.30) when φ1, φ2 are set, after
     ``alert_delay`` steps, each link dropped with probability ``alert_drop``.
@@ -97,7 +98,7 @@ Arguments (all fields of :class:`mozzie_envs.guardians.GuardiansConfig`)
     intruder_speed    3.0          v_T, m/s (Table 5.1)
     n_intruders       1            N_T (Table 5.1)
     dt                0.02         control step, s
-    latency           0.0          actuation latency τ, s (§5.4.1: 0.17)
+    latency           0.0          actuation latency τ, s, whole steps (§5.4.1: 0.17)
     max_time          None         horizon, s (None: long enough for every pass)
     warmup            10.0         earliest arrival at O, s
     arrival_spread    5.0          spread of the arrival time, s
@@ -141,8 +142,9 @@ Bad input
     its value and the rule. Types too: a bool field takes only ``True``/``False`` (numpy bools
     included), a number field refuses a bool or a string. Every number is at most 10⁶ in
     magnitude in its SI unit (far beyond any vehicle; states, rewards and float32
-    observations then stay finite); ``dt`` and ``latency`` must not exceed the horizon; a
-    batch whose arrays would not fit in this machine's memory is refused, naming the sizes
+    observations then stay finite); ``dt`` and ``latency`` must not exceed the horizon, and
+    ``latency`` must be a whole number of steps (0.17 s needs dt = 0.01, not 0.02); a batch
+    whose arrays would not fit in this machine's memory is refused, naming the sizes
     that set it. ``reset(seed=...)`` takes None or an integer >= 0 (numpy
     integers included; a vector env also a list of them). A PettingZoo ``step`` takes a dict
     of actions (``TypeError`` otherwise); a non-real (complex, text), NaN/inf or wrongly shaped

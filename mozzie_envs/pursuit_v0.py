@@ -32,8 +32,8 @@ Action space — ``Box(-1, 1, (2,), float32)``
     Commanded acceleration [μ, σ] in the agent's LOS frame (radial toward the other agent,
     normal), normalised: values are clipped to [−1, 1] and scaled by ``command_limit`` (pursuer)
     or ``target_accel_limit`` (target, whose norm is then limited to ū_T). The pursuer's command
-    is delayed by d = round(latency/dt) steps (zero acceleration before the first) and saturated
-    by ``accel_limit`` keeping its direction (§4.3.3) or per component (``saturation``).
+    is delayed by d = latency/dt steps, a whole number (zero acceleration before the first), and
+    saturated by ``accel_limit`` keeping its direction (§4.3.3) or per component (``saturation``).
 
 Rewards (per step, target = −pursuer)
     pursuer: −energy_weight·‖u_P‖²·dt − range_weight·r²·dt (+ capture_reward at the first

@@ -173,8 +173,9 @@ GUARDIAN_ALPHA = 0.5
 #: potential-based capture-certificate shaping (Prop. 5.2's V), a signal before any capture.
 GUARDIAN_REWARD = {"capture_reward": 1.0, "encounter_reward": 0.1, "station_cost": 0.1,
                    "certificate_shaping": 1.0}
-#: Learned guardians decide every 5 steps (0.1 s): deciding every 0.02 s step, PPO cannot tell
-#: one action's effect from the exploration noise of the next ones.
+#: Learned guardians decide every 5 steps (0.1 s at dt = 0.02 s; twice as many steps at the
+#: latency task's dt = 0.01 s): deciding every 0.02 s step, PPO cannot tell one action's effect
+#: from the exploration noise of the next ones.
 GUARDIAN_ACTION_REPEAT = 5
 
 
@@ -229,9 +230,9 @@ _SUITE = (
          quick_episodes=100, action_repeat=GUARDIAN_ACTION_REPEAT),
     Task("guardians-latency", 0, "guardians",
          "As guardians-gamma0.9 with the actuation latency τ = 0.17 s of §5.4.1 (Γ′ of (5.28) "
-         "below Γ). Metric: P_cap.",
-         _guardians(0.9, latency=0.17), _guardian_side(), episodes=1000,
-         quick_episodes=100, action_repeat=GUARDIAN_ACTION_REPEAT),
+         "below Γ), at dt = 0.01 s so that the delay is 17 whole steps. Metric: P_cap.",
+         _guardians(0.9, latency=0.17, dt=0.01), _guardian_side(), episodes=1000,
+         quick_episodes=100, action_repeat=2 * GUARDIAN_ACTION_REPEAT),
     Task("guardians-vs-intruders", 0, "game",
          "The payoff game of §6.2.3: ten guardians against three learning intruders (Γ = 0.9, "
          "α = 0.5, random arrivals), η = 0.5, τ = ∞ (the 'intermediate' preset). Both teams "

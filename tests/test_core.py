@@ -110,8 +110,18 @@ def test_los_rates_match_finite_differences_of_inertial_motion():
         np.testing.assert_allclose((x_h - x) / h, los_rates(x, u), rtol=1e-4, atol=1e-4)
 
 
+def test_latency_is_a_whole_number_of_steps():
+    """§5.4.1's 170 ms: 17 steps of 0.01 s; at 0.02 s it is 8.5 steps, which is refused (Python's
+    round made it 8, i.e. 0.16 s)."""
+    assert delay_steps(0.17, 0.01) == 17
+    assert delay_steps(0.3, 0.1) == 3  # 2.9999999999999996 steps in floating point
+    with pytest.raises(ValueError, match=r"latency=0.17 must be a whole number of steps of "
+                                         r"dt=0.02 \(it is 8.5 steps\)"):
+        delay_steps(0.17, 0.02)
+
+
 def test_latency_shifts_commands_by_exactly_d_steps():
-    d = delay_steps(0.17, 0.04)
+    d = delay_steps(0.16, 0.04)
     assert d == 4
     buf = LatencyBuffer(d, (2, 1, 2))
     commands = (10 * np.arange(10.0)[:, None] + np.arange(2.0)[None])[:, :, None, None] * np.ones(2)

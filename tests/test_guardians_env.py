@@ -68,7 +68,9 @@ def test_config_reports_nondimensional_parameters():
         GuardiansConfig.from_nondimensional(0.9, 0.5, intruder_speed=2.0)
     lat = GuardiansConfig(latency=0.17, dt=0.01)
     assert lat.gamma_prime == pytest.approx(0.9 - 2 * 2.7 * 0.17 / 3.0)  # (5.28)
-    assert lat.effective_latency == pytest.approx(0.17)
+    assert lat.effective_latency == pytest.approx(0.17) and lat.delay == 17
+    with pytest.raises(ValueError, match=r"latency=0.17 must be a whole number of steps"):
+        GuardiansConfig(latency=0.17)  # dt = 0.02: 8.5 steps
 
 
 def _one_guardian(**kwargs):

@@ -71,11 +71,12 @@ class EnvConfig:
             object.__setattr__(self, name, match[1](value))
 
     def _check_time_scales(self) -> None:
-        """One step fits in the horizon, and the actuation delay does too."""
+        """One step fits in the horizon, and the actuation delay does too, in whole steps."""
         require(self.horizon >= self.dt, "dt", self.dt,
                 f"be <= the episode horizon max_time={self.horizon:g} s")
         require(self.latency <= self.horizon, "latency", self.latency,
                 f"be <= the episode horizon max_time={self.horizon:g} s")
+        delay_steps(self.latency, self.dt)
 
     @classmethod
     def field_names(cls) -> tuple[str, ...]:
@@ -84,7 +85,7 @@ class EnvConfig:
 
     @property
     def delay(self) -> int:
-        """Actuation delay d = round(τ/dt) in steps (§5.4.1)."""
+        """Actuation delay d = τ/dt in whole steps (§5.4.1; see :func:`delay_steps`)."""
         return delay_steps(self.latency, self.dt)
 
     @property

@@ -5,9 +5,25 @@ from __future__ import annotations
 import numpy as np
 
 
+#: How far τ/dt may be from a whole number of steps (floating-point error of τ and dt).
+STEP_TOLERANCE = 1e-6
+
+
 def delay_steps(latency: float, dt: float) -> int:
-    """Whole-step delay d = round(τ/dt) used for an actuation latency τ (§5.4.1)."""
-    return int(round(latency / dt))
+    """Whole-step delay d = τ/dt of an actuation latency τ (§5.4.1); τ must be a whole number of
+    steps (within :data:`STEP_TOLERANCE`), else ValueError.
+
+    Rounding would run another delay than the one named (0.17 s at dt = 0.02 s is 8.5 steps:
+    Python's round gives 0.16 s, ceil 0.18 s), and the delay is what Γ′ (5.28) measures; a
+    fractional delay would blend two commands within a step, which a whole-step command
+    pipeline does not do. So choose a dt that divides τ: dt = 0.01 s for §5.4.1's 170 ms.
+    """
+    steps = latency / dt
+    whole = round(steps)
+    if abs(steps - whole) > STEP_TOLERANCE:
+        raise ValueError(f"latency={latency!r} must be a whole number of steps of dt={dt!r} "
+                         f"(it is {steps:.6g} steps); choose a dt that divides it")
+    return int(whole)
 
 
 class LatencyBuffer:

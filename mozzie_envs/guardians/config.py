@@ -128,7 +128,7 @@ class GuardiansConfig(EnvConfig):
     dt: float = 0.02
     """Control step, s."""
     latency: float = 0.0
-    """Actuation latency τ (s), applied as round(τ/dt) whole steps (§5.4.1: 0.17 s)."""
+    """Actuation latency τ (s), a whole number τ/dt of steps (§5.4.1: 0.17 s, at dt = 0.01)."""
     max_time: float | None = None
     """Horizon (s); None: warmup + arrival_spread + 2·intruder_distance/v_T + hold_time + 5."""
     warmup: float = 10.0

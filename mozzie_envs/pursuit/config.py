@@ -79,7 +79,7 @@ class PursuitConfig(EnvConfig):
     max_time: float = 10.0
     """Episode horizon (s); the episode is truncated when it is reached."""
     latency: float = 0.0
-    """Actuation latency τ (s); applied as d = round(τ/dt) whole steps (§5.4.1)."""
+    """Actuation latency τ (s); a whole number d = τ/dt of steps (§5.4.1)."""
     accel_limit: float | None = None
     """Pursuer motor limit ū_P (m/s²); None = unlimited, as in the theory. The experiments: 1.0."""
     saturation: str = "norm"
