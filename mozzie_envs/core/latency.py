@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 
-
 #: How far τ/dt may be from a whole number of steps (floating-point error of τ and dt).
 STEP_TOLERANCE = 1e-6
 
