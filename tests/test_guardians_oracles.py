@@ -69,6 +69,34 @@ def test_latency_moves_the_static_threshold_to_gamma_prime():
             assert metrics["encounter"][0, 0] and not metrics["captured"][0, 0], (latency, law)
 
 
+def test_delayed_bang_threshold_is_gamma_prime_one():
+    """§5.4.3's testbed (ū_P = 6, ρ_s = 0.6, ρ_p = 0.4, τ = 0.17 s, head-on, static guardian):
+    the fastest intruder the easiest-case guardian still holds is the root of Γ′ = 1 (5.28),
+    v_T ≈ 2.591 m/s (the text: "v_T < 2.6"). Bisected to 1 mm/s at dt = 0.005 s; recognition
+    on the step grid lags the crossing of ρ_p by dt/2 on average, about −0.011 m/s here
+    (−0.025 at dt = 0.01, −0.002 at dt = 0.002), so the tolerance is 0.02 m/s: it rules out
+    the 0.16 s delay that rounding gave (2.635) and the latency-blind dead-beat law (2.648)."""
+    def holds(v_t):
+        cfg = GuardiansConfig(n_guardians=1, accel_limit=6.0, rho_s=0.6, rho_p=0.4,
+                              intruder_speed=v_t, latency=0.17, dt=0.005, capture="hold",
+                              hold_time=2.0, guardian_init={"positions": [[0.0, 0.0]]},
+                              intruder_azimuth=1.0, warmup=3.0, arrival_spread=0.0,
+                              intruder_distance=3.0)
+        return bool(run(cfg, pursuit_policy(cfg, "bang"))[0]["captured"][0, 0])
+
+    lo, hi = 2.4, 2.8
+    assert holds(lo) and not holds(hi)
+    while hi - lo > 1e-3:
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if holds(mid) else (lo, mid)
+    u, rho, tau = 6.0, 1.0, 0.17  # Γ′ = 2uρ/v² − 2uτ/v = 1  ⇔  v² + 2uτ v − 2uρ = 0
+    v_crit = -u * tau + np.sqrt((u * tau) ** 2 + 2 * u * rho)
+    assert v_crit == pytest.approx(2.591, abs=5e-4)
+    assert analysis.gamma_prime(analysis.gamma(u, 0.6, 0.4, v_crit), u, tau, v_crit) == (
+        pytest.approx(1.0))
+    assert (lo + hi) / 2 == pytest.approx(v_crit, abs=0.02)
+
+
 @pytest.mark.parametrize("capture", ["energy", "hold"])
 def test_static_guardian_captures_every_intruder_within_rho_p_above_cor_5_1(capture):
     """Cor. 5.1: Γ > 2/(1 − α) ⇒ every intruder passing within ρ_p is captured (5.7)."""
