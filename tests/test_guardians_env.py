@@ -58,10 +58,19 @@ def test_config_reports_nondimensional_parameters():
     assert cfg.gamma == pytest.approx(0.9) and cfg.alpha == pytest.approx(0.5)  # Table 5.2
     nd = GuardiansConfig.from_nondimensional(0.5, 0.3, n_guardians=7)
     assert nd.gamma == pytest.approx(0.5) and nd.alpha == pytest.approx(0.3)
-    assert nd.n_guardians == 7 and nd.rho_s == 1.0 and nd.intruder_speed == 3.0
+    # §5.3.3: Γ through v_T, the guardians of Table 5.1 kept
+    assert nd.n_guardians == 7 and nd.rho_s == 1.0 and nd.accel_limit == 2.7
+    assert nd.intruder_speed == pytest.approx((2 * 2.7 * 1.3 / 0.5) ** 0.5)
+    half = GuardiansConfig.from_nondimensional(0.5, 0.5)
+    assert half.intruder_speed == pytest.approx(4.02, abs=0.005)  # √16.2, not ū_P = 1.5
+    assert GuardiansConfig.from_nondimensional(0.9, 0.5).intruder_speed == pytest.approx(3.0)
+    with pytest.raises(ValueError, match="intruder_speed=2.0 must not be given"):
+        GuardiansConfig.from_nondimensional(0.9, 0.5, intruder_speed=2.0)
     lat = GuardiansConfig(latency=0.17, dt=0.01)
     assert lat.gamma_prime == pytest.approx(0.9 - 2 * 2.7 * 0.17 / 3.0)  # (5.28)
-    assert lat.effective_latency == pytest.approx(0.17)
+    assert lat.effective_latency == pytest.approx(0.17) and lat.delay == 17
+    with pytest.raises(ValueError, match=r"latency=0.17 must be a whole number of steps"):
+        GuardiansConfig(latency=0.17)  # dt = 0.02: 8.5 steps
 
 
 def _one_guardian(**kwargs):
@@ -90,7 +99,8 @@ def test_intruder_flies_straight_through_O_at_its_arrival_time():
 
 
 def test_perception_lock_and_recognition_follow_A2_A3():
-    """The intruder is an anonymous agent within ρ_s, recognised within ρ_p, kept within ρ_s."""
+    """The intruder is perceived within ρ_s as a non-member of the swarm (flag ½), recognised
+    within ρ_p (flag 1), kept while within ρ_s."""
     cfg = _one_guardian(intruder_offset=0.3, arrival_spread=0.0)
     batch = GuardiansBatch(cfg, 1)
     batch.reset(seed=0)
@@ -106,10 +116,11 @@ def test_perception_lock_and_recognition_follow_A2_A3():
     approaching = seen[:, 3] < 0
     np.testing.assert_array_equal(seen[:, 1], seen[:, 0] <= 1.0)  # perceived within ρ_s
     # Approaching: unrecognised until within ρ_p; leaving: recognised while within ρ_s.
-    assert not np.any(seen[approaching & (seen[:, 0] >= 0.5), 2])
-    assert np.all(seen[approaching & (seen[:, 0] < 0.5), 2])
+    perceived = approaching & (seen[:, 0] >= 0.5) & (seen[:, 0] <= 1.0)
+    assert perceived.any() and np.all(seen[perceived, 2] == layout.PERCEIVED_INTRUDER)
+    assert np.all(seen[approaching & (seen[:, 0] < 0.5), 2] == layout.RECOGNISED_INTRUDER)
     leaving = ~approaching & (seen[:, 0] <= 1.0)
-    assert np.all(seen[leaving, 2]) and not np.any(seen[seen[:, 0] > 1.0, 2])
+    assert np.all(seen[leaving, 2] == 1.0) and not np.any(seen[seen[:, 0] > 1.0, 2])
 
 
 def test_energy_capture_certificate_and_hold_capture():

@@ -58,14 +58,43 @@ def test_the_threshold_is_sharp_for_the_easiest_case(gamma):
 def test_latency_moves_the_static_threshold_to_gamma_prime():
     """(5.28): the same guardian that captures without delay fails once Γ′ < 1."""
     gamma = 4.5  # above Cor. 5.1's 2/(1 − α) = 4: capture guaranteed without latency
-    quick = static_config(gamma, capture="hold", intruder_azimuth=2.0)
+    fast = {"accel_limit": 13.5}  # and v_T = 3 m/s: then τ = 0.4 s gives Γ′ = 0.9 (5.28)
+    quick = static_config(gamma, capture="hold", intruder_azimuth=2.0, **fast)
     assert run(quick, pursuit_policy(quick))[0]["captured"][0, 0]
     for latency in (0.4, 0.44):
-        slow = static_config(gamma, capture="hold", intruder_azimuth=2.0, latency=latency)
+        slow = static_config(gamma, capture="hold", intruder_azimuth=2.0, latency=latency, **fast)
         assert slow.gamma_prime < 1
         for law in ("pursuit", "bang"):
             metrics, _ = run(slow, pursuit_policy(slow, law))
             assert metrics["encounter"][0, 0] and not metrics["captured"][0, 0], (latency, law)
+
+
+def test_delayed_bang_threshold_is_gamma_prime_one():
+    """§5.4.3's testbed (ū_P = 6, ρ_s = 0.6, ρ_p = 0.4, τ = 0.17 s, head-on, static guardian):
+    the fastest intruder the easiest-case guardian still holds is the root of Γ′ = 1 (5.28),
+    v_T ≈ 2.591 m/s (the text: "v_T < 2.6"). Bisected to 1 mm/s at dt = 0.005 s; recognition
+    on the step grid lags the crossing of ρ_p by dt/2 on average, about −0.011 m/s here
+    (−0.025 at dt = 0.01, −0.002 at dt = 0.002), so the tolerance is 0.02 m/s: it rules out
+    the 0.16 s delay that rounding gave (2.635) and the latency-blind dead-beat law (2.648)."""
+    def holds(v_t):
+        cfg = GuardiansConfig(n_guardians=1, accel_limit=6.0, rho_s=0.6, rho_p=0.4,
+                              intruder_speed=v_t, latency=0.17, dt=0.005, capture="hold",
+                              hold_time=2.0, guardian_init={"positions": [[0.0, 0.0]]},
+                              intruder_azimuth=1.0, warmup=3.0, arrival_spread=0.0,
+                              intruder_distance=3.0)
+        return bool(run(cfg, pursuit_policy(cfg, "bang"))[0]["captured"][0, 0])
+
+    lo, hi = 2.4, 2.8
+    assert holds(lo) and not holds(hi)
+    while hi - lo > 1e-3:
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if holds(mid) else (lo, mid)
+    u, rho, tau = 6.0, 1.0, 0.17  # Γ′ = 2uρ/v² − 2uτ/v = 1  ⇔  v² + 2uτ v − 2uρ = 0
+    v_crit = -u * tau + np.sqrt((u * tau) ** 2 + 2 * u * rho)
+    assert v_crit == pytest.approx(2.591, abs=5e-4)
+    assert analysis.gamma_prime(analysis.gamma(u, 0.6, 0.4, v_crit), u, tau, v_crit) == (
+        pytest.approx(1.0))
+    assert (lo + hi) / 2 == pytest.approx(v_crit, abs=0.02)
 
 
 @pytest.mark.parametrize("capture", ["energy", "hold"])
@@ -126,3 +155,17 @@ def test_circling_with_the_appendix_count_captures_from_every_direction(alpha, g
 def test_a_single_circling_guardian_is_not_enough():
     """The count matters: one guardian on the same circle misses part of the directions."""
     assert _circling_capture_rate(1.5, 0.5, 1, "hold") < 0.8
+
+
+def test_crystallised_formation_does_not_capture_below_gamma_one():
+    """Prop. 5.1 / Fig. 5.9: random swarming with K_r = 0 (the crystallised formation, nearly
+    static) at Γ = 0.9, N_P = 10 captures almost never. It captured 0.46 of the trials while the
+    perceived, unrecognised intruder counted as a neighbour in (5.16) and pushed the lattice
+    along its path."""
+    from mozzie_baselines.guardians import RandomSwarming
+    from mozzie_eval.sweep import capture_probability
+
+    cfg = GuardiansConfig.from_nondimensional(0.9, 0.5, n_guardians=10)
+    result = capture_probability(cfg, RandomSwarming(k_r=0.0), trials=100, seed=0)
+    assert result.p_enctr.estimate == 1.0
+    assert result.p_cap.estimate <= 0.03
