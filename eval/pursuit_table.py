@@ -2,7 +2,7 @@
 
 Usage::
 
-    mozzie-pursuit-table [--out results] [--seeds 20] [--seed 0] [--no-plots]
+    mozzie-pursuit-table [--out results] [--seeds 20] [--seed 0] [--dt 0.0001] [--no-plots]
 
 Every law of ``mozzie_baselines.pursuit.PURSUIT_LAWS`` (Naive twice: μ* = 0.4 "Naive1",
 0.7 "Naive2";
@@ -14,9 +14,12 @@ rest at O, target at [2, 0] with [−0.5, 0.7] m/s) until the first close encoun
 - ``saturated+noise``: that limit and the hovercraft's errors of Table 4.1, ``--seeds`` episodes
   in one batch (mean ± sample SD). This is the condition of the experiments behind Table 4.2.
 
-The deterministic conditions run one episode. Energies and maxima are of the *commanded*
-acceleration, as Table 4.2 reports them (MODEL.md); the applied E_tot stands beside. T_cap is
-averaged over the captured episodes only; the ``captured`` column counts them.
+The deterministic conditions (``ideal``, ``saturated``, the near miss) run one episode with the
+control period ``--dt`` (default :data:`CONTROL_DT`, where their figures have converged); the
+noisy one keeps the 10 ms sample of its measurement model (:data:`NOISE_DT`). Energies and
+maxima are of the *commanded* acceleration, as Table 4.2 reports them (MODEL.md); the applied
+E_tot stands beside. T_cap is averaged over the captured episodes only; the ``captured`` column
+counts them.
 
 The near-miss continuation (Fig. 4.7) runs each law in "tracking" mode (the whole 10 s horizon,
 ideal) and reports J = ∫ r² dt and E_tot.
@@ -49,11 +52,23 @@ from mozzie_envs.pursuit.config import FIG_4_6_INITIAL_STATE, PursuitConfig
 from mozzie_eval.io import new_figure, save_figure_atomic, write_json_atomic, write_text_atomic
 from mozzie_eval.rollout import RolloutResult, rollout
 
+#: Control period (s) of the deterministic conditions. The laws are continuous-time and the core
+#: integrates exactly under a zero-order hold, so dt is the laws' sampling period (sub-stepping
+#: the physics under a held command would change nothing). MODEL.md (Chapter 5 readings) asks for
+#: figures at a dt where they have converged: the ideal Fig. 4.6 figures move < 2 % from 0.01 on,
+#: but after the near miss of Fig. 4.7 SlidingMode's E_tot is 1393 at 0.01, 52 at 0.001, 27.8 at
+#: 0.0002, 26.7 at 0.0001 and 26.2 at 0.00005 (first order: ≈ 4 % above its limit here; J and
+#: the other laws < 1 %); tests/test_eval_pursuit.py holds it against dt/2.
+CONTROL_DT = 0.0001
+#: Sample period (s) of the noisy condition, kept: Table 4.1's errors are per sample, drawn white
+#: at every step, so the same σ at a finer dt is a weaker noise (spectral density σ²·dt) sampled
+#: more often (larger maxima), a different experiment. Its mean energies barely move with dt.
+NOISE_DT = 0.01
 #: Condition name → changes to the Fig. 4.6 configuration.
 CONDITIONS: dict[str, dict[str, Any]] = {
     "ideal": {},
     "saturated": {"accel_limit": 1.0},
-    "saturated+noise": {"accel_limit": 1.0, "noise": "hovercraft"},
+    "saturated+noise": {"accel_limit": 1.0, "noise": "hovercraft", "dt": NOISE_DT},
 }
 #: The near-miss continuation of Fig. 4.7: the pursuit goes on after the close encounter.
 NEAR_MISS = "near_miss"
@@ -86,9 +101,12 @@ def base_config() -> PursuitConfig:
     return PursuitConfig(initial_state=FIG_4_6_INITIAL_STATE)
 
 
-def condition_configs() -> dict[str, PursuitConfig]:
-    """Condition name → configuration, the three Table 4.2 conditions then the near miss."""
-    base = base_config()
+def condition_configs(dt: float = CONTROL_DT) -> dict[str, PursuitConfig]:
+    """Condition name → configuration, the three Table 4.2 conditions then the near miss.
+
+    ``dt`` is the control period of the deterministic conditions; the noisy one keeps NOISE_DT.
+    """
+    base = dataclasses.replace(base_config(), dt=dt)
     configs = {name: dataclasses.replace(base, **changes) for name, changes in CONDITIONS.items()}
     configs[NEAR_MISS] = dataclasses.replace(base, **NEAR_MISS_CHANGES)
     return configs
@@ -116,11 +134,12 @@ def num_envs_for(config: PursuitConfig, seeds: int) -> int:
     return 1 if config.noise_model.is_zero else seeds
 
 
-def run_all(seeds: int, seed: int = 0, record: bool = False) -> dict[str, dict[str, RolloutResult]]:
-    """Condition → law → rollout, for every condition of :func:`condition_configs`."""
+def run_all(configs: dict[str, PursuitConfig], seeds: int, seed: int = 0, record: bool = False
+            ) -> dict[str, dict[str, RolloutResult]]:
+    """Condition → law → rollout, for every condition of ``configs``."""
     specs = law_specs()
     results: dict[str, dict[str, RolloutResult]] = {}
-    for condition, config in condition_configs().items():
+    for condition, config in configs.items():
         n = num_envs_for(config, seeds)
         results[condition] = {law: rollout(config, make_law(spec, config), num_envs=n,
                                            seed=seed, record=record)
@@ -192,14 +211,14 @@ def section_title(condition: str, config: PursuitConfig, seeds: int) -> str:
     noise = config.noise if isinstance(config.noise, str) else "custom"
     n = num_envs_for(config, seeds)
     episodes = f"{n} episode" + ("s, mean ± SD" if n > 1 else "")
-    return (f"{condition}: mode={config.mode}, horizon {config.max_time:g} s, motor limit {limit},"
-            f" noise {noise}; {episodes}")
+    return (f"{condition}: mode={config.mode}, horizon {config.max_time:g} s, dt {config.dt:g} s,"
+            f" motor limit {limit}, noise {noise}; {episodes}")
 
 
-def report_sections(summaries: dict[str, dict[str, dict[str, Any]]], seeds: int
+def report_sections(summaries: dict[str, dict[str, dict[str, Any]]],
+                    configs: dict[str, PursuitConfig], seeds: int
                     ) -> list[tuple[str, list[list[str]]]]:
     """(title, rows) of every table: the conditions, the near miss, and Table 4.2."""
-    configs = condition_configs()
     sections = []
     for condition, by_law in summaries.items():
         # In the near miss a close encounter does not end the episode: count it, not "capture".
@@ -229,10 +248,9 @@ def _csv_number(value: float) -> str:
 
 
 def json_report(results: dict[str, dict[str, RolloutResult]],
-                summaries: dict[str, dict[str, dict[str, Any]]], seeds: int, seed: int
-                ) -> dict[str, Any]:
+                summaries: dict[str, dict[str, dict[str, Any]]],
+                configs: dict[str, PursuitConfig], seeds: int, seed: int) -> dict[str, Any]:
     """Everything needed to re-make the tables: configurations, laws, per-episode values."""
-    configs = condition_configs()
     specs = law_specs()
     conditions = {}
     for condition, by_law in results.items():
@@ -258,6 +276,8 @@ def json_report(results: dict[str, dict[str, RolloutResult]],
             "T_cap mean/sd are over captured episodes only; SD is the sample SD (ddof=1), null "
             "for a single episode; null also marks undefined values.",
             "Environment b of a condition is seeded seed + b.",
+            "dt is the laws' control period (exact zero-order-hold physics); the noisy "
+            "condition keeps the 10 ms sample of its per-sample measurement noise.",
         ],
         "laws": {law: {"class": cls.__name__, "kwargs": kwargs} for law, (cls, kwargs)
                  in specs.items()},
@@ -380,9 +400,9 @@ def plot_fig_4_7(by_law: dict[str, RolloutResult], path: Path,
     return save_figure_atomic(fig, path, dpi=110)
 
 
-def make_plots(results: dict[str, dict[str, RolloutResult]], out: Path) -> list[Path]:
+def make_plots(results: dict[str, dict[str, RolloutResult]], configs: dict[str, PursuitConfig],
+               out: Path) -> list[Path]:
     """Write every figure; returns their paths."""
-    configs = condition_configs()
     paths = [plot_trajectories(results, out / "trajectories.png")]
     for condition, by_law in results.items():
         if condition == NEAR_MISS:
@@ -405,10 +425,15 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
                         help="episodes of the noisy condition, one batch (default: 20)")
     parser.add_argument("--seed", type=int, default=0,
                         help="base seed; episode b is seeded seed + b (default: 0)")
+    parser.add_argument("--dt", type=float, default=CONTROL_DT,
+                        help="control period (s) of the deterministic conditions; the noisy one "
+                             f"keeps {NOISE_DT:g} s (default: {CONTROL_DT:g}, converged)")
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     args = parser.parse_args(argv)
     if args.seeds < 1:
         parser.error(f"--seeds={args.seeds} must be >= 1")
+    if not 0 < args.dt <= 0.1:
+        parser.error(f"--dt={args.dt} must be in (0, 0.1] s")
     return args
 
 
@@ -416,14 +441,15 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     """Run the comparison, print the tables, write the files; returns the JSON report."""
     args = parse_args(argv)
     out = args.out / "pursuit_table"
-    results = run_all(args.seeds, args.seed, record=not args.no_plots)
+    configs = condition_configs(args.dt)
+    results = run_all(configs, args.seeds, args.seed, record=not args.no_plots)
     summaries = {condition: {law: summarise(result.metrics) for law, result in by_law.items()}
                  for condition, by_law in results.items()}
-    sections = report_sections(summaries, args.seeds)
+    sections = report_sections(summaries, configs, args.seeds)
     text = "\n\n".join(f"{title}\n{format_text(rows)}" for title, rows in sections)
     print(text)
 
-    report = json_report(results, summaries, args.seeds, args.seed)
+    report = json_report(results, summaries, configs, args.seeds, args.seed)
     written = [
         write_json_atomic(out / "pursuit_table.json", report),
         write_text_atomic(out / "pursuit_table.csv", csv_text(summaries)),
@@ -432,7 +458,7 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
                                         for title, rows in sections) + "\n"),
     ]
     if not args.no_plots:
-        written += make_plots(results, out)
+        written += make_plots(results, configs, out)
     print("\nwrote " + ", ".join(str(p) for p in written), file=sys.stderr)
     return report
 

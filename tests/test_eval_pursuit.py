@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 import math
 
@@ -70,7 +71,8 @@ def test_rollout_trace_is_nan_after_an_episode_ends():
 @pytest.fixture(scope="module")
 def table_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("results")
-    report = pursuit_table.main(["--out", str(out), "--seeds", "2"])
+    # A coarse control period keeps this smoke run short; the figures are checked below.
+    report = pursuit_table.main(["--out", str(out), "--seeds", "2", "--dt", "0.01"])
     return out / "pursuit_table", report
 
 
@@ -119,6 +121,32 @@ def test_table_json_matches_a_direct_rollout(table_run):
     assert law["sd"]["E_tot"] == pytest.approx(float(np.std(direct.metrics["E_tot"], ddof=1)))
     near_miss = saved["conditions"]["near_miss"]
     assert near_miss["config"]["mode"] == "tracking" and near_miss["num_envs"] == 1
+    # --dt sets the deterministic conditions' control period; the noise keeps its 10 ms sample.
+    assert near_miss["config"]["dt"] == saved["conditions"]["ideal"]["config"]["dt"] == 0.01
+    assert entry["config"]["dt"] == pursuit_table.NOISE_DT
+
+
+def _near_miss(law: str, dt: float, horizon: float) -> dict[str, float]:
+    config = dataclasses.replace(pursuit_table.condition_configs(dt)[pursuit_table.NEAR_MISS],
+                                 max_time=horizon)
+    law_ = pursuit_table.make_law(pursuit_table.law_specs()[law], config)
+    metrics = rollout(config, law_).metrics
+    return {name: float(metrics[name][0]) for name in ("J", "E_tot")}
+
+
+def test_near_miss_figures_have_converged_at_the_table_dt():
+    """Fig. 4.7 through the pass and 0.8 s after it: the table's dt agrees with dt/2 within 1 %.
+
+    SlidingMode converges last of the laws of the text (the others agree within 0.1 % here);
+    at dt = 0.002 its E_tot is still 10 % high, and at dt = 0.01 it leaves the target at the
+    pass, commanding the limit on both axes: a sampling artefact, not the law.
+    """
+    law, dt, horizon = "SlidingMode", pursuit_table.CONTROL_DT, 3.5
+    table, finer = _near_miss(law, dt, horizon), _near_miss(law, dt / 2, horizon)
+    for name in ("J", "E_tot"):
+        assert table[name] == pytest.approx(finer[name], rel=0.01), name
+    assert _near_miss(law, 0.002, horizon)["E_tot"] > 1.08 * finer["E_tot"]
+    assert _near_miss(law, 0.01, horizon)["E_tot"] > 10 * finer["E_tot"]
 
 
 def test_table_summary_handles_no_capture():
