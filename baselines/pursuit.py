@@ -12,7 +12,9 @@ of (4.27) are (4.29)–(4.30).
 Range floor: the terms x3²/x1, x2x3/x1 (and θ̇ = x3/x1) blow up in near misses (Remark 4.2,
 Fig. 4.7), so every law evaluates them with x1 replaced by max(x1, range_floor); the default
 0.1 m equals the collision range r0 of PursuitConfig. The floor never binds in "intercept"
-episodes (they end at r < r0) but does set the energies of u_B, u_C in "tracking" runs.
+episodes (they end at r < r0) but does in "tracking" runs: in the Fig. 4.7 near miss (dt =
+0.0002 s) floors of 0.05 / 0.1 / 0.2 m give E_tot 3.87 / 3.58 / 3.38 for u_A, 6.09 / 5.94 / 5.73
+for u_B, 3.63 / 3.43 / 3.12 for Naive1, and decide whether u_C keeps the target (832 / 27.8 / 5.8).
 
 Defaults are the §4.2.4 gains: v_cl = −2, κ = 400, ν = 0.1, N = 2, ε = 0.1, ū_T = 0.5, which
 give N'_r = N'_θ = η1 = η2 = 0.5 (the limiting values of (4.17) and of η > ū_T).
