@@ -27,6 +27,7 @@ COMMANDS = {
     "mozzie-payoff-matrix": "mozzie_eval.payoff_matrix",
     "mozzie-throughput": "mozzie_eval.throughput",
     "mozzie-fidelity": "mozzie_eval.fidelity",
+    "mozzie-tune": "mozzie_eval.tune",
 }
 
 
@@ -63,3 +64,4 @@ capture_regions = _command(COMMANDS["mozzie-capture-regions"])
 payoff_matrix = _command(COMMANDS["mozzie-payoff-matrix"])
 throughput = _command(COMMANDS["mozzie-throughput"])
 fidelity = _command(COMMANDS["mozzie-fidelity"])
+tune = _command(COMMANDS["mozzie-tune"])

@@ -29,14 +29,22 @@ Metrics (per episode, then averaged):
 from __future__ import annotations
 
 import dataclasses
+import json
 import re
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 from mozzie_envs.guardians.config import GuardiansConfig
 from mozzie_envs.pursuit.config import PursuitConfig
 
 FAMILIES = ("pursuit", "guardians", "game")
+#: Validation episode t (training, tuning) is seeded ``task.seed + VALIDATION_OFFSET + t``; the
+#: test episodes of the protocol are ``task.seed + t``, t < 1,000,000, so the two never meet.
+VALIDATION_OFFSET = 1_000_000
+#: Tuned scripted baselines per task (package data), written by ``mozzie-tune
+#: --write-task-baselines`` from validation-episode searches (:mod:`mozzie_eval.tune`).
+TUNED_BASELINES_FILE = Path(__file__).with_name("tuned_baselines.json")
 #: metric name -> (kind, higher_is_better); "proportion" metrics get Wilson intervals.
 METRICS: dict[str, tuple[str, bool]] = {
     "p_cap": ("proportion", True),
@@ -161,8 +169,9 @@ def _plain(value: Any) -> Any:
 # ------------------------------------------------------------------------------------ the suite
 PURSUIT_BASELINES = ("BioInspired", "PartialStability", "SlidingMode", "Naive:mu_star=0.4",
                      "PurePursuit", "ProportionalNavigation")
+#: Orbiting and Circling fly to their formation from the task's start during the warm-up.
 GUARDIAN_BASELINES = ("Static", "RandomSwarming:k_r=0.0", "RandomSwarming:k_r=0.2",
-                      "VelocityAlignment")
+                      "VelocityAlignment", "Orbiting", "Circling")
 INTRUDER_BASELINES = ("Straight", "BreakAway")
 #: Guardian tasks: Table 5.1 with α = 0.5 (Figs. 5.9/5.11) and the alert channel on, so that
 #: velocity alignment works and a learner has the same one-bit channel.
@@ -194,6 +203,31 @@ def _pursuit_side(metric: str) -> tuple[Side, ...]:
 
 def _guardian_side() -> tuple[Side, ...]:
     return (Side(team="guardians", metric="p_cap", baselines=GUARDIAN_BASELINES),)
+
+
+def tuned_baselines(task_id: str, path: str | Path = TUNED_BASELINES_FILE) -> tuple[str, ...]:
+    """The tuned guardian baseline specs of the task ``task_id`` (``name-vN``) in ``path``.
+
+    The file maps task names to ``{"id": <task id>, "baselines": [{"spec": ...}, ...]}``;
+    entries tuned for another version of the task give nothing (they solved another problem).
+    """
+    path = Path(path)
+    if not path.is_file():
+        return ()
+    name = task_id.rsplit("-v", 1)[0]
+    entry = json.loads(path.read_text(encoding="utf-8")).get("tasks", {}).get(name)
+    if not entry or entry.get("id") != task_id:
+        return ()
+    return tuple(str(b["spec"]) for b in entry["baselines"])
+
+
+def _with_tuned(task: Task) -> Task:
+    """``task`` with its tuned guardian baselines (:data:`TUNED_BASELINES_FILE`) appended."""
+    tuned = tuned_baselines(task.id)
+    sides = tuple(dataclasses.replace(side, baselines=side.baselines + tuple(
+                      spec for spec in tuned if spec not in side.baselines))
+                  if side.team == "guardians" else side for side in task.sides)
+    return dataclasses.replace(task, sides=sides)
 
 
 _SUITE = (
@@ -247,8 +281,8 @@ _SUITE = (
          episodes=300, quick_episodes=30, action_repeat=GUARDIAN_ACTION_REPEAT),
 )
 
-#: Every task by name (unversioned).
-TASKS: dict[str, Task] = {task.name: task for task in _SUITE}
+#: Every task by name (unversioned), with its tuned baselines.
+TASKS: dict[str, Task] = {task.name: _with_tuned(task) for task in _SUITE}
 
 
 def get_task(name: str) -> Task:
@@ -268,4 +302,5 @@ def get_task(name: str) -> Task:
     raise ValueError(f"task={name!r} must be one of {sorted(TASKS)}")
 
 
-__all__ = ["FAMILIES", "METRICS", "Side", "TASKS", "Task", "get_task"]
+__all__ = ["FAMILIES", "METRICS", "TUNED_BASELINES_FILE", "VALIDATION_OFFSET", "Side", "TASKS",
+           "Task", "get_task", "tuned_baselines"]

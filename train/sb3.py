@@ -104,7 +104,7 @@ from stable_baselines3.common.utils import LinearSchedule
 from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
 from mozzie_envs.sb3 import SharedVecEnv
-from mozzie_envs.tasks import TASKS, Task, get_task
+from mozzie_envs.tasks import TASKS, VALIDATION_OFFSET, Task, get_task
 from mozzie_eval.io import remove_stale_temps, to_jsonable, write_text_atomic
 from mozzie_eval.policies import policy_label, task_policy, warn_untrusted
 from mozzie_train.callbacks import (
@@ -136,8 +136,6 @@ TRAIN_KEYS = ("n_timesteps", "n_envs", "policy", "policy_kwargs", "eval_freq", "
               "checkpoint_freq", "noise_std", "normalize_reward")
 #: What may change when a run is resumed (the rest is fixed by the checkpoint).
 RESUMABLE_KEYS = ("n_timesteps", "eval_freq", "eval_episodes", "checkpoint_freq")
-#: Validation episode t is seeded task.seed + VALIDATION_OFFSET + t (test episodes: task.seed + t).
-VALIDATION_OFFSET = 1_000_000
 #: Hyperparameters that may be given as ``lin_<value>`` (linear decay to 0).
 SCHEDULES = ("learning_rate", "clip_range")
 ACTIVATIONS: dict[str, type[torch.nn.Module]] = {

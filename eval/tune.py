@@ -1,0 +1,384 @@
+"""Tune a task's scripted guardian baselines on its validation episodes (``mozzie-tune``).
+
+Usage::
+
+    mozzie-tune --task guardians-gamma0.9 [--strategy RandomSwarming --strategy Orbiting ...]
+        [--episodes 200] [--generations 10] [--popsize 8] [--seed 0] [--no-grid]
+        [--workers N] [--out results]
+    mozzie-tune --write-task-baselines [--out results] [--baselines-file FILE]
+
+For each strategy (default: every tunable strategy among the task's baselines) the search is
+
+1. the default: the strategy with its current default gains (the reference score);
+2. Fig. 5.9's grid over K_r (:data:`K_R_GRID`, other gains at their defaults), for the
+   strategies that have a random force (RandomSwarming, VelocityAlignment); ``--no-grid`` skips it;
+3. CMA-ES (the ``cma`` library) over the strategy's free gains (:func:`search_space`), in the
+   box of its bounds rescaled to [0, 1]^d (CMA's own bound handling), started at the best point
+   so far with step σ0 = :data:`SIGMA0`, for ``generations`` × ``popsize`` candidates. Its
+   random stream is seeded with ``--seed``.
+
+Every candidate is scored with :func:`mozzie_eval.evaluate.evaluate` on the same ``episodes``
+validation episodes, seeded ``task.seed + VALIDATION_OFFSET + t`` (the training code's
+convention; the test episodes ``task.seed + t`` are never seen), with the same policy seed:
+common random numbers, so two candidates differ only by their gains, and one candidate always
+gets the same score. Parameters are rounded to 4 significant digits before they are scored, so
+the spec string written is exactly the policy that was scored. The budget is
+``1 + len(grid) + generations × popsize`` evaluations of ``episodes`` episodes each (fewer when a
+candidate repeats: repeats are looked up, not replayed).
+
+Outputs under ``<out>/tune/<task id>/``, written atomically:
+
+- ``<strategy>.json``: the best spec string (usable wherever a baseline spec is, e.g.
+  ``"RandomSwarming:k_r=0.31,w=1.2"``), its parameters and validation score with its 95 %
+  interval, the default's, the search space, the budget and the whole search history;
+- ``<strategy>.state.pkl``: the search state, rewritten after every evaluation (the history, the
+  CMA-ES object between ``ask`` and ``tell`` with NumPy's global random state, which ``cma``
+  samples from). A run killed at any point resumes from it when started again with the same
+  arguments, loses at most the evaluation in progress and ends with the same result as an
+  uninterrupted run; other arguments are refused (use another ``--out`` or delete the file).
+  The state is a pickle: resume only from files you wrote.
+
+``--write-task-baselines`` collects every ``<out>/tune/<task id>/<strategy>.json`` into
+``mozzie_envs/tuned_baselines.json`` (or ``--baselines-file``), which :mod:`mozzie_envs.tasks`
+reads: each task's tuned specs join its scripted baselines.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import pickle
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from mozzie_envs.tasks import TUNED_BASELINES_FILE, VALIDATION_OFFSET, Task, get_task
+from mozzie_eval.evaluate import evaluate
+from mozzie_eval.io import read_json, remove_stale_temps, write_bytes_atomic, write_json_atomic
+from mozzie_eval.policies import parse_spec, scripted_policies
+
+#: Fig. 5.9's abscissa: K_r from 0 (crystallised) to 1 in steps of 0.1.
+K_R_GRID = tuple(round(0.1 * i, 1) for i in range(11))
+#: CMA-ES initial step in the [0, 1]-rescaled box.
+SIGMA0 = 0.2
+#: Significant digits of the scored (and written) parameters.
+DIGITS = 4
+#: Gains of the random-swarming family: K_r, W (rad/√s), k_c, b_c, k_s of (5.14)–(5.18).
+_SWARMING = {"k_r": (0.0, 1.0), "w": (0.2, 4.0), "k_c": (0.2, 4.0), "b_c": (0.0, 3.0),
+             "k_s": (0.0, 10.0)}
+#: Free gains and their bounds per strategy (Table 5.1's ū_P = 2.7 m/s², ρ_s = 1 m). Every
+#: strategy also tunes the pursuit gains c ∈ [0.5, ū_P/ρ_s] (the bound (5.3)) and b of (5.5).
+_SPACES: dict[str, dict[str, tuple[float, float]]] = {
+    "Static": {"k_p": (0.0, 10.0), "k_d": (0.0, 10.0)},
+    "RandomSwarming": dict(_SWARMING),
+    "VelocityAlignment": {**_SWARMING, "b_a": (0.0, 20.0)},
+    "Orbiting": {"r_min": (0.0, 1.5), "v_max": (0.3, 3.0)},
+    "Circling": {"radius": (0.1, 1.0), "speed": (0.1, 2.5)},
+}
+#: Strategies with a random force K_r, which get Fig. 5.9's grid first.
+GRID_STRATEGIES = ("RandomSwarming", "VelocityAlignment")
+TUNABLE = tuple(_SPACES)
+#: Budget of a run without flags.
+DEFAULT_EPISODES, DEFAULT_GENERATIONS, DEFAULT_POPSIZE = 200, 10, 8
+
+
+# ---------------------------------------------------------------------------- search space
+def search_space(strategy: str, config: Any) -> dict[str, tuple[float, float]]:
+    """The free gains of ``strategy`` and their (low, high) bounds under ``config``."""
+    if strategy not in _SPACES:
+        raise ValueError(f"strategy={strategy!r} must be one of {list(TUNABLE)}")
+    c_max = float(config.accel_limit) / float(config.rho_s)  # (5.3)
+    return {**_SPACES[strategy], "c": (min(0.5, c_max), c_max), "b": (1.0, 20.0)}
+
+
+def feasible(strategy: str, params: dict[str, float], config: Any) -> dict[str, float]:
+    """``params`` moved onto the strategy's admissible set: an orbit's pericentre R_min is at
+    most v_max²/ū_P (Fig. 5.4-a), a circle's speed at most √(ū_P R) (the central force)."""
+    out = dict(params)
+    u = float(config.accel_limit)
+    if strategy == "Orbiting" and out["r_min"] > out["v_max"] ** 2 / u:
+        out["r_min"] = _round_down(out["v_max"] ** 2 / u)
+    if strategy == "Circling" and out["speed"] > math.sqrt(u * out["radius"]):
+        out["speed"] = _round_down(math.sqrt(u * out["radius"]))
+    return out
+
+
+def defaults(strategy: str, config: Any) -> dict[str, float]:
+    """The strategy's current default value of every free gain (read from a bound instance)."""
+    policy = scripted_policies("guardians")[strategy]().bind(config)
+    return {name: float(getattr(policy, name)) for name in search_space(strategy, config)}
+
+
+def _round(value: float) -> float:
+    return float(f"{float(value):.{DIGITS}g}")
+
+
+def _round_down(value: float) -> float:
+    """The largest number of :data:`DIGITS` significant digits not above ``value`` (> 0)."""
+    scale = 10.0 ** (DIGITS - 1 - math.floor(math.log10(value)))
+    return _round(math.floor(value * scale * (1 - 1e-12)) / scale)
+
+
+def spec_string(strategy: str, params: dict[str, float]) -> str:
+    """``"Name:key=value,..."`` (a :mod:`mozzie_eval.policies` spec); no params: ``"Name"``."""
+    if not params:
+        return strategy
+    return f"{strategy}:" + ",".join(f"{k}={v!r}" for k, v in params.items())
+
+
+def decode(strategy: str, x: Sequence[float], config: Any) -> dict[str, float]:
+    """Gains of a point x of the [0, 1]^d box (clipped into it), rounded and made feasible."""
+    space = search_space(strategy, config)
+    x = np.clip(np.asarray(x, float), 0.0, 1.0)
+    params = {name: _round(lo + xi * (hi - lo))
+              for (name, (lo, hi)), xi in zip(space.items(), x, strict=True)}
+    return feasible(strategy, params, config)
+
+
+def encode(strategy: str, params: dict[str, float], config: Any) -> np.ndarray:
+    """The point of the [0, 1]^d box of ``params`` (values outside the bounds clipped)."""
+    space = search_space(strategy, config)
+    return np.array([np.clip((params[n] - lo) / (hi - lo), 0.0, 1.0)
+                     for n, (lo, hi) in space.items()])
+
+
+# ------------------------------------------------------------------------------ the search
+def validation_seed(task: Task) -> int:
+    """Seed of validation episode 0 (the training code's convention; disjoint from the tests)."""
+    return task.seed + VALIDATION_OFFSET
+
+
+def score_candidate(task: Task, spec: str, team: str, episodes: int,
+                    workers: int) -> dict[str, Any]:
+    """The side's metric of ``spec`` on the validation episodes (common random numbers)."""
+    result = evaluate(task, spec, team=team, episodes=episodes, seed=validation_seed(task),
+                      workers=workers)
+    return {"estimate": float(result["score"]["estimate"]),
+            "ci": [float(c) for c in result["score"]["ci"]]}
+
+
+class Search:
+    """One strategy's search on one task, checkpointed to ``state_path`` after every evaluation.
+
+    ``settings`` (task, strategy, budget, seed) are stored with the state; resuming with other
+    settings raises ``ValueError``.
+    """
+
+    def __init__(self, task: Task, strategy: str, team: str, settings: dict[str, Any],
+                 state_path: Path, workers: int = 1):
+        self.task, self.strategy, self.team = task, strategy, team
+        self.settings, self.state_path, self.workers = settings, Path(state_path), workers
+        self.sign = 1.0 if task.side(team).higher_is_better else -1.0
+        self.state: dict[str, Any] = {"settings": settings, "history": [], "es": None,
+                                      "pending": None, "numpy_state": None, "generation": 0}
+        if self.state_path.exists():
+            with open(self.state_path, "rb") as handle:
+                state = pickle.load(handle)
+            if state.get("settings") != settings:
+                raise ValueError(f"{self.state_path} holds a search with other settings "
+                                 f"({state.get('settings')}); delete it or use another --out")
+            self.state = state
+        self.cache = {rec["spec"]: rec for rec in self.state["history"]}
+        self.evaluated = 0  # evaluations played by this process (not looked up)
+
+    @property
+    def history(self) -> list[dict[str, Any]]:
+        return self.state["history"]
+
+    def _save(self) -> None:
+        write_bytes_atomic(self.state_path, pickle.dumps(self.state))
+
+    def score(self, phase: str, params: dict[str, float]) -> dict[str, Any]:
+        """Score ``params`` (looked up when already scored); appended to the history."""
+        spec = spec_string(self.strategy, params)
+        if spec not in self.cache:
+            score = score_candidate(self.task, spec, self.team, self.settings["episodes"],
+                                    self.workers)
+            self.evaluated += 1
+            record = {"phase": phase, "spec": spec, "params": params, **score}
+            self.history.append(record)
+            self.cache[spec] = record
+            self._save()
+        return self.cache[spec]
+
+    def best(self) -> dict[str, Any]:
+        """The best record so far (the earliest among equals)."""
+        return max(self.history, key=lambda r: (self.sign * r["estimate"],
+                                                -self.history.index(r)))
+
+    def run(self) -> dict[str, Any]:
+        config = self.task.config
+        self.score("default", {})
+        if self.settings["grid"]:
+            for k_r in self.settings["grid"]:
+                self.score("grid", {"k_r": float(k_r)})
+        generations = self.settings["generations"]
+        while self.state["generation"] < generations:
+            self._generation(config)
+        return self.best()
+
+    def _start_point(self, config: Any) -> np.ndarray:
+        params = {**defaults(self.strategy, config), **self.best()["params"]}
+        return encode(self.strategy, params, config)
+
+    def _generation(self, config: Any) -> None:
+        import cma
+
+        state = self.state
+        if state["pending"] is None:
+            if state["es"] is None:
+                # cma samples from NumPy's global stream, which its "seed" option seeds.
+                state["es"] = cma.CMAEvolutionStrategy(
+                    self._start_point(config), SIGMA0,
+                    {"bounds": [0.0, 1.0], "popsize": self.settings["popsize"],
+                     "seed": self.settings["seed"], "verbose": -9})
+            else:
+                np.random.set_state(state["numpy_state"])  # noqa: NPY002
+            state["pending"] = [np.asarray(x) for x in state["es"].ask()]
+            state["numpy_state"] = np.random.get_state()  # noqa: NPY002
+            self._save()
+        phase = f"cma{state['generation']}"
+        losses = [-self.sign * self.score(phase, decode(self.strategy, x, config))["estimate"]
+                  for x in state["pending"]]
+        np.random.set_state(state["numpy_state"])  # noqa: NPY002 (same stream if resumed)
+        state["es"].tell(state["pending"], losses)
+        state["pending"] = None
+        state["numpy_state"] = np.random.get_state()  # noqa: NPY002
+        state["generation"] += 1
+        self._save()
+
+
+def tune(task: Task | str, strategy: str, out: str | Path, *, team: str | None = None,
+         episodes: int = DEFAULT_EPISODES, generations: int = DEFAULT_GENERATIONS,
+         popsize: int = DEFAULT_POPSIZE, grid: bool = True, seed: int = 0,
+         workers: int = 1) -> dict[str, Any]:
+    """Tune ``strategy`` on ``task`` (see the module docstring); writes and returns the result."""
+    task = get_task(task) if isinstance(task, str) else task
+    side = task.side(team)
+    if side.team != "guardians":
+        raise ValueError(f"task {task.id}, team {side.team!r}: only guardian strategies are "
+                         "tuned")
+    search_space(strategy, task.config)  # validates the name
+    for name, value, least in (("episodes", episodes, 1), ("generations", generations, 0),
+                               ("popsize", popsize, 2)):
+        if isinstance(value, bool) or not isinstance(value, int) or value < least:
+            raise ValueError(f"{name}={value!r} must be an integer >= {least}")
+    folder = Path(out) / "tune" / task.id
+    folder.mkdir(parents=True, exist_ok=True)
+    remove_stale_temps(folder)
+    settings = {"task": task.id, "team": side.team, "strategy": strategy, "episodes": episodes,
+                "generations": generations, "popsize": popsize, "seed": int(seed),
+                "grid": list(K_R_GRID) if grid and strategy in GRID_STRATEGIES else [],
+                "validation_seed": validation_seed(task)}
+    start = time.perf_counter()
+    search = Search(task, strategy, side.team, settings, folder / f"{strategy}.state.pkl",
+                    workers)
+    best = search.run()
+    history = search.history
+    result = {
+        "task": task.id, "team": side.team, "strategy": strategy, "metric": side.metric,
+        "spec": best["spec"], "params": best["params"],
+        "score": {"estimate": best["estimate"], "ci": best["ci"]},
+        "default": {k: v for k, v in history[0].items() if k != "phase"},
+        "default_params": defaults(strategy, task.config),
+        "search_space": {k: list(v) for k, v in search_space(strategy, task.config).items()},
+        "budget": {"episodes_per_evaluation": episodes, "grid_points": len(settings["grid"]),
+                   "generations": generations, "popsize": popsize,
+                   "evaluations_planned": 1 + len(settings["grid"]) + generations * popsize,
+                   "evaluations": len(history), "episodes": len(history) * episodes},
+        "seed": int(seed), "validation_seed": settings["validation_seed"],
+        "method": f"default, K_r grid {settings['grid']}, then CMA-ES (cma, σ0 = {SIGMA0} in the "
+                  "[0, 1]-rescaled box); common random numbers on the validation episodes",
+        "history": history, "seconds": time.perf_counter() - start,
+    }
+    write_json_atomic(folder / f"{strategy}.json", result)
+    return result
+
+
+# ------------------------------------------------------------------------- task baselines
+def collect_tuned(out: str | Path) -> dict[str, Any]:
+    """The tuned baselines of every ``<out>/tune/<task id>/<strategy>.json``, by task name."""
+    tasks: dict[str, Any] = {}
+    for path in sorted(Path(out).glob("tune/*/*.json")):
+        result = read_json(path)
+        task = get_task(result["task"])  # a stale version raises here
+        parse_spec(result["spec"])
+        entry = {"spec": result["spec"], "strategy": result["strategy"],
+                 "validation": result["score"], "default_validation": {
+                     "estimate": result["default"]["estimate"], "ci": result["default"]["ci"]},
+                 "budget": result["budget"], "seed": result["seed"]}
+        tasks.setdefault(task.name, {"id": task.id, "baselines": []})["baselines"].append(entry)
+    if not tasks:
+        raise ValueError(f"no tuning results under {Path(out) / 'tune'}; run mozzie-tune first")
+    return {"about": "Tuned scripted baselines, written by mozzie-tune --write-task-baselines "
+                     "from its validation-episode searches (see mozzie_eval.tune).",
+            "tasks": tasks}
+
+
+def write_task_baselines(out: str | Path, path: str | Path = TUNED_BASELINES_FILE) -> Path:
+    """Write :func:`collect_tuned` to ``path`` (the file :mod:`mozzie_envs.tasks` reads)."""
+    return write_json_atomic(path, collect_tuned(out))
+
+
+# -------------------------------------------------------------------------------------- CLI
+def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(prog="mozzie-tune", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--task", help="task name or id (mozzie_envs.tasks)")
+    parser.add_argument("--strategy", action="append", default=None,
+                        help=f"one of {list(TUNABLE)}; repeat for several (default: the "
+                             "task's tunable baselines)")
+    parser.add_argument("--episodes", type=int, default=DEFAULT_EPISODES,
+                        help="validation episodes per evaluation")
+    parser.add_argument("--generations", type=int, default=DEFAULT_GENERATIONS)
+    parser.add_argument("--popsize", type=int, default=DEFAULT_POPSIZE)
+    parser.add_argument("--no-grid", action="store_true", help="skip Fig. 5.9's K_r grid")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the CMA-ES stream")
+    parser.add_argument("--workers", type=int, default=1)
+    parser.add_argument("--out", type=Path, default=Path("results"))
+    parser.add_argument("--write-task-baselines", action="store_true",
+                        help="collect <out>/tune/ into the tasks' tuned-baselines file")
+    parser.add_argument("--baselines-file", type=Path, default=Path(TUNED_BASELINES_FILE))
+    args = parser.parse_args(argv)
+    if not args.write_task_baselines and args.task is None:
+        parser.error("give --task (or --write-task-baselines)")
+    return args
+
+
+def task_strategies(task: Task) -> list[str]:
+    """The tunable strategies among the task's guardian baselines, in their order."""
+    names = [parse_spec(spec)[0] for spec in task.side("guardians").baselines]
+    return [name for name in dict.fromkeys(names) if name in TUNABLE]
+
+
+def main(argv: Sequence[str] | None = None,
+         echo: Callable[[str], None] = print) -> list[dict[str, Any]]:
+    """CLI entry point: tune each strategy, print best vs default; or write the task file."""
+    args = parse_args(argv)
+    results = []
+    if args.task is not None:
+        task = get_task(args.task)
+        for strategy in args.strategy or task_strategies(task):
+            r = tune(task, strategy, args.out, episodes=args.episodes,
+                     generations=args.generations, popsize=args.popsize, grid=not args.no_grid,
+                     seed=args.seed, workers=args.workers)
+            results.append(r)
+            echo(f"{task.id} {strategy}: {r['spec']} {r['metric']} = {_interval(r['score'])} "
+                 f"(default {_interval(r['default'])}; {r['budget']['evaluations']} evaluations "
+                 f"× {args.episodes} validation episodes, {r['seconds']:.0f} s)")
+    if args.write_task_baselines:
+        echo(f"wrote {write_task_baselines(args.out, args.baselines_file)}")
+    return results
+
+
+def _interval(score: dict[str, Any]) -> str:
+    return f"{score['estimate']:.3f} [{score['ci'][0]:.3f}, {score['ci'][1]:.3f}]"
+
+
+if __name__ == "__main__":
+    from mozzie_eval.cli import run as run_cli
+
+    raise SystemExit(run_cli(main))
