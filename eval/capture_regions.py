@@ -15,12 +15,12 @@ Closed forms (:mod:`mozzie_envs.analysis`), on a fine grid:
   the number needed, N_P > π/θ* (A.8), is drawn as labelled contours.
 
 Simulated, on a coarse grid (each point ``--trials`` episodes, :func:`mozzie_eval.sweep.
-capture_probability`): ``Static`` guardians (``--static-np`` of them, at rest on the default ring
-of radius ρ_p), and ``Circling`` guardians (radius ρ_p, speed (A.7)) started on their circle with
-the A.2 number of guardians, capped at ``--max-np`` (such points are drawn as squares); points
-where (5.8) fails (N_P = ∞) are not simulated (grey crosses). Both formations are in their steady
-motion from t = 0, so the episodes need no settling time: the intruder appears at t = 0 and reaches
-O within ``arrival_spread`` seconds (:data:`ENV`), which keeps the map cheap. Γ is set through
+capture_probability`): ``Static`` guardians (``--static-np`` of them, at rest on the ring
+of radius ρ_p, ``initial_layout="ring"``), and ``Circling`` guardians (radius ρ_p, speed (A.7))
+started on their circle with the A.2 number of guardians, capped at ``--max-np`` (such points
+are drawn as squares); points where (5.8) fails (N_P = ∞) are not simulated (grey crosses).
+Both formations are in their steady motion from t = 0, so the episodes need no settling time:
+the intruder appears at t = 0 and reaches O within ``arrival_spread`` seconds (:data:`ENV`), which keeps the map cheap. Γ is set through
 the intruder speed v_T with the guardians of Table 5.1 fixed (§5.3.3). The capture
 criterion is the environment's default "energy" certificate, as in Figs. 5.9/5.11.
 
@@ -108,7 +108,7 @@ def point_setup(point: dict[str, Any], env: dict[str, Any]):
         point["gamma"], point["alpha"], point["n_guardians"],
         warmup=env["intruder_distance"] / float(v_t), **env)
     if point["policy"] == "Static":
-        return config, Static()
+        return dataclasses.replace(config, initial_layout="ring"), Static()
     config = dataclasses.replace(config, guardian_init=Circling.guardian_init(config))
     return config, Circling()
 

@@ -123,8 +123,10 @@ Arguments (all fields of :class:`mozzie_envs.guardians.GuardiansConfig`)
     alert_range       None         channel range, m (None: ρ_s)
     alert_delay       0            channel delay, steps
     alert_drop        0.0          probability a link drops a bit
-    guardian_init     None         explicit positions/velocities (None: ring at rest)
-    ring_radius       None         default ring radius, m (None: ρ_p)
+    guardian_init     None         explicit positions/velocities (None: initial_layout)
+    initial_layout    "disc"       at rest, uniform in a disc drawn per episode (the formed
+                                   swarm's size: steady state at arrival), or "ring"
+    initial_radius    None         layout radius, m (None: 0.42ρ_s√N_P disc, ρ_p ring)
     accel_bias        None         acceleration disturbance (§5.4.2)
     intruders         "random"     "random", "schedule", "grouped", "adaptive", "agents"
     intruder_schedule None         explicit arrival times (s) and azimuths (rad)

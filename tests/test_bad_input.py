@@ -76,7 +76,7 @@ def test_payoff_tau_true_is_not_one_second_and_numpy_numbers_are_accepted():
     (pursuit_v0.parallel_env, {"latency": 20.0, "max_time": 10.0}, "latency"),
     (guardians_v0.parallel_env, {"latency": 1e9}, "latency"),
     (guardians_v0.parallel_env, {"accel_bias": 1e200}, "accel_bias"),
-    (guardians_v0.parallel_env, {"ring_radius": 1e200}, "ring_radius"),
+    (guardians_v0.parallel_env, {"initial_radius": 1e200}, "initial_radius"),
     (guardians_v0.parallel_env, {"guardian_init": {"positions": [[1e200, 0.0]] * 10}},
      "guardian_init.positions"),
     (guardians_v0.parallel_env, {"n_guardians": 10**6}, "n_guardians=1000000"),

@@ -27,8 +27,9 @@ from mozzie_envs.guardians.layout import pack, unpack
 
 CONFIG = GuardiansConfig()
 ALERT_CONFIG = GuardiansConfig(alert=True)
-#: Intruder far away for the first ~17 s: the swarming motion can settle undisturbed.
-QUIET = GuardiansConfig(warmup=25.0)
+#: Intruder far away for the first ~17 s: the swarming motion can settle undisturbed; the
+#: guardians start on the ring of radius ρ_p (Fig. 5.1), where the orbit laws converge in 4 s.
+QUIET = GuardiansConfig(warmup=25.0, initial_layout="ring")
 
 
 def all_policies() -> dict[str, GuardianPolicy]:

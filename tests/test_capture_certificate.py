@@ -140,7 +140,8 @@ def test_hold_captures_before_intrusion_happen():
     capture after intrusion keeps V_int − η."""
     cfg = GuardiansConfig.from_nondimensional(4.5, 0.5, n_intruders=3, reward="payoff",
                                               intruders="random", capture="hold",
-                                              ring_radius=0.6, warmup=3.0, arrival_spread=1.0,
+                                              initial_layout="ring", initial_radius=0.6,
+                                              warmup=3.0, arrival_spread=1.0,
                                               intruder_distance=3.0, payoff_tau=math.inf)
     m, _, j_i, _ = play(cfg, pursue(cfg), num_envs=16, seed=2)
     assert m["captured_before"].mean() > 0.2

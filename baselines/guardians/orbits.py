@@ -19,11 +19,12 @@ from mozzie_envs.guardians.config import GuardianInit, GuardiansConfig
 class Static(GuardianPolicy):
     """Static guardians (§5.2.1): hold the starting position with a saturated PD law.
 
-    The home position is the own position at the first call after :meth:`reset` (by default the
-    environment starts the guardians at rest on a uniform ring of radius ρ_p, the formation of
-    Fig. 5.1). Swarming force a = −k_p (r − r_home) − k_d v, saturated (5.19); pursuit (5.5)
-    while locked, then back home. Defaults k_p = 4 s⁻², k_d = 4 s⁻¹ (critically damped,
-    ω = 2 rad/s). Prop. 5.1: such a guardian never captures when Γ < 1.
+    The home position is the own position at the first call after :meth:`reset` (with
+    ``initial_layout="ring"`` the environment starts the guardians at rest on a uniform ring of
+    radius ρ_p, the formation of Fig. 5.1). Swarming force a = −k_p (r − r_home) − k_d v,
+    saturated (5.19); pursuit (5.5) while locked, then back home. Defaults k_p = 4 s⁻²,
+    k_d = 4 s⁻¹ (critically damped, ω = 2 rad/s). Prop. 5.1: such a guardian never captures
+    when Γ < 1.
     """
 
     def __init__(self, *, k_p: float = 4.0, k_d: float = 4.0, c: float | None = None,

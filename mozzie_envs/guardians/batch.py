@@ -184,17 +184,9 @@ class GuardiansBatch:
 
     def _draw_initial_states(self, idx: np.ndarray) -> None:
         cfg, NP, NT = self.config, self.n_guardians, self.n_intruders
-        if cfg.guardian_init is not None:
-            self.pos[idx, :NP] = cfg.guardian_init.positions
-            self.vel[idx, :NP] = cfg.guardian_init.velocities
-        else:
-            radius = cfg.rho_p if cfg.ring_radius is None else cfg.ring_radius
-            angle = 2 * np.pi * np.arange(NP) / NP
-            self.pos[idx, :NP] = radius * np.stack([np.cos(angle), np.sin(angle)], -1)
-            self.vel[idx, :NP] = 0.0
-        # Per environment: N_T azimuths, N_T arrival draws, N_P bias headings (always drawn,
-        # so the streams do not depend on which options are set).
-        width = 2 * NT + NP
+        # Per environment: N_T azimuths, N_T arrival draws, N_P bias headings, 2N_P disc draws
+        # (always drawn, so the streams do not depend on which options are set).
+        width = 2 * NT + 3 * NP
         draws = np.array([self._init_rng[b].random(width) for b in idx]).reshape(-1, width)
         arrival, azimuth = intruders.draw_schedule(cfg, draws[:, :2 * NT])
         start, velocity = intruders.intruder_paths(azimuth, cfg.intruder_offset,
@@ -204,7 +196,20 @@ class GuardiansBatch:
         self.appear_time[idx] = intruders.appear_times(arrival, cfg.intruder_offset,
                                                        cfg.intruder_distance, cfg.intruder_speed)
         self.pos[idx, NP:], self.vel[idx, NP:] = start, 0.0
-        self.bias[idx] = self._bias(draws[:, 2 * NT:])
+        self.bias[idx] = self._bias(draws[:, 2 * NT:2 * NT + NP])
+        self.pos[idx, :NP], self.vel[idx, :NP] = self._guardian_start(draws[:, 2 * NT + NP:])
+
+    def _guardian_start(self, draws: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Initial guardian positions and velocities (E, N_P, 2) from uniform draws (E, 2N_P)."""
+        cfg, NP = self.config, self.n_guardians
+        if cfg.guardian_init is not None:
+            return np.asarray(cfg.guardian_init.positions), np.asarray(cfg.guardian_init.velocities)
+        if cfg.initial_layout == "ring":
+            radius, angle = np.full(NP, cfg.start_radius), 2 * np.pi * np.arange(NP) / NP
+        else:  # uniform in the disc: r = R√u
+            radius, angle = cfg.start_radius * np.sqrt(draws[:, :NP]), 2 * np.pi * draws[:, NP:]
+        pos = radius[..., None] * np.stack([np.cos(angle), np.sin(angle)], -1)
+        return pos, np.zeros_like(pos)
 
     def _bias(self, headings: np.ndarray) -> np.ndarray:
         bias = self.config.accel_bias

@@ -27,6 +27,12 @@ from mozzie_envs.core.validation import (
 )
 
 CAPTURE_CRITERIA = ("energy", "robust", "hold")
+#: Initial layouts of the guardians when no ``guardian_init`` is given.
+INITIAL_LAYOUTS = ("disc", "ring")
+#: Default radius of the "disc" layout per ρ_s√N_P: √2 × the RMS radius (0.29–0.32 ρ_s√N_P for
+#: N_P = 6–14) of the lattice that random swarming's K_r = 0 forms after 60 s, so that the
+#: uniform disc has the steady-state swarm's size.
+DISC_RADIUS_PER_SQRT_N = 0.42
 #: Intruder strategies whose intruders can accelerate (the others fly straight, §5.1.2).
 ACCELERATING_INTRUDERS = ("adaptive", "agents")
 #: Intruder strategies (§5.1.2, §6.2.3): scripted ones, or "agents" (learning intruders).
@@ -171,9 +177,16 @@ class GuardiansConfig(EnvConfig):
     alert_drop: float = 0.0
     """Probability that an alert bit is lost on a sender→receiver link each step."""
     guardian_init: GuardianInit | None = None
-    """Explicit initial positions/velocities; None: at rest on a uniform ring (``ring_radius``)."""
-    ring_radius: float | None = None
-    """Radius of the default initial ring (m); None: ρ_p, so every path through O meets it."""
+    """Explicit initial positions/velocities (the same every episode); None: ``initial_layout``."""
+    initial_layout: str = "disc"
+    """Without ``guardian_init``, the guardians start at rest: "disc", uniform in a disc of radius
+    ``initial_radius`` drawn each episode, the size of the formed swarm, which then reaches its
+    steady state within the warm-up (Figs. 5.9 and 5.11 are steady-state results, MODEL.md);
+    "ring", on a uniform ring of radius ``initial_radius``, a start still forming at the
+    intruder's arrival (the text gives no initial state)."""
+    initial_radius: float | None = None
+    """Radius of the initial layout (m); None: ``DISC_RADIUS_PER_SQRT_N``·ρ_s·√N_P for the disc,
+    ρ_p for the ring (so every path through O meets it)."""
     accel_bias: Any = None
     """Constant acceleration disturbance per guardian (§5.4.2): None, a magnitude (m/s², random
     direction per guardian and episode) or an (N_P, 2) array."""
@@ -257,8 +270,9 @@ class GuardiansConfig(EnvConfig):
             require(len(self.guardian_init.positions) == self.n_guardians, "guardian_init",
                     f"{len(self.guardian_init.positions)} guardians",
                     f"give n_guardians={self.n_guardians} rows")
-        if self.ring_radius is not None:
-            require_nonnegative("ring_radius", self.ring_radius)
+        require_choice("initial_layout", self.initial_layout, INITIAL_LAYOUTS)
+        if self.initial_radius is not None:
+            require_nonnegative("initial_radius", self.initial_radius)
         self._check_bias()
         for name in ("capture_reward", "encounter_reward"):
             require_bounded(name, getattr(self, name))
@@ -388,6 +402,15 @@ class GuardiansConfig(EnvConfig):
         last = (max(self.intruder_schedule.arrival_times) if self.intruder_schedule is not None
                 else self.warmup + self.arrival_spread)
         return last + 2 * self.intruder_distance / self.intruder_speed + hold + 5.0
+
+    @property
+    def start_radius(self) -> float:
+        """Radius of the initial layout (m): ``initial_radius`` or its default."""
+        if self.initial_radius is not None:
+            return self.initial_radius
+        if self.initial_layout == "ring":
+            return self.rho_p
+        return DISC_RADIUS_PER_SQRT_N * self.rho_s * math.sqrt(self.n_guardians)
 
     @property
     def sense_range(self) -> float:
