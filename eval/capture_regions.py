@@ -15,13 +15,13 @@ Closed forms (:mod:`mozzie_envs.analysis`), on a fine grid:
   the number needed, N_P > π/θ* (A.8), is drawn as labelled contours.
 
 Simulated, on a coarse grid (each point ``--trials`` episodes, :func:`mozzie_eval.sweep.
-capture_probability`): ``Static`` guardians (``--static-np`` of them, at rest on the ring
-of radius ρ_p, ``initial_layout="ring"``), and ``Circling`` guardians (radius ρ_p, speed (A.7))
-started on their circle with the A.2 number of guardians, capped at ``--max-np`` (such points
-are drawn as squares); points where (5.8) fails (N_P = ∞) are not simulated (grey crosses).
-Both formations are in their steady motion from t = 0, so the episodes need no settling time:
-the intruder appears at t = 0 and reaches O within ``arrival_spread`` seconds (:data:`ENV`), which keeps the map cheap. Γ is set through
-the intruder speed v_T with the guardians of Table 5.1 fixed (§5.3.3). The capture
+capture_probability`): ``Static`` guardians (``--static-np`` of them, at rest on the ring of radius
+ρ_p, ``initial_layout="ring"``), and ``Circling`` guardians (radius ρ_p, speed (A.7)) started on
+their circle with the A.2 number of guardians, capped at ``--max-np`` (such points are drawn as
+squares); points where (5.8) fails (N_P = ∞) are not simulated (grey crosses). Both formations are
+in their steady motion from t = 0, so the episodes need no settling time: the intruder appears at
+t = 0 and reaches O within ``arrival_spread`` seconds (:data:`ENV`), which keeps the map cheap. Γ is
+set through the intruder speed v_T with the guardians of Table 5.1 fixed (§5.3.3). The capture
 criterion is the environment's default "energy" certificate, as in Figs. 5.9/5.11.
 
 Writes ``<out>/capture_regions/capture_regions.json`` and ``fig5_3_capture_regions.png``.
