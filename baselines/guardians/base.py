@@ -33,7 +33,10 @@ class GuardianPolicy:
 
     Parameters: ``c`` and ``b`` are the pursuit gains of (5.5); ``c=None`` takes the bound
     config's ``certificate_gain`` (must satisfy (5.3) for Prop. 5.2), ``b=None`` takes
-    2·PURSUIT_DAMPING_RATIO·√c.
+    2·PURSUIT_DAMPING_RATIO·√c. The text leaves both open; with Table 5.1 the defaults are
+    c = ū_P/ρ_s = 2.7 s⁻², the bound of (5.3) (the stiffest spring Prop. 5.2 allows, and the c of
+    the capture certificate), and b = 4√c ≈ 6.6 s⁻¹, damping ratio 2 (over-damped, §5.2.2);
+    with them random swarming and velocity alignment reproduce Figs. 5.9 and 5.11 (README).
     """
 
     def __init__(self, *, c: float | None = None, b: float | None = None):

@@ -144,16 +144,18 @@ class VelocityAlignment(RandomSwarming):
     has the intruder locked. Its alert bit is raised while pursuing or aligning (the set
     S^(alert)). Directional filtering (5.29)–(5.30) is done by the environment's channel
     (config ``phi1``/``phi2``, read as cones per MODEL.md), not here; so is the range.
-    Defaults: b_a = 5 s⁻¹ (one neighbour 1 m/s off already asks for 5 m/s² > ū_P = 2.7, so it
-    dominates (5.24) over the other terms, and b_a·dt·(K−1) < 2 keeps the discrete consensus
-    stable at dt = 0.02 s); K_r = 0, the crystallised formation that §5.3.5 finds best.
+    Defaults: b_a = 10 s⁻¹, which the text leaves open: §5.3.5 asks for a b_a that dominates the
+    other terms (one neighbour 0.3 m/s off already asks for ū_P = 2.7 m/s²), b_a·dt·(K−1) < 2
+    keeps the discrete consensus stable at dt = 0.02 s, and it gives Fig. 5.11's P_cap = 1 at
+    K_r = 0 for Γ ∈ {0.7, 0.9} (b_a = 5: 0.22 at Γ = 0.7, 200 trials); K_r = 0, the crystallised
+    formation that §5.3.5 finds best.
 
     As printed, aligning guardians relay the alert to each other, so a connected group stays
     alerted for ever once alerted. ``relay_timeout`` (s, default None: as printed) stops a
     guardian from raising its bit after it has been aligning for that long (it still aligns).
     """
 
-    def __init__(self, *, b_a: float = 5.0, k_r: float = 0.0, relay_timeout: float | None = None,
+    def __init__(self, *, b_a: float = 10.0, k_r: float = 0.0, relay_timeout: float | None = None,
                  **kwargs: Any):
         super().__init__(k_r=k_r, **kwargs)
         self.b_a = require_nonnegative("b_a", b_a)
