@@ -84,15 +84,15 @@ def test_bad_action_repeat_raises_naming_it(value):
 
 
 def test_station_cost_is_the_mean_squared_range_per_second():
-    cfg = GuardiansConfig(n_guardians=4, k_neighbors=3, station_cost=0.5)
+    cfg = GuardiansConfig(n_guardians=4, k_neighbors=3, station_cost=0.5, initial_layout="ring")
     batch = GuardiansBatch(cfg, 2)
     batch.reset(seed=0)
     result = batch.step(np.zeros((2, 4, 2)))  # the warm-up: no intruder, no other reward
-    ring = cfg.rho_p  # the default start: at rest on a ring of radius ρ_p
+    ring = cfg.rho_p  # the ring start: at rest on a ring of radius ρ_p
     expected = -0.5 * cfg.dt * (ring / cfg.rho_s) ** 2
     np.testing.assert_allclose(result.reward, expected, rtol=1e-9)
     assert np.all(result.intruder_reward == 0)  # shaping, not part of the zero-sum game
-    plain = GuardiansBatch(GuardiansConfig(n_guardians=4, k_neighbors=3), 2)
+    plain = GuardiansBatch(GuardiansConfig(n_guardians=4, k_neighbors=3, initial_layout="ring"), 2)
     plain.reset(seed=0)
     assert np.all(plain.step(np.zeros((2, 4, 2))).reward == 0)
 

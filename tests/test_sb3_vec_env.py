@@ -198,7 +198,9 @@ def _run_to_first_end(venv, policy=None, limit=2000):
 
 
 def test_truncation_sets_timelimit_truncated_and_every_row_is_done_together():
-    cfg = GuardiansConfig(n_guardians=3, k_neighbors=3, max_time=0.2, **SHORT)
+    # The ring start is the same every episode, so the new episode's first observation is known.
+    cfg = GuardiansConfig(n_guardians=3, k_neighbors=3, max_time=0.2, initial_layout="ring",
+                          **SHORT)
     venv = SharedVecEnv(cfg, 2, seed=0)
     obs, _, dones, infos = _run_to_first_end(venv)
     assert venv.batch.steps.tolist() == [0, 0]  # both reset in the same step
