@@ -13,48 +13,141 @@ def _random_case(rng, B=7, M=5, N=9, k=6):
     dist = rng.uniform(0, 2, size=(B, M, N))
     dist[:, :, 3] = dist[:, :, 5]  # exact ties must keep agent order in both
     visible = rng.uniform(size=(B, M, N)) < 0.6
-    rel = rng.normal(size=(B, M, N, 4))
+    pos, vel = rng.normal(size=(2, B, N, 2))
     first, second = rng.uniform(size=(2, B, M, N)) < 0.5
-    return visible, dist, rel, first, second, k
+    return visible, dist, pos, vel, first, second, k
 
 
 @needs_numba
 @pytest.mark.parametrize("k", [0, 3, 9, 12])
 @pytest.mark.parametrize("graded", [False, True])
-def test_nearest_slots_kernel_equals_numpy(k, graded):
+@pytest.mark.parametrize("start", [0, 4])
+def test_nearest_slots_kernel_equals_numpy(k, graded, start):
     rng = np.random.default_rng(k)
-    visible, dist, rel, first, second, _ = _random_case(rng)
+    visible, dist, pos, vel, first, second, _ = _random_case(rng)
     if graded:  # the guardians' intruder flag takes 0, ½ or 1
         second = second * 0.5 + (rng.uniform(size=second.shape) < 0.3) * 0.5
-    expected = np.full(visible.shape[:2] + (7 * k,), np.nan)
+    own = rng.normal(size=visible.shape[:2] + (3,))
+    expected = np.full(visible.shape[:2] + (3 + 7 * k,), np.nan)
     got = expected.copy()
-    kernels.nearest_slots_numpy(expected, visible, dist, rel, first, second)
-    kernels._nearest_slots_kernel(got, visible, dist, rel, first, second)
+    kernels.nearest_slots_numpy(expected, own, visible, dist, pos, vel, first, second, start)
+    kernels._nearest_slots_kernel(got, own, visible, dist, pos, vel, first, second, start)
     np.testing.assert_array_equal(got, expected)
 
 
 @needs_numba
-def test_guardians_episodes_are_identical_on_both_backends(monkeypatch):
-    cfg = GuardiansConfig(alert=True, alert_drop=0.1, n_intruders=2, intruders="adaptive",
-                          warmup=3.0, intruder_distance=3.0, arrival_spread=1.0)
-    actions = np.random.default_rng(0).uniform(-1, 1, size=(200, 4, 10, 3))
-    runs = []
+@pytest.mark.parametrize(("start", "count"), [(0, 4), (4, 2), (0, 6)])
+def test_pair_distances_kernel_equals_numpy(start, count):
+    pos = np.random.default_rng(0).normal(size=(6, 6, 2)) * 3
+    pos[:, 1] = pos[:, 0]  # a zero distance
+    np.testing.assert_array_equal(kernels._pair_distances_kernel(pos, start, count),
+                                  kernels.pair_distances_numpy(pos, start, count))
+
+
+def _slots(rng, lead=(6, 10), k=10):
+    """Random slot fields with the edge cases: empty slots, zero offsets, ties, boundaries."""
+    rel_pos = rng.normal(size=lead + (k, 2))
+    rel_pos[..., 0, :] = 0.0  # a neighbour on top of the observer
+    rel_pos[..., 1, :] = rel_pos[..., 2, :]  # a tie
+    rel_pos[..., 3, :] = [1.0, 0.0]  # exactly at ρ_0 = 1
+    rel_vel = rng.normal(size=lead + (k, 2))
+    flags = rng.uniform(size=lead + (k,)) < 0.6
+    flags[0] = False  # an observer that sees nothing
+    return rel_pos, rel_vel, flags
+
+
+@needs_numba
+@pytest.mark.parametrize("seed", [0, 1])
+def test_swarming_kernels_equal_numpy(seed):
+    rng = np.random.default_rng(seed)
+    rel_pos, rel_vel, mates = _slots(rng)
+    args = (1.0, 0.8, 4.0, 0.3)
+    expected = kernels.spacing_force_numpy(rel_pos, rel_vel, mates, *args)
+    got = kernels._spacing_force_kernel(rel_pos.reshape(-1, 10, 2), rel_vel.reshape(-1, 10, 2),
+                                        mates.reshape(-1, 10), *args).reshape(expected.shape)
+    np.testing.assert_array_equal(got, expected)
+    np.testing.assert_array_equal(kernels._masked_sum_kernel(rel_vel.reshape(-1, 10, 2),
+                                                             mates.reshape(-1, 10)),
+                                  kernels.masked_sum_numpy(rel_vel, mates).reshape(-1, 2))
+    found, r, v = kernels._nearest_flagged_kernel(rel_pos.reshape(-1, 10, 2),
+                                                  rel_vel.reshape(-1, 10, 2), mates.reshape(-1, 10))
+    for a, b in zip((found, r, v), kernels.nearest_flagged_numpy(rel_pos, rel_vel, mates),
+                    strict=True):
+        np.testing.assert_array_equal(a, b.reshape(a.shape))
+
+
+@needs_numba
+def test_swarming_dispatch_takes_strided_observation_views(monkeypatch):
+    """The policies pass views into the observations (strided); both backends agree on them."""
+    from mozzie_envs.guardians.layout import unpack
+
+    obs = np.random.default_rng(3).normal(size=(4, 10, 4 + 7 * 10))
+    obs[..., 4 + 6::7] = obs[..., 4 + 6::7] > 0  # masks
+    view = unpack(obs)
+    results = []
+    for backend in ("numba", "numpy"):
+        monkeypatch.setattr(kernels, "BACKEND", backend)
+        results.append([kernels.spacing_force(view.rel_pos, view.rel_vel, view.swarm_mates,
+                                              1.0, 1.0, 4.0, 0.2),
+                        kernels.masked_sum(view.rel_vel, view.mask > 0.5),
+                        *kernels.nearest_flagged(view.rel_pos, view.rel_vel, view.mask > 0.5)])
+    for a, b in zip(*results, strict=True):
+        np.testing.assert_array_equal(a, b)
+
+
+EPISODE_CONFIGS = {
+    "adaptive": dict(alert=True, alert_drop=0.1, n_intruders=2, intruders="adaptive"),
+    "full_observation": dict(full_observation=True, n_intruders=2, alert=True, phi1=60.0),
+    "cones": dict(alert=True, phi1=60.0, phi2=90.0, k_neighbors=4),
+}
+
+
+@needs_numba
+@pytest.mark.parametrize("name", sorted(EPISODE_CONFIGS))
+def test_guardians_episodes_are_identical_on_both_backends(monkeypatch, name):
+    """Random actions, then a scripted swarm that captures (retired guardians, intruders that
+    leave): every observation is the same on both backends, intruders absent or present."""
+    from mozzie_baselines.guardians import VelocityAlignment
+
+    cfg = GuardiansConfig(warmup=3.0, intruder_distance=3.0, arrival_spread=1.0,
+                          **EPISODE_CONFIGS[name])
+    actions = np.random.default_rng(0).uniform(-1, 1, size=(60, 4, 10, 3))
+    runs, retired = [], []
     for backend in ("numba", "numpy"):
         monkeypatch.setattr(kernels, "BACKEND", backend)
         batch = GuardiansBatch(cfg, 4)
-        trace = [batch.reset(seed=1), batch.intruder_observations()]
-        for a in actions:
-            trace += [batch.step(a).obs, batch.intruder_observations()]
+        policy = VelocityAlignment().bind(cfg).reset(seed=0)
+        obs = batch.reset(seed=1)
+        trace = [obs, batch.intruder_observations()]
+        for k in range(400):
+            step = batch.step(actions[k] if k < len(actions) else policy(obs))
+            obs = step.obs
+            trace += [obs, step.reward, batch.intruder_observations()]
         runs.append(trace)
+        retired.append(batch.retired.any())
+    assert retired == [True, True]  # the scripted swarm captured: a guardian left
     for a, b in zip(*runs, strict=True):
         np.testing.assert_array_equal(a, b)
 
 
 @needs_numba
-def test_relative_states_kernel_equals_numpy():
-    rng = np.random.default_rng(0)
-    pos, vel = rng.normal(size=(2, 6, 11, 2)) * 3
-    rel, dist = kernels._relative_states_kernel(pos, vel, 4)
-    ref_rel, ref_dist = kernels.relative_states_numpy(pos, vel, 4)
-    np.testing.assert_array_equal(rel, ref_rel)
-    np.testing.assert_allclose(dist, ref_dist, rtol=1e-15, atol=0)
+@pytest.mark.parametrize("seed", [0, 7])
+def test_sweeps_give_the_same_outcomes_on_both_backends(monkeypatch, seed):
+    """P_cap (and every per-trial outcome) of a scripted strategy's sweep cell does not depend
+    on the backend."""
+    from mozzie_baselines.guardians import RandomSwarming, VelocityAlignment
+    from mozzie_eval.sweep import capture_probability
+
+    short = dict(warmup=4.0, intruder_distance=3.0, arrival_spread=1.0)
+    cases = [(GuardiansConfig.from_nondimensional(0.9, 0.5, **short), RandomSwarming(k_r=0.3)),
+             (GuardiansConfig.from_nondimensional(0.9, 0.5, alert=True, **short),
+              VelocityAlignment())]
+    for config, policy in cases:
+        results = []
+        for backend in ("numba", "numpy"):
+            monkeypatch.setattr(kernels, "BACKEND", backend)
+            results.append(capture_probability(config, policy, 24, seed=seed, chunk=12))
+        fast, reference = results
+        assert fast.p_cap == reference.p_cap
+        for name, values in fast.outcomes.items():
+            np.testing.assert_array_equal(values, reference.outcomes[name])

@@ -8,9 +8,9 @@ from typing import Any
 import numpy as np
 
 from mozzie_envs import analysis
+from mozzie_envs.core import kernels
 from mozzie_envs.core.dynamics import saturate_norm
 from mozzie_envs.core.validation import require_positive
-from mozzie_envs.core.vectors import norm
 from mozzie_envs.guardians.config import GuardiansConfig
 from mozzie_envs.guardians.layout import GuardianObservation, unpack
 
@@ -93,17 +93,8 @@ class GuardianPolicy:
     @staticmethod
     def target(view: GuardianObservation) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(locked (...), r_T/P (..., 2), v_T/P (..., 2)) of the nearest recognised intruder
-        (A3; zeros if none is recognised)."""
-        flagged = view.recognised
-        locked = flagged.any(axis=-1)
-        if view.rel_pos.shape[-2] == 0:
-            zeros = np.zeros(locked.shape + (2,))
-            return locked, zeros, zeros.copy()
-        dist = np.where(flagged, norm(view.rel_pos), np.inf)
-        idx = np.argmin(dist, axis=-1)[..., None, None]
-        r_rel = np.take_along_axis(view.rel_pos, idx, axis=-2)[..., 0, :]
-        v_rel = np.take_along_axis(view.rel_vel, idx, axis=-2)[..., 0, :]
-        return locked, r_rel, v_rel
+        (A3; zeros if none is recognised), by :func:`mozzie_envs.core.kernels.nearest_flagged`."""
+        return kernels.nearest_flagged(view.rel_pos, view.rel_vel, view.recognised)
 
     # ------------------------------------------------------------------------------- hooks
     def _on_bind(self, config: GuardiansConfig) -> None:

@@ -9,8 +9,8 @@ from typing import Any
 import numpy as np
 
 from mozzie_baselines.guardians.base import GuardianPolicy
+from mozzie_envs.core import kernels
 from mozzie_envs.core.validation import require_nonnegative, require_positive
-from mozzie_envs.core.vectors import norm, unit
 from mozzie_envs.guardians.layout import GuardianObservation
 
 #: Speed-maximising noise intensity W (rad/√s, continuous time: θ += W √dt N(0, 1)) of the random
@@ -95,14 +95,10 @@ class RandomSwarming(GuardianPolicy):
         return -self.k_c * pos - self.b_c * vel
 
     def spacing(self, view: GuardianObservation) -> np.ndarray:
-        """(5.16), b_s inside the sum; (1 − x_0/d) r_i/j written as (d − x_0) r̂_i/j."""
-        r_ij = -view.rel_pos
-        dist = norm(r_ij)
-        near = view.swarm_mates & (dist <= self.rho_0)
-        weight = np.where(near, dist - self.x_0, 0.0)[..., None]
-        spring = -self.k_s * np.sum(weight * unit(r_ij), axis=-2)
-        damping = self.b_s * np.sum(np.where(near[..., None], view.rel_vel, 0.0), axis=-2)
-        return spring + damping
+        """(5.16), b_s inside the sum; (1 − x_0/d) r_i/j written as (d − x_0) r̂_i/j
+        (compiled: :func:`mozzie_envs.core.kernels.spacing_force`)."""
+        return kernels.spacing_force(view.rel_pos, view.rel_vel, view.swarm_mates, self.rho_0,
+                                     self.x_0, self.k_s, self.b_s)
 
     def _swarm(self, view, memory):
         theta = self._advance_heading(memory)
@@ -179,7 +175,7 @@ class VelocityAlignment(RandomSwarming):
         elapsed = np.where(memory["aligning"], memory["align_time"] + self.dt, 0.0)
         memory["align_time"] = np.where(aligning, elapsed, 0.0)  # time since it began aligning
         memory["aligning"] = aligning
-        align = self.b_a * np.sum(np.where(alerted[..., None], view.rel_vel, 0.0), axis=-2)
+        align = self.b_a * kernels.masked_sum(view.rel_vel, alerted)
         return super()._swarm(view, memory) + align  # (5.24)
 
     def _alerted(self, view, locked, memory):

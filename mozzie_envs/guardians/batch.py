@@ -305,12 +305,13 @@ class GuardiansBatch:
         self.alert_sent = bits
         gvel = self.vel[:, :NP]
         # The geometry of this step is the one last sensed: [b, i(sender), j(receiver)] = r_j − r_i.
-        rel, dist = self.rel[:, :, :NP, 0:2], self.dist[:, :, :NP]
+        dist = self.dist[:, :, :NP]
         link = (bits[:, :, None] & ~self.retired[:, None, :] & (dist <= cfg.channel_range)
                 & ~np.eye(NP, dtype=bool))
         if cfg.phi1 is not None or cfg.phi2 is not None:
             heading = unit(gvel)  # a guardian at rest has no heading: its dot products are 0
             if cfg.phi1 is not None:  # (5.29), read as a cone: v̂_i · r̂_j/i > cos φ1
+                rel = self.pos[:, None, :NP] - self.pos[:, :NP, None]  # r_j − r_i
                 toward = np.einsum("bid,bijd->bij", heading, unit(rel))
                 link &= toward > np.cos(np.radians(cfg.phi1))
             if cfg.phi2 is not None:  # (5.30), read as a cone: v̂_i · v̂_j > cos φ2
@@ -329,8 +330,8 @@ class GuardiansBatch:
         """Relative states between all agents, guardians' perception masks and locks (A2, A3)."""
         cfg, NP = self.config, self.n_guardians
         present = self.present if present is None else present
-        # (B, N_P, N, 4): [i, j] = (r_j − r_i, v_j − v_i) for every guardian i and agent j.
-        self.rel, self.dist = kernels.relative_states(self.pos, self.vel, NP)
+        # (B, N_P, N): [i, j] = ‖r_j − r_i‖ for every guardian i and agent j.
+        self.dist = kernels.pair_distances(self.pos, 0, NP)
         in_range = True if cfg.full_observation else self.dist <= cfg.rho_s
         self.visible = in_range & self._in_game(present)
         to_intruder = self.dist[:, :, NP:]
@@ -339,6 +340,11 @@ class GuardiansBatch:
         else:
             lock = (self.lock & (to_intruder <= cfg.rho_s)) | (to_intruder < cfg.rho_p)
         self.lock = lock & present[:, None, :] & ~self.retired[..., None]
+
+    def _intruder_rel_vel(self) -> np.ndarray:
+        """(B, N_P, N_T, 2): [i, j] = v_j − v_i for every guardian i and intruder j."""
+        NP = self.n_guardians
+        return self.vel[:, None, NP:] - self.vel[:, :NP, None]
 
     def _in_game(self, present: np.ndarray) -> np.ndarray:
         """(B, N_P, N): guardian i is in the swarm and agent j ≠ i is in the game (a guardian
@@ -361,7 +367,7 @@ class GuardiansBatch:
         """Φ (B,) of ``certificate_shaping``: Σ_j −min(V_j/(½ρ_s²), CAP), 0 for captured j."""
         cfg, NP = self.config, self.n_guardians
         dist = self.dist[:, :, NP:]  # (B, N_P, N_T)
-        speed = norm(self.rel[:, :, NP:, 2:4])
+        speed = norm(self._intruder_rel_vel())
         scaled = (0.5 * dist**2 + speed**2 / (2 * cfg.certificate_gain)) / (0.5 * cfg.rho_s**2)
         seen = (dist < cfg.rho_s) & ~self.retired[..., None] & present[:, None, :]
         phi = -np.minimum(np.where(seen, scaled, POTENTIAL_CAP).min(axis=1), POTENTIAL_CAP)
@@ -392,7 +398,7 @@ class GuardiansBatch:
         t = self.time[:, None]
         dist = self.dist[:, :, NP:]  # (B, N_P, N_T)
         close = (dist < cfg.rho_p) & ~self.retired[..., None]
-        rel_speed = norm(self.rel[:, :, NP:, 2:4]) if close.any() or self.lock.any() else None
+        rel_speed = norm(self._intruder_rel_vel()) if close.any() or self.lock.any() else None
         new_encounter = (self._book_encounters(present, close, dist, rel_speed, t)
                          if close.any() else none)
         new_intrusion, value = self._book_intrusions(present, previous, t_before)
