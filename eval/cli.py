@@ -26,6 +26,7 @@ COMMANDS = {
     "mozzie-capture-regions": "mozzie_eval.capture_regions",
     "mozzie-payoff-matrix": "mozzie_eval.payoff_matrix",
     "mozzie-throughput": "mozzie_eval.throughput",
+    "mozzie-cell-speed": "mozzie_eval.cell_speed",
 }
 
 
@@ -61,3 +62,4 @@ swarm_speed = _command(COMMANDS["mozzie-swarm-speed"])
 capture_regions = _command(COMMANDS["mozzie-capture-regions"])
 payoff_matrix = _command(COMMANDS["mozzie-payoff-matrix"])
 throughput = _command(COMMANDS["mozzie-throughput"])
+cell_speed = _command(COMMANDS["mozzie-cell-speed"])

@@ -89,6 +89,7 @@ if numba is not None:
         C = own.shape[2]
         k = (out.shape[2] - C) // SLOT_SIZE
         order = np.empty(N, np.int64)
+        sorted_dist = np.empty(N)
         for b in range(B):  # one observation at a time, in one pass: it stays in cache
             for i in range(M):
                 for c in range(C):
@@ -99,10 +100,12 @@ if numba is not None:
                     if visible[b, i, j]:
                         d = dist[b, i, j]
                         p = count
-                        while p > 0 and dist[b, i, order[p - 1]] > d:
+                        while p > 0 and sorted_dist[p - 1] > d:
                             order[p] = order[p - 1]
+                            sorted_dist[p] = sorted_dist[p - 1]
                             p -= 1
                         order[p] = j
+                        sorted_dist[p] = d
                         count += 1
                 for s in range(k):
                     base = C + s * SLOT_SIZE
@@ -193,24 +196,18 @@ if numba is not None:
         out = np.empty((M, 2))
         for i in range(M):
             sx = sy = dx = dy = 0.0
-            for k in range(K):
+            for k in range(K):  # adding the reference's zeros of the other slots changes nothing
+                if not mates[i, k]:
+                    continue
                 rx, ry = -rel_pos[i, k, 0], -rel_pos[i, k, 1]
                 d = np.sqrt(rx * rx + ry * ry)
-                if mates[i, k] and d <= rho_0:
+                if d <= rho_0:
                     w = d - x_0
                     if d > 0:
                         sx += w * (rx / d)
                         sy += w * (ry / d)
-                    else:
-                        sx += w * 0.0
-                        sy += w * 0.0
                     dx += rel_vel[i, k, 0]
                     dy += rel_vel[i, k, 1]
-                else:
-                    sx += 0.0
-                    sy += 0.0
-                    dx += 0.0
-                    dy += 0.0
             out[i, 0] = -k_s * sx + b_s * dx
             out[i, 1] = -k_s * sy + b_s * dy
         return out
@@ -224,9 +221,6 @@ if numba is not None:
                 if mask[i, k]:
                     out[i, 0] += values[i, k, 0]
                     out[i, 1] += values[i, k, 1]
-                else:
-                    out[i, 0] += 0.0
-                    out[i, 1] += 0.0
         return out
 
 

@@ -307,7 +307,7 @@ class GuardiansBatch:
         # The geometry of this step is the one last sensed: [b, i(sender), j(receiver)] = r_j − r_i.
         dist = self.dist[:, :, :NP]
         link = (bits[:, :, None] & ~self.retired[:, None, :] & (dist <= cfg.channel_range)
-                & ~np.eye(NP, dtype=bool))
+                & self._not_self[:, :NP])
         if cfg.phi1 is not None or cfg.phi2 is not None:
             heading = unit(gvel)  # a guardian at rest has no heading: its dot products are 0
             if cfg.phi1 is not None:  # (5.29), read as a cone: v̂_i · r̂_j/i > cos φ1
