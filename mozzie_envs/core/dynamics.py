@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from mozzie_envs.core import kernels
+
 #: Saturation rules accepted by :func:`saturate`.
 SATURATION_MODES = ("norm", "component")
 
@@ -29,6 +31,9 @@ def saturate_norm(acc: np.ndarray, limit: float | np.ndarray | None) -> np.ndarr
     """
     if limit is None:
         return acc
+    compiled = kernels.saturate_norm_2d(acc, limit)
+    if compiled is not None:
+        return compiled
     norm = np.sqrt(np.einsum("...i,...i->...", acc, acc))
     scale = np.minimum(1.0, np.asarray(limit) / np.maximum(norm, 1e-300))
     return acc * scale[..., None]

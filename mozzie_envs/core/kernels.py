@@ -292,3 +292,27 @@ def nearest_flagged(rel_pos: np.ndarray, rel_vel: np.ndarray, flagged: np.ndarra
     found, r, v = _nearest_flagged_kernel(_rows(rel_pos, 2), _rows(rel_vel, 2),
                                           _rows(flagged, 1))
     return found.reshape(lead), r.reshape(lead + (2,)), v.reshape(lead + (2,))
+
+
+if numba is not None:
+
+    @numba.njit(cache=True, nogil=True)
+    def _saturate_norm_kernel(acc, limit):  # pragma: no cover
+        rows = acc.shape[0]
+        out = np.empty((rows, 2))
+        for i in range(rows):
+            x, y = acc[i, 0], acc[i, 1]
+            scale = min(1.0, limit / max(np.sqrt(x * x + y * y), 1e-300))
+            out[i, 0] = x * scale
+            out[i, 1] = y * scale
+        return out
+
+
+def saturate_norm_2d(acc: np.ndarray, limit: float) -> np.ndarray | None:
+    """(5.19) for planar vectors (..., 2) and one scalar ``limit`` with the compiled kernel, the
+    same operations as :func:`mozzie_envs.core.dynamics.saturate_norm`; None where the kernel
+    does not apply (numba off, another shape, an array of limits), for the caller's NumPy path."""
+    if (BACKEND != "numba" or acc.ndim < 2 or acc.shape[-1] != 2 or acc.size == 0
+            or acc.dtype != np.float64 or np.ndim(limit) != 0):
+        return None
+    return _saturate_norm_kernel(_rows(acc, 1), float(limit)).reshape(acc.shape)
