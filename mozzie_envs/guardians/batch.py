@@ -132,10 +132,11 @@ class GuardiansBatch:
     def _bytes_per_env(self) -> int:
         """A rough count of one environment's array bytes, to refuse what cannot fit.
 
-        Sensing holds, per guardian and agent, relative states, distances and their
-        temporaries (about 64 bytes); observations 8 bytes per entry (built twice per step);
-        the alert channel a bit per guardian pair per step of delay (and random-drop chunks);
-        the latency buffer 16 bytes per guardian per step of delay.
+        Sensing holds, per guardian and agent, distances, masks, the slots' alert and flag
+        entries and their temporaries (at most about 64 bytes; relative states are not kept);
+        observations 8 bytes per entry (built twice per step); the alert channel a bit per
+        guardian pair per step of delay (and random-drop chunks); the latency buffer 16 bytes
+        per guardian per step of delay.
         """
         cfg, NP, NT = self.config, self.n_guardians, self.n_intruders
         N = NP + NT
