@@ -1,16 +1,16 @@
 """Optional compiled kernels (numba) for the hot spots, with the plain NumPy versions beside.
 
-``pair_distances`` computes every observer's distances to all agents; ``nearest_slots``
-gathers the K nearest visible agents of every observer, with an insertion sort per observer
-instead of a full ``argsort``, straight into the observation, computing the relative states of
-just those agents from the positions and velocities: the (B, M, N, 4) relative states are never
-materialised, and each kernel works one environment at a time, so the rate does not fall when
-the batch outgrows the cache. ``spacing_force`` and ``masked_sum`` are the neighbour sums of
-the scripted swarming strategies, (5.16) and (5.24), and ``nearest_flagged`` their pursuit
-target (5.5), over an observation's slots. The NumPy versions are the
-reference; both are stable (ties keep agent order) and agree bit for bit, the same operations
-in the same order (``tests/test_kernels.py``). Set ``MOZZIE_KERNELS=numpy`` to force the
-reference path.
+``pair_distances`` computes every observer's distances to all agents; ``nearest_slots`` writes
+each observation in one pass, its own entries and the K nearest visible agents (an insertion
+sort per observer instead of a full ``argsort``), computing the relative states of just those
+agents from the positions and velocities: no (B, M, N, 4) relative states are materialised,
+and the kernels work one environment at a time, so a large batch adds no memory traffic beyond
+the observations themselves. ``spacing_force`` and ``masked_sum`` are the neighbour sums of the
+scripted swarming strategies, (5.16) and (5.24), and ``nearest_flagged`` their pursuit target
+(5.5), over an observation's slots; ``saturate_norm_2d`` is the saturation (5.19). The NumPy
+versions are the reference; both are stable (ties keep agent order) and agree bit for bit, the
+same operations in the same order (``tests/test_kernels.py``). Set ``MOZZIE_KERNELS=numpy`` to
+force the reference path.
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ try:  # numba is a dependency, but the package still works (slower) without it
 except ImportError:  # pragma: no cover - exercised by forcing MOZZIE_KERNELS=numpy
     numba = None
 
-#: Which implementation :func:`nearest_slots` uses: "numba" or "numpy".
+#: Which implementation the kernels use: "numba" or "numpy".
 BACKEND = "numba" if numba is not None else "numpy"
 
 
