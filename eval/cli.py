@@ -28,6 +28,7 @@ COMMANDS = {
     "mozzie-throughput": "mozzie_eval.throughput",
     "mozzie-fidelity": "mozzie_eval.fidelity",
     "mozzie-tune": "mozzie_eval.tune",
+    "mozzie-cell-speed": "mozzie_eval.cell_speed",
 }
 
 
@@ -65,3 +66,4 @@ payoff_matrix = _command(COMMANDS["mozzie-payoff-matrix"])
 throughput = _command(COMMANDS["mozzie-throughput"])
 fidelity = _command(COMMANDS["mozzie-fidelity"])
 tune = _command(COMMANDS["mozzie-tune"])
+cell_speed = _command(COMMANDS["mozzie-cell-speed"])
