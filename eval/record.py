@@ -44,6 +44,7 @@ from typing import Any
 
 import numpy as np
 
+from mozzie_envs.core.validation import require_int
 from mozzie_envs.tasks import Task, get_task
 from mozzie_eval.evaluate import add_policy_arguments, output_stem
 from mozzie_eval.io import write_bytes_atomic, write_with_atomic
@@ -69,11 +70,8 @@ def _check_fps(fps: Any) -> float:
 
 
 def _check_int(name: str, value: Any, minimum: int) -> int | None:
-    if value is None:
-        return None
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise ValueError(f"{name}={value!r} must be an integer >= {minimum}")
-    return int(value)
+    """None, or ``value`` as an int >= ``minimum`` (see :func:`require_int`)."""
+    return None if value is None else require_int(name, value, minimum)
 
 
 def check_format(fmt: str) -> str:
