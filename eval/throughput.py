@@ -21,7 +21,7 @@ one intruder and the alert channel on (actions (B, 10, 3): acceleration and aler
 [−1, 1], pre-generated as a pool of 16 steps that is cycled, so that B = 8192 does not need
 gigabytes of actions). The intruder is on its way in during every repetition (it arrives at O at
 the end of one), so sensing and locks are exercised. Agent-steps count the N_P acting guardians.
-The PettingZoo face ``guardians_v0.parallel_env()`` (agent-name dictionaries, float32 arrays) is
+The PettingZoo face ``guardians_v1.parallel_env()`` (agent-name dictionaries, float32 arrays) is
 timed at B = 1 the same way, unless ``--no-face``. Each repetition is ``--guardians-steps`` steps
 (default: ``min(--steps, 100)``; one step at B = 8192 takes of the order of 0.1 s). Writes
 ``<out>/throughput/guardians.json``.
@@ -41,7 +41,7 @@ missing; ``pip install -e ".[bench]"`` has them all):
   SB3 PPO (:data:`PPO_HYPERPARAMETERS`, ``--ppo-timesteps`` a repetition, repetitions of the two
   backends interleaved) on the guardians task (:func:`ppo_config`) through our
   ``mozzie_envs.sb3.SharedVecEnv`` and through SuperSuit (``pettingzoo_env_to_vec_env_v1`` of
-  ``black_death_v3(guardians_v0.parallel_env())`` — black death because a guardian that captures
+  ``black_death_v3(guardians_v1.parallel_env())`` — black death because a guardian that captures
   leaves the game — concatenated ``--ppo-envs`` times with ``concat_vec_envs_v1``), both B·N_P
   rows; samples/s of each, their ratio, and each VecEnv's own step rate on random actions.
   Torch runs ``--torch-threads`` intra-op threads (default 1: on this 2-core machine under load,
@@ -239,14 +239,14 @@ def guardians_bench(config, seed: int = 0) -> Callable[[int], Bench]:
 
 
 def guardians_face_bench(config, seed: int = 0) -> Callable[[int], Bench]:
-    """Benchmark factory for the PettingZoo face ``guardians_v0.parallel_env`` (B = 1 only),
+    """Benchmark factory for the PettingZoo face ``guardians_v1.parallel_env`` (B = 1 only),
     stepped with agent-name dictionaries of float32 actions."""
-    from mozzie_envs import guardians_v0
+    from mozzie_envs import guardians_v1
 
     def make(num_envs: int) -> Bench:
         if num_envs != 1:
             raise ValueError(f"the parallel_env face is one environment, not {num_envs}")
-        env = guardians_v0.parallel_env(config=config)
+        env = guardians_v1.parallel_env(config=config)
         agents = list(env.possible_agents)
         size = env.action_space(agents[0]).shape
 
@@ -479,13 +479,13 @@ def make_shared_vec_env(config, num_envs: int, seed: int):
 
 
 def make_supersuit_vec_env(config, num_envs: int, seed: int):
-    """The usual PettingZoo route: SuperSuit's Markov vector env of ``guardians_v0``
+    """The usual PettingZoo route: SuperSuit's Markov vector env of ``guardians_v1``
     (black death: a capturing guardian leaves), concatenated B times, SB3 base class."""
     import supersuit
 
-    from mozzie_envs import guardians_v0
+    from mozzie_envs import guardians_v1
 
-    parallel = supersuit.black_death_v3(guardians_v0.parallel_env(config=config))
+    parallel = supersuit.black_death_v3(guardians_v1.parallel_env(config=config))
     vec = supersuit.concat_vec_envs_v1(supersuit.pettingzoo_env_to_vec_env_v1(parallel),
                                        num_vec_envs=num_envs, num_cpus=0,
                                        base_class="stable_baselines3")
@@ -820,7 +820,7 @@ def run_guardians(args: argparse.Namespace, machine: dict[str, Any],
           "random actions; agent-steps count the guardians")
     print(format_rows(rows, None))
     if face:
-        print("guardians_v0.parallel_env (PettingZoo, dictionaries), B = 1:")
+        print("guardians_v1.parallel_env (PettingZoo, dictionaries), B = 1:")
         print(format_rows(face, None))
     report = {
         "script": "mozzie_eval.throughput",

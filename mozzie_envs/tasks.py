@@ -4,12 +4,13 @@ A :class:`Task` fixes everything a published number depends on: the environment 
 which team learns, the evaluation protocol (episodes, the seed of episode 0, the metric and its
 direction) and the scripted baselines it is compared with. Results quoted as
 ``<task id>: <metric> = x [lo, hi]`` are comparable across papers as long as the id (name and
-version) matches; a change to anything a task fixes bumps its version.
+version) matches; a change to anything a task fixes bumps its version, and an older id then
+raises a stale-version error (:data:`STALE_REASONS` says what changed).
 
 Usage::
 
     from mozzie_envs.tasks import TASKS, get_task
-    task = get_task("guardians-gamma0.9")        # or "guardians-gamma0.9-v0"
+    task = get_task("guardians-gamma0.9")        # or "guardians-gamma0.9-v1"
     task.config, task.team, task.metric, task.episodes
 
 Evaluation (``mozzie-evaluate``) plays episode t of the protocol in the environment
@@ -109,7 +110,7 @@ class Task:
 
     @property
     def id(self) -> str:
-        """The versioned name, e.g. ``guardians-gamma0.9-v0``."""
+        """The versioned name, e.g. ``guardians-gamma0.9-v1``."""
         return f"{self.name}-v{self.version}"
 
     @property
@@ -165,6 +166,15 @@ def _plain(value: Any) -> Any:
         return "inf"
     return value
 
+
+#: Why each version superseded the one before (quoted in the stale-version error).
+STALE_REASONS = {
+    1: "v1 changed the protocol: a perceived but unrecognised intruder is no swarm mate "
+       "(5.16), Γ is set through v_T with Table 5.1's guardians fixed (§5.3.3), the guardians "
+       "start spread over a disc (the steady-state swarm), b_a = 10 s⁻¹, c = ū_P/ρ_s, latency "
+       "in whole steps, 'hold' capture against accelerating intruders, and the scripted "
+       "baselines are tuned on the validation seeds. ",
+}
 
 # ------------------------------------------------------------------------------------ the suite
 PURSUIT_BASELINES = ("BioInspired", "PartialStability", "SlidingMode", "Naive:mu_star=0.4",
@@ -231,43 +241,43 @@ def _with_tuned(task: Task) -> Task:
 
 
 _SUITE = (
-    Task("pursuit-intercept", 0, "pursuit",
+    Task("pursuit-intercept", 1, "pursuit",
          "Fig. 4.6 conditions (ideal actuation and sensing, the §4.2.4 sinusoidal target with "
          "ū_T = 0.5 m/s²) from random initial states: target 1–3 m away at any bearing, up to "
          "1 m/s. Ends at the first close encounter r < 0.1 m or after 10 s. Metric: the "
          "pursuer's return (−0.1∫‖u‖²dt − 0.1∫r²dt + 10 at capture), which rewards quick, "
          "economical interception.",
          _pursuit(), _pursuit_side("return"), episodes=500, quick_episodes=50),
-    Task("pursuit-noisy", 0, "pursuit",
+    Task("pursuit-noisy", 1, "pursuit",
          "As pursuit-intercept with the hovercraft of §4.3: a 1 m/s² motor limit (norm "
          "saturation) and Table 4.1's measurement noise on [r, ṙ, rθ̇]. Metric: the pursuer's "
          "return, as in pursuit-intercept (P_cap within 10 s is reported beside it).",
          _pursuit(accel_limit=1.0, noise="hovercraft"), _pursuit_side("return"),
          episodes=500, quick_episodes=50),
-    Task("pursuit-tracking", 0, "pursuit",
+    Task("pursuit-tracking", 1, "pursuit",
          "Near-miss continuation (Fig. 4.7): the saturated, noisy pursuer keeps tracking the "
          "target for the whole 10 s instead of stopping at the first encounter. Metric: "
          "J = ∫r²dt (lower is better).",
          _pursuit(accel_limit=1.0, noise="hovercraft", mode="tracking"), _pursuit_side("J"),
          episodes=500, quick_episodes=50),
-    Task("guardians-gamma0.9", 0, "guardians",
+    Task("guardians-gamma0.9", 1, "guardians",
          "Ten guardians (Table 5.1, α = 0.5) against one straight-line intruder at Γ = 0.9 "
          "(5.2), inside the region where one guardian cannot capture head-on (Prop. 5.1); "
          "alert channel on. Metric: P_cap.",
          _guardians(0.9), _guardian_side(), episodes=1000,
          quick_episodes=100, action_repeat=GUARDIAN_ACTION_REPEAT),
-    Task("guardians-gamma0.5", 0, "guardians",
+    Task("guardians-gamma0.5", 1, "guardians",
          "As guardians-gamma0.9 at Γ = 0.5, far below the static limit, where the scripted "
          "strategies struggle (Figs. 5.9, 5.11): the same guardians against a faster intruder, "
          "v_T ≈ 4.02 m/s (§5.3.3). Metric: P_cap.",
          _guardians(0.5), _guardian_side(), episodes=1000,
          quick_episodes=100, action_repeat=GUARDIAN_ACTION_REPEAT),
-    Task("guardians-latency", 0, "guardians",
+    Task("guardians-latency", 1, "guardians",
          "As guardians-gamma0.9 with the actuation latency τ = 0.17 s of §5.4.1 (Γ′ of (5.28) "
          "below Γ), at dt = 0.01 s so that the delay is 17 whole steps. Metric: P_cap.",
          _guardians(0.9, latency=0.17, dt=0.01), _guardian_side(), episodes=1000,
          quick_episodes=100, action_repeat=2 * GUARDIAN_ACTION_REPEAT),
-    Task("guardians-vs-intruders", 0, "game",
+    Task("guardians-vs-intruders", 1, "game",
          "The payoff game of §6.2.3: ten guardians against three learning intruders (Γ = 0.9, "
          "α = 0.5, random arrivals), η = 0.5, τ = ∞ (the 'intermediate' preset). Both teams "
          "learn. Metric: J_G = −Σ J_i (6.1) for the guardians, J_I for the intruders.",
@@ -286,7 +296,7 @@ TASKS: dict[str, Task] = {task.name: _with_tuned(task) for task in _SUITE}
 
 
 def get_task(name: str) -> Task:
-    """The task called ``name`` (``"pursuit-noisy"``) or with that id (``"pursuit-noisy-v0"``).
+    """The task called ``name`` (``"pursuit-noisy"``) or with that id (``"pursuit-noisy-v1"``).
 
     A versioned id must match the suite's current version, so that a result is never quoted
     against a task that has changed.
@@ -298,9 +308,14 @@ def get_task(name: str) -> Task:
         task = TASKS[match.group(1)]
         if int(match.group(2)) == task.version:
             return task
+        if int(match.group(2)) < task.version:
+            raise ValueError(
+                f"task {name!r} is a stale version: this version of mozzie_envs has {task.id}. "
+                f"{STALE_REASONS.get(task.version, '')}Results quoted for {name} are not "
+                f"comparable with {task.id}; re-evaluate on {task.id}.")
         raise ValueError(f"task {name!r}: this version of mozzie_envs has {task.id}")
     raise ValueError(f"task={name!r} must be one of {sorted(TASKS)}")
 
 
-__all__ = ["FAMILIES", "METRICS", "TUNED_BASELINES_FILE", "VALIDATION_OFFSET", "Side", "TASKS",
-           "Task", "get_task", "tuned_baselines"]
+__all__ = ["FAMILIES", "METRICS", "STALE_REASONS", "TUNED_BASELINES_FILE", "VALIDATION_OFFSET",
+           "Side", "TASKS", "Task", "get_task", "tuned_baselines"]

@@ -13,7 +13,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mozzie_envs import guardians_v0, pursuit_v0
+from mozzie_envs import guardians_v1, pursuit_v0
 from mozzie_envs.core import kernels, validation
 from mozzie_envs.guardians import GuardiansConfig, sensing
 from mozzie_envs.guardians.batch import GuardiansBatch
@@ -74,13 +74,13 @@ def test_payoff_tau_true_is_not_one_second_and_numpy_numbers_are_accepted():
     (pursuit_v0.parallel_env, {"energy_weight": 1e300}, "energy_weight"),
     (pursuit_v0.parallel_env, {"latency": 1e9}, "latency"),
     (pursuit_v0.parallel_env, {"latency": 20.0, "max_time": 10.0}, "latency"),
-    (guardians_v0.parallel_env, {"latency": 1e9}, "latency"),
-    (guardians_v0.parallel_env, {"accel_bias": 1e200}, "accel_bias"),
-    (guardians_v0.parallel_env, {"initial_radius": 1e200}, "initial_radius"),
-    (guardians_v0.parallel_env, {"guardian_init": {"positions": [[1e200, 0.0]] * 10}},
+    (guardians_v1.parallel_env, {"latency": 1e9}, "latency"),
+    (guardians_v1.parallel_env, {"accel_bias": 1e200}, "accel_bias"),
+    (guardians_v1.parallel_env, {"initial_radius": 1e200}, "initial_radius"),
+    (guardians_v1.parallel_env, {"guardian_init": {"positions": [[1e200, 0.0]] * 10}},
      "guardian_init.positions"),
-    (guardians_v0.parallel_env, {"n_guardians": 10**6}, "n_guardians=1000000"),
-    (guardians_v0.parallel_env, {"k_neighbors": 10**12}, "k_neighbors=1000000000000"),
+    (guardians_v1.parallel_env, {"n_guardians": 10**6}, "n_guardians=1000000"),
+    (guardians_v1.parallel_env, {"k_neighbors": 10**12}, "k_neighbors=1000000000000"),
 ])
 def test_values_that_would_blow_up_are_refused_naming_the_parameter(make, kwargs, name):
     with pytest.raises(ValueError, match=re.escape(name)):
@@ -159,7 +159,7 @@ def _seed_entry_points():
     return {
         "pursuit parallel": lambda s: pursuit_v0.parallel_env().reset(seed=s),
         "pursuit aec": lambda s: pursuit_v0.env().reset(seed=s),
-        "guardians parallel": lambda s: guardians_v0.parallel_env(**SHORT).reset(seed=s),
+        "guardians parallel": lambda s: guardians_v1.parallel_env(**SHORT).reset(seed=s),
         "gymnasium env": lambda s: gymnasium.make("mozzie/Pursuit-v0").reset(seed=s),
         "gymnasium vector env": lambda s: PursuitVectorEnv(num_envs=2).reset(seed=s),
         "pursuit batch": lambda s: PursuitBatch(PursuitConfig(), 2).reset(seed=s),
@@ -205,7 +205,7 @@ def test_complex_actions_are_refused_naming_the_agent():
     env.reset(seed=0)
     with pytest.raises(ValueError, match="action for agent 'target' must be real numbers"):
         env.step({"pursuer": np.zeros(2), "target": np.array([0.5 + 0.5j, 0])})
-    env = guardians_v0.parallel_env(**SHORT)
+    env = guardians_v1.parallel_env(**SHORT)
     env.reset(seed=0)
     actions = {a: np.zeros(2) for a in env.agents}
     actions["guardian_3"] = np.array([0.5 + 1j, 0.0])
@@ -225,7 +225,7 @@ def test_complex_actions_are_refused_naming_the_agent():
 
 
 @pytest.mark.parametrize("make", [lambda: pursuit_v0.parallel_env(),
-                                  lambda: guardians_v0.parallel_env(**SHORT)])
+                                  lambda: guardians_v1.parallel_env(**SHORT)])
 @pytest.mark.parametrize("bad", [[0.0, 0.0], np.zeros((10, 2)), None, "pursuer"])
 def test_step_takes_a_dict(make, bad):
     env = make()
@@ -254,7 +254,7 @@ def test_adaptive_intruders_without_neighbour_slots_fly_straight():
     """With intruder_k_neighbors=0 BreakAway sees no guardian: it flies as "random" does."""
     runs = []
     for intruders in ("adaptive", "random"):
-        env = guardians_v0.parallel_env(intruders=intruders, intruder_k_neighbors=0,
+        env = guardians_v1.parallel_env(intruders=intruders, intruder_k_neighbors=0,
                                         n_intruders=2, **SHORT)
         env.reset(seed=3)
         trace = []
@@ -280,7 +280,7 @@ def _capture_scene(**kwargs):
     """Guardian 0 closes in slowly on the intruder (from ψ = 0, at x = 6 − 3t) along its path
     and captures it; guardian 1 flies beside, 0.4 m off the path, and never recognises it."""
     init = {"positions": [[5.3, 0.0], [5.3, 0.4]], "velocities": [[-2.9, 0.0], [-2.9, 0.0]]}
-    return guardians_v0.parallel_env(
+    return guardians_v1.parallel_env(
         n_guardians=2, guardian_init=init, intruders="schedule", intruder_distance=3.0,
         intruder_schedule={"arrival_times": [2.0], "azimuths": [0.0]}, max_time=4.0, **kwargs)
 
@@ -334,7 +334,7 @@ def test_a_captured_intruder_never_appears_unflagged_in_random_swarms():
     """Repro r15: across seeds, no observation on a capture step holds the captured intruder."""
     from mozzie_baselines.guardians import RandomSwarming
 
-    env = guardians_v0.parallel_env(**SHORT)
+    env = guardians_v1.parallel_env(**SHORT)
     cfg = env.config
     policy = RandomSwarming(k_r=0.2).bind(cfg)
     captures = 0
@@ -372,7 +372,7 @@ def test_fuzzed_fields_either_raise_naming_the_field_or_give_a_finite_episode(cl
     names = [f.name for f in dataclasses.fields(cls) if f.init]
     picked = data.draw(st.lists(st.sampled_from(names), min_size=1, max_size=2, unique=True))
     kwargs = {name: data.draw(_ANY, label=name) for name in picked}
-    make = pursuit_v0.parallel_env if cls is PursuitConfig else guardians_v0.parallel_env
+    make = pursuit_v0.parallel_env if cls is PursuitConfig else guardians_v1.parallel_env
     try:
         env = make(**kwargs)
     except ValueError as err:

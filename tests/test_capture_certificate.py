@@ -8,7 +8,7 @@ import re
 import numpy as np
 import pytest
 
-from mozzie_envs import analysis, guardians_vs_intruders_v0
+from mozzie_envs import analysis, guardians_vs_intruders_v1
 from mozzie_envs.guardians import GuardiansConfig
 from tests.test_payoff_game import ENTRY, one_pass, play, pursue
 
@@ -88,7 +88,7 @@ def test_defaults_pick_a_criterion_valid_for_the_intruders():
     assert GuardiansConfig(intruders="adaptive").capture_rule == "hold"
     assert GuardiansConfig(intruders="agents").capture_rule == "hold"
     assert GuardiansConfig(intruders="adaptive", intruder_accel_limit=0.0).capture_rule == "energy"
-    assert guardians_vs_intruders_v0.parallel_env().config.capture_rule == "hold"
+    assert guardians_vs_intruders_v1.parallel_env().config.capture_rule == "hold"
     robust = GuardiansConfig(intruders="agents", capture="robust", intruder_accel_limit=1.0)
     assert robust.certificate_level == pytest.approx(0.5 * (1 - 1 / 2.7) ** 2)
     assert GuardiansConfig(capture="energy", intruders="agents").certificate_level == 0.5

@@ -2,7 +2,7 @@
 
 PettingZoo's and Gymnasium's own checkers, Stable-Baselines3, SuperSuit, TorchRL, Tianshou and
 RLlib each run every face they support: ``pursuit_v0`` with a learning and with a scripted
-target, ``guardians_v0``, ``guardians_vs_intruders_v0`` and Gymnasium's ``mozzie/Pursuit-v0``.
+target, ``guardians_v1``, ``guardians_vs_intruders_v1`` and Gymnasium's ``mozzie/Pursuit-v0``.
 The clients come with the ``clients`` extra (part of ``dev``); a client that is not installed
 skips its tests, naming it. Every training run is a few hundred steps: these tests check that the
 client accepts the environment (spaces, dones, infos, agents leaving), not that it learns.
@@ -29,7 +29,7 @@ from pettingzoo.test import (
 )
 
 import mozzie_envs  # noqa: F401  (registers the ids)
-from mozzie_envs import guardians_v0, guardians_vs_intruders_v0, pursuit_v0
+from mozzie_envs import guardians_v1, guardians_vs_intruders_v1, pursuit_v0
 from mozzie_envs.guardians import GuardiansConfig
 from mozzie_envs.pursuit.gym_env import PursuitEnv
 
@@ -51,24 +51,24 @@ PETTINGZOO = {
                                              "max_time": 3.0}),
     "pursuit_scripted_evasive": (pursuit_v0, {"target": "evasive", "saturation": "component",
                                               "accel_limit": 2.0}),
-    "guardians": (guardians_v0, SHORT),
-    "guardians_alert": (guardians_v0, {**SHORT, "alert": True, "alert_drop": 0.2,
+    "guardians": (guardians_v1, SHORT),
+    "guardians_alert": (guardians_v1, {**SHORT, "alert": True, "alert_drop": 0.2,
                                        "alert_delay": 2, "phi1": 150, "phi2": 90}),
-    "guardians_hold": (guardians_v0, {**SHORT, "capture": "hold", "latency": 0.06,
+    "guardians_hold": (guardians_v1, {**SHORT, "capture": "hold", "latency": 0.06,
                                       "k_neighbors": 3, "n_intruders": 2}),
-    "guardians_full_observation": (guardians_v0, {**SHORT, "full_observation": True,
+    "guardians_full_observation": (guardians_v1, {**SHORT, "full_observation": True,
                                                   "accel_bias": 0.3, "n_guardians": 4}),
-    "guardians_strong": (guardians_v0, {"config": STRONG}),
-    "game": (guardians_vs_intruders_v0, SHORT),
-    "game_alert": (guardians_vs_intruders_v0, {**SHORT, "n_intruders": 2, "alert": True,
+    "guardians_strong": (guardians_v1, {"config": STRONG}),
+    "game": (guardians_vs_intruders_v1, SHORT),
+    "game_alert": (guardians_vs_intruders_v1, {**SHORT, "n_intruders": 2, "alert": True,
                                                "eta": 2.0, "payoff_tau": 5.0}),
-    "game_strong": (guardians_vs_intruders_v0, {"config": GuardiansConfig.from_nondimensional(
-        4.5, 0.5, n_guardians=6, **{**guardians_vs_intruders_v0.DEFAULTS, **SHORT})}),
-    "game_strong_alert": (guardians_vs_intruders_v0, {"config": GuardiansConfig.from_nondimensional(
-        4.5, 0.5, n_guardians=6, **{**guardians_vs_intruders_v0.DEFAULTS, **SHORT,
+    "game_strong": (guardians_vs_intruders_v1, {"config": GuardiansConfig.from_nondimensional(
+        4.5, 0.5, n_guardians=6, **{**guardians_vs_intruders_v1.DEFAULTS, **SHORT})}),
+    "game_strong_alert": (guardians_vs_intruders_v1, {"config": GuardiansConfig.from_nondimensional(
+        4.5, 0.5, n_guardians=6, **{**guardians_vs_intruders_v1.DEFAULTS, **SHORT,
                                     "n_intruders": 2, "alert": True, "eta": 2.0,
                                     "payoff_tau": 5.0})}),
-    "game_leaver": (guardians_vs_intruders_v0, LEAVER),
+    "game_leaver": (guardians_vs_intruders_v1, LEAVER),
 }
 #: One configuration per face, for the heavier clients.
 FACES = {name: PETTINGZOO[name] for name in
@@ -106,7 +106,7 @@ def test_pettingzoo_seed_tests(name):
     seed_test(lambda: make_aec(name), num_cycles=50)
 
 
-@pytest.mark.parametrize("mod", [pursuit_v0, guardians_v0, guardians_vs_intruders_v0],
+@pytest.mark.parametrize("mod", [pursuit_v0, guardians_v1, guardians_vs_intruders_v1],
                          ids=lambda m: m.__name__.rsplit(".", 1)[-1])
 def test_pettingzoo_max_cycles_test(mod):
     max_cycles_test(mod)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import mozzie_envs  # noqa: F401  (registers the ids)
-from mozzie_envs import guardians_v0, guardians_vs_intruders_v0, pursuit_v0
+from mozzie_envs import guardians_v1, guardians_vs_intruders_v1, pursuit_v0
 from mozzie_envs.guardians import GuardiansConfig
 from mozzie_envs.pursuit.gym_env import PursuitEnv, PursuitVectorEnv
 
@@ -14,8 +14,8 @@ SHORT = {"warmup": 3.0, "arrival_spread": 1.0, "intruder_distance": 3.0}
 FACES = {
     "pursuit_agent_target": (pursuit_v0, {}),
     "pursuit_scripted_target": (pursuit_v0, {"target": "random"}),
-    "guardians": (guardians_v0, {**SHORT, "n_guardians": 3}),
-    "two_team_game": (guardians_vs_intruders_v0, {**SHORT, "n_guardians": 3}),
+    "guardians": (guardians_v1, {**SHORT, "n_guardians": 3}),
+    "two_team_game": (guardians_vs_intruders_v1, {**SHORT, "n_guardians": 3}),
 }
 
 
@@ -63,7 +63,7 @@ def test_max_cycles_counts_steps_of_the_given_dt_and_reaches_every_constructor()
     assert cfg.max_steps == 30
     # Over an explicit config, max_cycles replaces its horizon.
     base = GuardiansConfig(max_time=100.0, **SHORT)
-    assert guardians_v0.parallel_env(config=base, max_cycles=30).config.max_steps == 30
+    assert guardians_v1.parallel_env(config=base, max_cycles=30).config.max_steps == 30
 
 
 @pytest.mark.parametrize("bad", [0, -3, 2.5, True, "10"])
@@ -71,11 +71,11 @@ def test_bad_max_cycles_raises_naming_it(bad):
     with pytest.raises(ValueError, match="max_cycles"):
         pursuit_v0.parallel_env(max_cycles=bad)
     with pytest.raises(ValueError, match="max_cycles"):
-        guardians_v0.parallel_env(max_cycles=bad)
+        guardians_v1.parallel_env(max_cycles=bad)
 
 
 def test_max_cycles_is_documented_on_every_face():
-    for mod in (pursuit_v0, guardians_v0, guardians_vs_intruders_v0):
+    for mod in (pursuit_v0, guardians_v1, guardians_vs_intruders_v1):
         assert "max_cycles" in mod.__doc__
 
 
@@ -107,7 +107,7 @@ def _game_with_an_early_leaver(seed=0):
     """Two learning intruders: intruder_0 passes O at t = 1 s and leaves the area at 2 s,
     intruder_1 arrives at t = 4 s, so the game goes on after intruder_0 has left."""
     schedule = {"arrival_times": [1.0, 4.0], "azimuths": [0.0, np.pi]}
-    env = guardians_vs_intruders_v0.parallel_env(n_guardians=2, n_intruders=2,
+    env = guardians_vs_intruders_v1.parallel_env(n_guardians=2, n_intruders=2,
                                                  intruder_schedule=schedule, **SHORT)
     env.reset(seed=seed)
     return env

@@ -7,7 +7,7 @@ import numpy as np
 import pettingzoo
 import pytest
 
-from mozzie_envs import guardians_v0
+from mozzie_envs import guardians_v1
 from mozzie_envs.guardians import GuardiansBatch, GuardiansConfig, layout
 
 SHORT = {"warmup": 3.0, "arrival_spread": 1.0, "intruder_distance": 3.0}
@@ -19,12 +19,26 @@ CONFIGS = [
 ]
 
 
+@pytest.mark.parametrize("module", ["guardians", "guardians_vs_intruders"])
+def test_stale_v0_raises_deprecated_env(module):
+    import importlib
+
+    from pettingzoo.utils.deprecated_module import DeprecatedEnv
+    stale = importlib.import_module(f"mozzie_envs.{module}_v0")
+    for make in (stale.env, stale.parallel_env, stale.raw_env):
+        with pytest.raises(DeprecatedEnv, match=f"{module}_v1"):
+            make()
+    for kind in ("parallel", "aec"):
+        with pytest.raises(DeprecatedEnv, match=f"mozzie/{module}-v1"):
+            pettingzoo.make(kind, f"mozzie/{module}-v0")
+
+
 def test_registry_and_agents():
-    env = pettingzoo.make("parallel", "mozzie/guardians-v0", n_guardians=4)
+    env = pettingzoo.make("parallel", "mozzie/guardians-v1", n_guardians=4)
     assert env.possible_agents == [f"guardian_{i}" for i in range(4)]
-    assert isinstance(pettingzoo.make("aec", "mozzie/guardians-v0"), pettingzoo.AECEnv)
+    assert isinstance(pettingzoo.make("aec", "mozzie/guardians-v1"), pettingzoo.AECEnv)
     assert env.action_space("guardian_0").shape == (2,)
-    alert = guardians_v0.parallel_env(alert=True, k_neighbors=5)
+    alert = guardians_v1.parallel_env(alert=True, k_neighbors=5)
     assert alert.action_space("guardian_0").shape == (3,)
     assert alert.observation_space("guardian_0").shape == (4 + 7 * 5,)
 
@@ -242,13 +256,13 @@ def test_observation_slots_are_sorted_masked_and_full_observation_sees_all():
 
 
 def test_docstring_documents_every_parameter():
-    doc = guardians_v0.__doc__
+    doc = guardians_v1.__doc__
     for name in GuardiansConfig.field_names():
         assert re.search(rf"^\s+{name}\s", doc, re.MULTILINE), name
 
 
 def test_rgb_rendering_and_final_info():
-    env = guardians_v0.parallel_env(render_mode="rgb_array", **SHORT)
+    env = guardians_v1.parallel_env(render_mode="rgb_array", **SHORT)
     env.reset(seed=0)
     frames = 0
     while env.agents:
@@ -276,7 +290,7 @@ def test_rgb_rendering_and_final_info():
 ])
 def test_invalid_configuration_raises_naming_the_parameter(kwargs, name):
     with pytest.raises(ValueError, match=re.escape(name)):
-        guardians_v0.parallel_env(**kwargs)
+        guardians_v1.parallel_env(**kwargs)
 
 
 def test_rho_p_error_names_both_ranges():
@@ -288,7 +302,7 @@ def test_rho_p_error_names_both_ranges():
 
 @pytest.mark.parametrize("bad", [np.array([np.nan, 0.0]), np.zeros(3), "up"])
 def test_bad_actions_raise_naming_the_agent(bad):
-    env = guardians_v0.parallel_env(**SHORT)
+    env = guardians_v1.parallel_env(**SHORT)
     env.reset(seed=0)
     actions = {a: np.zeros(2) for a in env.agents}
     actions["guardian_3"] = bad
@@ -297,7 +311,7 @@ def test_bad_actions_raise_naming_the_agent(bad):
 
 
 def test_step_before_reset_and_missing_actions():
-    env = guardians_v0.parallel_env(**SHORT)
+    env = guardians_v1.parallel_env(**SHORT)
     with pytest.raises(RuntimeError, match="reset"):
         env.step({})
     env.reset(seed=0)

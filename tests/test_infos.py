@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from mozzie_envs import guardians_v0, guardians_vs_intruders_v0, pursuit_v0
+from mozzie_envs import guardians_v1, guardians_vs_intruders_v1, pursuit_v0
 from mozzie_envs.faces import NOT_YET
 from mozzie_envs.pursuit.gym_env import PursuitEnv, PursuitVectorEnv
 
@@ -18,8 +18,8 @@ SHORT_GUARDIANS = {"warmup": 1.0, "arrival_spread": 0.5, "intruder_distance": 2.
 FACES = [
     pytest.param(lambda: pursuit_v0.parallel_env(max_time=1.0), id="pursuit-agent-target"),
     pytest.param(lambda: pursuit_v0.parallel_env(target="sinusoid"), id="pursuit-sinusoid"),
-    pytest.param(lambda: guardians_v0.parallel_env(**SHORT_GUARDIANS), id="guardians"),
-    pytest.param(lambda: guardians_vs_intruders_v0.parallel_env(n_intruders=2, **SHORT_GUARDIANS),
+    pytest.param(lambda: guardians_v1.parallel_env(**SHORT_GUARDIANS), id="guardians"),
+    pytest.param(lambda: guardians_vs_intruders_v1.parallel_env(n_intruders=2, **SHORT_GUARDIANS),
                  id="game"),
 ]
 
@@ -71,7 +71,7 @@ def test_pursuit_final_info_holds_the_capture_and_not_yet_before_it():
 
 
 def test_guardian_records_are_per_intruder_arrays_with_not_yet_times():
-    env = guardians_vs_intruders_v0.parallel_env(n_intruders=3, **SHORT_GUARDIANS)
+    env = guardians_vs_intruders_v1.parallel_env(n_intruders=3, **SHORT_GUARDIANS)
     _, infos = env.reset(seed=0)
     info = infos["guardian_0"]
     for key in ("captured", "capture_time", "capturer", "encounter_time", "intrusion_time"):

@@ -118,7 +118,7 @@ def test_console_scripts_run_outside_the_checkout(installed, tmp_path):
         result = _run(installed, tmp_path, *args)
         assert result.returncode == 0, (args, result.stderr[-2000:])
     assert (run_dir / "model.zip").is_file()
-    assert (out / "evaluate" / "pursuit-intercept-v0").is_dir()
+    assert (out / "evaluate" / "pursuit-intercept-v1").is_dir()
     assert list(out.rglob("*.gif")) and (out / "report" / "report.md").is_file()
     help_ = _run(installed, tmp_path, "mozzie-game", "--help")
     assert help_.returncode == 0 and "usage" in help_.stdout.lower(), help_.stderr

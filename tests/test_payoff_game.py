@@ -6,7 +6,7 @@ import re
 import numpy as np
 import pytest
 
-from mozzie_envs import guardians_vs_intruders_v0
+from mozzie_envs import guardians_vs_intruders_v1
 from mozzie_envs.guardians import GuardiansBatch, GuardiansConfig
 from mozzie_envs.guardians.config import PAYOFF_PRESETS
 from tests.waiting_pursuers import pursuit_policy
@@ -176,7 +176,7 @@ def test_learning_intruders_obey_their_speed_and_acceleration_bounds():
 
 
 def test_capturer_and_captured_intruder_leave_the_pettingzoo_game():
-    env = guardians_vs_intruders_v0.parallel_env(
+    env = guardians_vs_intruders_v1.parallel_env(
         config=GuardiansConfig.from_nondimensional(4.5, 0.5, n_guardians=3, n_intruders=2,
                                                    intruders="agents", reward="payoff",
                                                    **SHORT))
@@ -221,7 +221,7 @@ def test_bad_game_configuration_raises(kwargs, name):
 
 
 def test_bad_intruder_action_names_the_agent():
-    env = guardians_vs_intruders_v0.parallel_env(**SHORT)
+    env = guardians_vs_intruders_v1.parallel_env(**SHORT)
     env.reset(seed=0)
     actions = {a: np.zeros(env.action_space(a).shape) for a in env.agents}
     actions["intruder_1"] = np.array([np.nan, 0.0])

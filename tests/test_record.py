@@ -45,7 +45,7 @@ def test_cli_writes_a_gif_pillow_reads_back(tmp_path):
     frames = rec.record("pursuit-intercept", "BioInspired", **args)
     path = rec.main(["--task", "pursuit-intercept", "--policy", "BioInspired",
                      "--max-seconds", "0.5", "--size", "64", "--out", str(tmp_path)])
-    assert path == tmp_path / "record" / "pursuit-intercept-v0" / \
+    assert path == tmp_path / "record" / "pursuit-intercept-v1" / \
         "pursuer__BioInspired_seed1000000.gif"
     assert not [p for p in path.parent.iterdir() if p.name.startswith(".")]  # no temp files
     images, durations = rec.gif_frames(frames, 30)
@@ -64,7 +64,7 @@ def test_cli_writes_a_gif_pillow_reads_back(tmp_path):
 
 
 def test_game_file_names_the_opponent():
-    result = {"task": "guardians-vs-intruders-v0", "team": "intruders", "policy": "BreakAway",
+    result = {"task": "guardians-vs-intruders-v1", "team": "intruders", "policy": "BreakAway",
               "opponent": "RandomSwarming:k_r=0.2", "seed": 7}
     assert rec.output_path(result, "out").name == \
         "intruders__BreakAway__vs__RandomSwarming_k_r=0.2_seed7.gif"

@@ -34,26 +34,26 @@ def test_report_covers_every_task_with_baselines_and_the_quick_run(tiny_report):
     for name in TASKS:
         assert f"## {get_task(name).id}" in text
     assert "## Summary" in text and "Headline" in text
-    rows = data["sections"]["pursuit-intercept-v0/pursuer"]
+    rows = data["sections"]["pursuit-intercept-v1/pursuer"]
     kinds = [r["kind"] for r in rows]
     assert kinds.count("scripted") == len(get_task("pursuit-intercept").side().baselines)
     assert kinds.count("learned") == 1  # the quick PPO run
     assert all(r["episodes"] == 2 for r in rows)
-    game = data["sections"]["guardians-vs-intruders-v0/game"]
+    game = data["sections"]["guardians-vs-intruders-v1/game"]
     assert set(game["guardians"]) == set(get_task("guardians-vs-intruders")
                                          .side("guardians").baselines)
     for name in ("learning_curves.png", "pcap.png", "pursuit_paths.png", "guardian_paths.png",
                  "guardians-vs-intruders_jg.png", "tasks.md", "report.json", "cache.json"):
         assert (out / name).is_file(), name
     tasks_page = (out / "tasks.md").read_text()
-    assert "best scripted baseline" in tasks_page and "guardians-gamma0.9-v0" in tasks_page
+    assert "best scripted baseline" in tasks_page and "guardians-gamma0.9-v1" in tasks_page
 
 
 def test_report_numbers_are_those_of_eval_evaluate(tiny_report):
     from mozzie_eval.evaluate import evaluate
 
     _, _, data = tiny_report
-    row = next(r for r in data["sections"]["guardians-gamma0.9-v0/guardians"]
+    row = next(r for r in data["sections"]["guardians-gamma0.9-v1/guardians"]
                if r["policy"] == "VelocityAlignment")
     direct = evaluate("guardians-gamma0.9", "VelocityAlignment", episodes=2)
     assert row["score"]["estimate"] == direct["score"]["estimate"]
@@ -103,7 +103,7 @@ def test_reproduce_command_of_recorded_argv(tmp_path):
     def run_with(argv, folder):
         folder.mkdir(parents=True)
         (folder / "run.json").write_text(json.dumps({"argv": argv, "timesteps": 64}))
-        return report.Run(task="pursuit-intercept-v0", team="pursuer", algo="ppo", seed=0,
+        return report.Run(task="pursuit-intercept-v1", team="pursuer", algo="ppo", seed=0,
                           model=folder / "model.zip", folder=folder, timesteps=64)
 
     sb3 = run_with(["/src/train/sb3.py", "--task", "pursuit-noisy", "--seed", "0"], tmp_path / "a")

@@ -55,9 +55,12 @@ def test_tasks_fix_the_dissertation_conditions():
 
 
 def test_get_task_by_name_and_id_and_bad_names():
-    assert get_task("pursuit-noisy") is get_task("pursuit-noisy-v0")
-    with pytest.raises(ValueError, match="pursuit-noisy-v0"):
+    assert get_task("pursuit-noisy") is get_task("pursuit-noisy-v1")
+    with pytest.raises(ValueError, match="pursuit-noisy-v1"):
         get_task("pursuit-noisy-v7")
+    for name in TASKS:  # every v0 id is stale, with the reason and the current id
+        with pytest.raises(ValueError, match=rf"stale version.*{name}-v1.*perceived"):
+            get_task(f"{name}-v0")
     with pytest.raises(ValueError, match="must be one of"):
         get_task("no-such-task")
     with pytest.raises(ValueError, match="team='target'"):

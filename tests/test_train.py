@@ -62,7 +62,7 @@ def quick(task, algo="ppo", run_dir=None, timesteps=256, **kwargs):
 # ------------------------------------------------------------------------- hyperparameters
 def test_hyperparams_merge_task_entry_over_default():
     pursuit = load_hyperparams("ppo", "pursuit-intercept")
-    guardians = load_hyperparams("ppo", "guardians-gamma0.9-v0")  # a versioned id works too
+    guardians = load_hyperparams("ppo", "guardians-gamma0.9-v1")  # a versioned id works too
     assert pursuit["n_timesteps"] == 300_000 and pursuit["gamma"] == 0.995
     assert guardians["n_timesteps"] == 20_000_000 and guardians["gamma"] == 0.99
     assert guardians["policy_kwargs"] == {"net_arch": [64, 64], "activation_fn": "tanh",
@@ -91,7 +91,7 @@ def test_default_run_dir():
     task = get_task("guardians-gamma0.9")
     path = default_run_dir(task, "sac", 3, "guardians")
     assert path == default_run_dir("guardians-gamma0.9", "sac", 3, "guardians")
-    assert path.as_posix() == "runs/guardians-gamma0.9-v0/sac_guardians_seed3"
+    assert path.as_posix() == "runs/guardians-gamma0.9-v1/sac_guardians_seed3"
 
 
 # --------------------------------------------------------------------------------- training

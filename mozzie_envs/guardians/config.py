@@ -118,7 +118,7 @@ class GuardianInit:
 class GuardiansConfig(EnvConfig):
     """Parameters of the guardian-swarm task. Defaults are the nominal values of Table 5.1.
 
-    Every field is also a keyword of ``guardians_v0.parallel_env(...)``.
+    Every field is also a keyword of ``guardians_v1.parallel_env(...)``.
     """
 
     n_guardians: int = 10

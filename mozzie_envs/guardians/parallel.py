@@ -1,6 +1,6 @@
 """PettingZoo ``ParallelEnv`` face of the guardians task: the batched core at B = 1.
 
-See :mod:`mozzie_envs.guardians_v0` for the full specification.
+See :mod:`mozzie_envs.guardians_v1` for the full specification.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ class GuardiansParallelEnv(StatefulFace, ParallelEnv):
     the game is removed from ``agents`` with ``terminated=True`` on that step.
     """
 
-    metadata = parallel_metadata("mozzie_guardians_v0")
+    metadata = parallel_metadata("mozzie_guardians_v1")
 
     def __init__(self, config: GuardiansConfig | None = None, render_mode: str | None = None,
                  **kwargs: Any):
