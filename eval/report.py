@@ -101,9 +101,21 @@ class Run:
     timesteps: int | None
 
     @property
+    def task_name(self) -> str:
+        """The run's task without its version (``guardians-gamma0.9``)."""
+        return self.task.rsplit("-v", 1)[0]
+
+    @property
+    def stale(self) -> bool:
+        """Whether the run was trained on an older version of its task than the suite's."""
+        return self.task_name in TASKS and TASKS[self.task_name].id != self.task
+
+    @property
     def label(self) -> str:
-        """The policy's name in tables: ``<algo> seed<S> (<run folder>)``."""
-        return f"{self.algo.upper()} seed{self.seed} ({self.folder.name})"
+        """The policy's name in tables: ``<algo> seed<S> (<run folder>)``, with the task it was
+        trained on when that is an older version (the report evaluates it on the current one)."""
+        trained = f", trained on {self.task}" if self.stale else ""
+        return f"{self.algo.upper()} seed{self.seed} ({self.folder.name}{trained})"
 
     def evaluations(self) -> list[dict[str, Any]]:
         """The run's learning curve (``evaluations.json``), [] if it has none."""
@@ -209,7 +221,7 @@ def side_rows(task: Task, team: str, runs: list[Run], evaluator: Evaluator
     side = task.side(team)
     rows = [{**evaluator(task, spec, team), "kind": "scripted"} for spec in side.baselines]
     for run in runs:
-        if run.task == task.id and run.team == team:
+        if run.task_name == task.name and run.team == team:
             rows.append({**evaluator(task, str(run.model), team, label=run.label),
                          "kind": "learned", "run": str(run.folder)})
     return rows
@@ -248,7 +260,7 @@ def game_matrix(task: Task, runs: list[Run], evaluator: Evaluator) -> dict[str, 
         side = task.side(team)
         scripted = {spec: spec for spec in side.baselines}
         learned = {run.label: str(run.model) for run in runs
-                   if run.task == task.id and run.team == team}
+                   if run.task_name == task.name and run.team == team}
         return {**scripted, **learned}
 
     guardians, intruders = policies("guardians"), policies("intruders")
@@ -298,8 +310,8 @@ def sweeps(runs: list[Run], evaluator: Evaluator, quick: bool) -> dict[str, Any]
     kr = [evaluator(task, f"RandomSwarming:k_r={k}", "guardians") for k in krs]
     policies = {spec: spec for spec in HEADLINE_BASELINES}
     policies.update({f"{run.label} [{run.task}]": str(run.model) for run in runs
-                     if run.team == "guardians" and run.task in
-                     {t.id for t in TASKS.values() if t.family == "guardians"}})
+                     if run.team == "guardians" and run.task_name in
+                     {t.name for t in TASKS.values() if t.family == "guardians"}})
     by_gamma = {name: [evaluator(task_at(task, g), spec, "guardians") for g in gammas]
                 for name, spec in policies.items()}
     return {"k_r": list(krs), "k_r_results": kr, "gamma": list(gammas),
@@ -361,7 +373,7 @@ def plot_learning_curves(runs: list[Run], path: Path) -> Path | None:
                 enc = np.array([np.nan if e.get("p_enctr") is None else e["p_enctr"]
                                 for e in ev], float)
                 ax.plot(x, enc, ls="--", color=line.get_color(), label=f"{run.label}: P_enctr")
-        metric = get_task(task_id).side(team).metric
+        metric = get_task(task_id.rsplit("-v", 1)[0]).side(team).metric
         if metric == "return":  # early returns are thousands below the final ones
             ax.set_yscale("symlog", linthresh=10.0)
         ax.set_title(f"{task_id} ({team})", fontsize=9)
@@ -379,7 +391,7 @@ def plot_pursuit_paths(runs: list[Run], path: Path) -> Path:
 
     task = get_task("pursuit-intercept")
     specs = {spec: spec for spec in task.side().baselines}
-    specs.update({run.label: str(run.model) for run in runs if run.task == task.id})
+    specs.update({run.label: str(run.model) for run in runs if run.task_name == task.name})
     by_policy = {name: rollout(task.config, task_policy(spec, "pursuer", task),
                                num_envs=1, seed=task.seed, record=True)
                  for name, spec in specs.items()}
@@ -422,7 +434,7 @@ def plot_guardian_paths(runs: list[Run], path: Path) -> Path:
     task = get_task(SWEEP_TASK)
     specs = {spec: spec for spec in HEADLINE_BASELINES}
     specs.update({run.label: str(run.model) for run in runs
-                  if run.task == task.id and run.team == "guardians"})
+                  if run.task_name == task.name and run.team == "guardians"})
     fig = new_figure(figsize=(4.6 * len(specs), 5.0), layout="constrained")
     axes = fig.subplots(1, len(specs), squeeze=False)[0]
     for ax, (name, spec) in zip(axes, specs.items(), strict=True):

@@ -3,6 +3,7 @@ them."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from importlib import import_module
 
@@ -123,3 +124,21 @@ def test_report_lists_the_models_before_loading_them(tiny_report, capsys):
     model = str(next((out / "runs").glob("**/model.zip")))
     assert "loading 1 trained model(s)" in printed and model in printed
     assert printed.index(model) < printed.index("evaluating")
+
+
+def test_runs_of_an_older_task_version_are_evaluated_on_the_current_one(tmp_path):
+    folder = tmp_path / "pursuit-intercept-v0" / "ppo_pursuer_seed0"
+    folder.mkdir(parents=True)
+    (folder / "model.zip").write_bytes(b"")
+    (folder / "run.json").write_text(json.dumps({"task": {"id": "pursuit-intercept-v0"},
+                                                 "team": "pursuer", "algo": "ppo"}))
+    run, = report.find_runs([tmp_path])
+    assert run.stale and run.task_name == "pursuit-intercept"
+    assert "trained on pursuit-intercept-v0" in run.label
+    seen = []
+    rows = report.side_rows(get_task("pursuit-intercept"), "pursuer", [run],
+                            lambda task, spec, team, label=None: seen.append((task.id, label))
+                            or {"policy": label or spec})
+    assert rows[-1]["kind"] == "learned" and seen[-1] == ("pursuit-intercept-v1", run.label)
+    current = dataclasses.replace(run, task="pursuit-intercept-v1")
+    assert not current.stale and "trained on" not in current.label
