@@ -238,6 +238,21 @@ class Naive(PursuitLaw):
         self._normal = BioInspired(v_cl=v_cl, kappa=kappa, n_theta_prime=n_theta_prime,
                                    **kwargs)
 
+    @property
+    def v_cl(self) -> float:
+        """v_cl of σ_A (m/s)."""
+        return self._normal.v_cl
+
+    @property
+    def kappa(self) -> float:
+        """κ of σ_A."""
+        return self._normal.kappa
+
+    @property
+    def n_theta_prime(self) -> float:
+        """N'_θ of σ_A (m/s²)."""
+        return self._normal.n_theta_prime
+
     def _law(self, x1, x2, x3, v_r, v_t):
         sigma = self._normal._law(x1, x2, x3, v_r, v_t)[..., 1]
         return np.stack([np.full_like(sigma, self.mu_star), sigma], axis=-1)

@@ -1,21 +1,40 @@
-"""Tune a task's scripted guardian baselines on its validation episodes (``mozzie-tune``).
+"""Tune a task's scripted baselines on its validation episodes (``mozzie-tune``).
 
 Usage::
 
     mozzie-tune --task guardians-gamma0.9 [--strategy RandomSwarming --strategy Orbiting ...]
         [--episodes 200] [--generations 10] [--popsize 8] [--seed 0] [--no-grid]
         [--workers N] [--out results]
-    mozzie-tune --write-task-baselines [--out results] [--baselines-file FILE]
+    mozzie-tune --task pursuit-tracking [--strategy BioInspired ...] [...]
+    mozzie-tune --write-task-baselines [--out results] [--baselines-file FILE] [--no-merge]
 
-For each strategy (default: every tunable strategy among the task's baselines) the search is
+The tunable strategies are the guardian strategies (Static, RandomSwarming, VelocityAlignment,
+Orbiting, Circling; Chapter 5) and the pursuit laws of ``mozzie_baselines.pursuit``
+(BioInspired u_A, PartialStability u_B, SlidingMode u_C, Naive u_D, PurePursuit,
+ProportionalNavigation; Chapter 4). Each is tuned for its own team's side of a task, against
+that side's metric in its direction (``Side.higher_is_better``): P_cap or J_G up for the
+guardians, the return up on pursuit-intercept and pursuit-noisy, J = ∫r²dt *down* on
+pursuit-tracking. One code path serves both: a strategy is its search space.
+
+For each strategy (default: every tunable strategy among the side's baselines) the search is
 
 1. the default: the strategy with its current default gains (the reference score);
 2. Fig. 5.9's grid over K_r (:data:`K_R_GRID`, other gains at their defaults), for the
    strategies that have a random force (RandomSwarming, VelocityAlignment); ``--no-grid`` skips it;
 3. CMA-ES (the ``cma`` library) over the strategy's free gains (:func:`search_space`), in the
-   box of its bounds rescaled to [0, 1]^d (CMA's own bound handling), started at the best point
+   box of its bounds rescaled to [0, 1]^d (CMA's own bound handling; the gains of
+   :data:`LOG_SCALE`, κ and N'_θ, spread geometrically over theirs), started at the best point
    so far with step σ0 = :data:`SIGMA0`, for ``generations`` × ``popsize`` candidates. Its
-   random stream is seeded with ``--seed``.
+   random stream is seeded with ``--seed``. A candidate is first moved onto the strategy's
+   admissible set (:func:`feasible`: an orbit's R_min ≤ v_max²/ū_P, a circle's speed ≤ √(ū_P R),
+   the sliding-mode ε ≤ |v_cl| of Remark 4.4).
+
+The bounds follow the dissertation where it states conditions (see :func:`search_space` and
+:func:`_pursuit_space`, which cite them): (5.3) for the guardians' c; for the pursuit laws
+v_cl < 0 (4.3), κ > 0 (4.5), N'_r, N'_θ ≥ ū_T (4.17) through (4.24), η1, η2 ≥ ū_T and ν, N,
+ε > 0 under (4.26), ū_T being the task's target bound. Gains that fix a law's structure rather
+than its tuning stay fixed (BioInspired's saturated form (4.24), Naive's v_cl, the range
+floor and command limit).
 
 Every candidate is scored with :func:`mozzie_eval.evaluate.evaluate` on the same ``episodes``
 validation episodes, seeded ``task.seed + VALIDATION_OFFSET + t`` (the training code's
@@ -24,7 +43,8 @@ common random numbers, so two candidates differ only by their gains, and one can
 gets the same score. Parameters are rounded to 4 significant digits before they are scored, so
 the spec string written is exactly the policy that was scored. The budget is
 ``1 + len(grid) + generations × popsize`` evaluations of ``episodes`` episodes each (fewer when a
-candidate repeats: repeats are looked up, not replayed).
+candidate repeats: repeats are looked up, not replayed). ``--workers`` spreads the guardian
+episodes over processes; pursuit episodes run as one vectorised batch in this process.
 
 Outputs under ``<out>/tune/<task id>/``, written atomically:
 
@@ -40,7 +60,10 @@ Outputs under ``<out>/tune/<task id>/``, written atomically:
 
 ``--write-task-baselines`` collects every ``<out>/tune/<task id>/<strategy>.json`` into
 ``mozzie_envs/tuned_baselines.json`` (or ``--baselines-file``), which :mod:`mozzie_envs.tasks`
-reads: each task's tuned specs join its scripted baselines.
+reads: each task's tuned specs join the baselines of the side they were tuned for. It merges:
+the file's entries for tasks and strategies that ``<out>`` does not hold are kept as they are
+(so the pursuit laws can be tuned into a fresh ``--out`` without dropping the guardians'
+entries); ``--no-merge`` writes ``<out>``'s results alone.
 """
 
 from __future__ import annotations
@@ -55,10 +78,10 @@ from typing import Any
 
 import numpy as np
 
-from mozzie_envs.tasks import TUNED_BASELINES_FILE, VALIDATION_OFFSET, Task, get_task
+from mozzie_envs.tasks import TUNED_BASELINES_FILE, VALIDATION_OFFSET, Side, Task, get_task
 from mozzie_eval.evaluate import evaluate
 from mozzie_eval.io import read_json, remove_stale_temps, write_bytes_atomic, write_json_atomic
-from mozzie_eval.policies import parse_spec, scripted_policies
+from mozzie_eval.policies import make_policy, parse_spec
 
 #: Fig. 5.9's abscissa: K_r from 0 (crystallised) to 1 in steps of 0.1.
 K_R_GRID = tuple(round(0.1 * i, 1) for i in range(11))
@@ -69,9 +92,10 @@ DIGITS = 4
 #: Gains of the random-swarming family: K_r, W (rad/√s), k_c, b_c, k_s of (5.14)–(5.18).
 _SWARMING = {"k_r": (0.0, 1.0), "w": (0.2, 4.0), "k_c": (0.2, 4.0), "b_c": (0.0, 3.0),
              "k_s": (0.0, 10.0)}
-#: Free gains and their bounds per strategy (Table 5.1's ū_P = 2.7 m/s², ρ_s = 1 m). Every
-#: strategy also tunes the pursuit gains c ∈ [0.5, ū_P/ρ_s] (the bound (5.3)) and b of (5.5).
-_SPACES: dict[str, dict[str, tuple[float, float]]] = {
+#: Free gains and their bounds per guardian strategy (Table 5.1's ū_P = 2.7 m/s², ρ_s = 1 m).
+#: Every guardian strategy also tunes the pursuit gains c ∈ [0.5, ū_P/ρ_s] (the bound (5.3)) and
+#: b of (5.5).
+_GUARDIAN_SPACES: dict[str, dict[str, tuple[float, float]]] = {
     "Static": {"k_p": (0.0, 10.0), "k_d": (0.0, 10.0)},
     "RandomSwarming": dict(_SWARMING),
     "VelocityAlignment": {**_SWARMING, "b_a": (0.0, 20.0)},
@@ -80,24 +104,93 @@ _SPACES: dict[str, dict[str, tuple[float, float]]] = {
 }
 #: Strategies with a random force K_r, which get Fig. 5.9's grid first.
 GRID_STRATEGIES = ("RandomSwarming", "VelocityAlignment")
-TUNABLE = tuple(_SPACES)
+#: Desired closing speed v_cl (m/s) of the laws that hold one: v_cl < 0 ((4.3), (4.6)); the
+#: §4.2.4 value −2 inside.
+_V_CL = (-4.0, -0.2)
+#: Pursuit laws (mozzie_baselines.pursuit): their free gains, by name. Structural choices stay
+#: fixed: BioInspired's ``saturated`` (u_A is (4.24) into (4.8)) and its n_r/n_theta (derived
+#: from the primed gains under (4.24)), Naive's v_cl (σ_A depends on v_cl and κ only through
+#: √κ/|v_cl| (4.24), so κ alone tunes it), and every law's ``range_floor`` and ``command_limit``
+#: (the environment's).
+PURSUIT_LAWS = ("BioInspired", "PartialStability", "SlidingMode", "Naive", "PurePursuit",
+                "ProportionalNavigation")
+#: Gains searched on a logarithmic scale (their box spans decades): κ from §4.3.1's 10 to beyond
+#: §4.2.4's 400, and N'_θ from its limiting value ū_T to past (4.16)'s 12.4–13.7.
+LOG_SCALE: dict[str, frozenset[str]] = {"BioInspired": frozenset({"kappa", "n_theta_prime"}),
+                                        "Naive": frozenset({"kappa", "n_theta_prime"})}
+GUARDIAN_STRATEGIES = tuple(_GUARDIAN_SPACES)
+TUNABLE = (*GUARDIAN_STRATEGIES, *PURSUIT_LAWS)
 #: Budget of a run without flags.
 DEFAULT_EPISODES, DEFAULT_GENERATIONS, DEFAULT_POPSIZE = 200, 10, 8
 
 
 # ---------------------------------------------------------------------------- search space
+def strategy_team(strategy: str) -> str:
+    """The team whose strategy ``strategy`` is ("guardians" or "pursuer")."""
+    if strategy in _GUARDIAN_SPACES:
+        return "guardians"
+    if strategy in PURSUIT_LAWS:
+        return "pursuer"
+    raise ValueError(f"strategy={strategy!r} must be one of {list(TUNABLE)}")
+
+
+def _pursuit_space(strategy: str, config: Any) -> dict[str, tuple[float, float]]:
+    """The free gains of a pursuit law under ``config`` (Chapter 4's conditions on them).
+
+    ū_T is the task's target bound (A3). Where the text asks η > ū_T or N' > ū_T the box starts
+    at the limiting value ū_T itself, as §4.2.4 chooses it ("if N > a is required, we choose
+    N = a"). The robust-to-noise gains (4.15)–(4.16) and their assumption (A7) are not imposed,
+    on the noisy tasks either: the text's own noisy experiments do without them (§4.3.1: the
+    hovercraft captured with the (4.17) gains, the robust ones being conservative; §4.3.2 ran
+    the §4.2.4 gains, κ = 400, outside (A7)), and the boxes contain them. Nor is (4.33), which
+    is stated for the evasive target (4.32) only.
+    """
+    u_t = float(config.target_accel_limit)
+    eta = (u_t, 5.0)  # η1, η2 > ū_T (under (4.26))
+    spaces: dict[str, dict[str, tuple[float, float]]] = {
+        # u_A, (4.24) into (4.8): v_cl < 0, κ > 0 (4.5); (4.17) through (4.24): N'_r > ū_T,
+        # N'_θ > ū_T; the upper ends hold (4.15)'s N'_r = 1.1–1.5 and (4.16)'s N'_θ = 12.4–13.7.
+        "BioInspired": {"v_cl": _V_CL, "kappa": (1.0, 1000.0), "n_r_prime": (u_t, 5.0),
+                        "n_theta_prime": (u_t, 15.0)},
+        # u_B (4.25): ν, N, ε > 0, η1, η2 > ū_T.
+        "PartialStability": {"nu": (0.01, 2.0), "n": (0.1, 10.0), "eta1": eta, "eta2": eta,
+                             "epsilon": (0.01, 2.0)},
+        # u_C (4.26): N, ε > 0, η1, η2 > ū_T; ε ≤ |v_cl| keeps the robustness (Remark 4.4),
+        # enforced by feasible().
+        "SlidingMode": {"v_cl": _V_CL, "n": (0.1, 10.0), "eta1": eta, "eta2": eta,
+                        "epsilon": (0.01, 4.0)},
+        # u_D: μ* constant, no gain condition claimed (Naive 1, 2: μ* = 0.4, 0.7); σ_D = σ_A,
+        # so κ > 0 and N'_θ > ū_T (4.17) as for u_A.
+        "Naive": {"mu_star": (0.0, 2.0), "kappa": (1.0, 1000.0),
+                  "n_theta_prime": (u_t, 15.0)},
+        # Not in the text: gain k > 0 and a speed v_s above the target's (its docstring), i.e.
+        # at least the task's largest initial target speed.
+        "PurePursuit": {"gain": (0.1, 10.0),
+                        "speed": (max(0.5, float(config.initial_target_speed)), 5.0)},
+        # Not in the text: N_pn > 1 so that ẋ3 = (N_pn − 1) x2x3/x1 decays while closing (its
+        # docstring), the radial hold's k_r > 0 and v_cl < 0.
+        "ProportionalNavigation": {"n_pn": (1.0, 10.0), "k_r": (0.1, 10.0), "v_cl": _V_CL},
+    }
+    return dict(spaces[strategy])
+
+
 def search_space(strategy: str, config: Any) -> dict[str, tuple[float, float]]:
     """The free gains of ``strategy`` and their (low, high) bounds under ``config``."""
-    if strategy not in _SPACES:
-        raise ValueError(f"strategy={strategy!r} must be one of {list(TUNABLE)}")
+    if strategy_team(strategy) == "pursuer":
+        return _pursuit_space(strategy, config)
     c_max = float(config.accel_limit) / float(config.rho_s)  # (5.3)
-    return {**_SPACES[strategy], "c": (min(0.5, c_max), c_max), "b": (1.0, 20.0)}
+    return {**_GUARDIAN_SPACES[strategy], "c": (min(0.5, c_max), c_max), "b": (1.0, 20.0)}
 
 
 def feasible(strategy: str, params: dict[str, float], config: Any) -> dict[str, float]:
     """``params`` moved onto the strategy's admissible set: an orbit's pericentre R_min is at
-    most v_max²/ū_P (Fig. 5.4-a), a circle's speed at most √(ū_P R) (the central force)."""
+    most v_max²/ū_P (Fig. 5.4-a), a circle's speed at most √(ū_P R) (the central force), the
+    sliding-mode ε at most |v_cl| (Remark 4.4)."""
     out = dict(params)
+    if strategy == "SlidingMode":  # |v_cl| is a rounded number already
+        out["epsilon"] = min(out["epsilon"], abs(out["v_cl"]))
+    if strategy_team(strategy) != "guardians":
+        return out
     u = float(config.accel_limit)
     if strategy == "Orbiting" and out["r_min"] > out["v_max"] ** 2 / u:
         out["r_min"] = _round_down(out["v_max"] ** 2 / u)
@@ -108,7 +201,9 @@ def feasible(strategy: str, params: dict[str, float], config: Any) -> dict[str, 
 
 def defaults(strategy: str, config: Any) -> dict[str, float]:
     """The strategy's current default value of every free gain (read from a bound instance)."""
-    policy = scripted_policies("guardians")[strategy]().bind(config)
+    policy = make_policy(strategy, strategy_team(strategy), config)
+    if callable(getattr(policy, "bind", None)):
+        policy = policy.bind(config)
     return {name: float(getattr(policy, name)) for name in search_space(strategy, config)}
 
 
@@ -129,19 +224,30 @@ def spec_string(strategy: str, params: dict[str, float]) -> str:
     return f"{strategy}:" + ",".join(f"{k}={v!r}" for k, v in params.items())
 
 
+def _from_unit(x: float, low: float, high: float, log: bool) -> float:
+    return low * (high / low) ** x if log else low + x * (high - low)
+
+
+def _to_unit(value: float, low: float, high: float, log: bool) -> float:
+    if log:
+        return math.log(value / low) / math.log(high / low) if value > 0 else 0.0
+    return (value - low) / (high - low)
+
+
 def decode(strategy: str, x: Sequence[float], config: Any) -> dict[str, float]:
-    """Gains of a point x of the [0, 1]^d box (clipped into it), rounded and made feasible."""
-    space = search_space(strategy, config)
+    """Gains of a point x of the [0, 1]^d box (clipped into it), rounded and made feasible;
+    the gains of :data:`LOG_SCALE` are spread geometrically over their bounds."""
+    space, log = search_space(strategy, config), LOG_SCALE.get(strategy, frozenset())
     x = np.clip(np.asarray(x, float), 0.0, 1.0)
-    params = {name: _round(lo + xi * (hi - lo))
+    params = {name: _round(_from_unit(float(xi), lo, hi, name in log))
               for (name, (lo, hi)), xi in zip(space.items(), x, strict=True)}
     return feasible(strategy, params, config)
 
 
 def encode(strategy: str, params: dict[str, float], config: Any) -> np.ndarray:
     """The point of the [0, 1]^d box of ``params`` (values outside the bounds clipped)."""
-    space = search_space(strategy, config)
-    return np.array([np.clip((params[n] - lo) / (hi - lo), 0.0, 1.0)
+    space, log = search_space(strategy, config), LOG_SCALE.get(strategy, frozenset())
+    return np.array([np.clip(_to_unit(params[n], lo, hi, n in log), 0.0, 1.0)
                      for n, (lo, hi) in space.items()])
 
 
@@ -257,11 +363,11 @@ def tune(task: Task | str, strategy: str, out: str | Path, *, team: str | None =
          workers: int = 1) -> dict[str, Any]:
     """Tune ``strategy`` on ``task`` (see the module docstring); writes and returns the result."""
     task = get_task(task) if isinstance(task, str) else task
-    side = task.side(team)
-    if side.team != "guardians":
-        raise ValueError(f"task {task.id}, team {side.team!r}: only guardian strategies are "
-                         "tuned")
-    search_space(strategy, task.config)  # validates the name
+    own = strategy_team(strategy)  # validates the name
+    side = task.side(own if team is None and own in task.teams else team)
+    if side.team != own:
+        raise ValueError(f"task {task.id}, team {side.team!r}: {strategy} is a strategy of team "
+                         f"{own!r}; this side's tunable strategies: {tunable_strategies(side)}")
     for name, value, least in (("episodes", episodes, 1), ("generations", generations, 0),
                                ("popsize", popsize, 2)):
         if isinstance(value, bool) or not isinstance(value, int) or value < least:
@@ -285,13 +391,16 @@ def tune(task: Task | str, strategy: str, out: str | Path, *, team: str | None =
         "default": {k: v for k, v in history[0].items() if k != "phase"},
         "default_params": defaults(strategy, task.config),
         "search_space": {k: list(v) for k, v in search_space(strategy, task.config).items()},
+        "log_scale": sorted(LOG_SCALE.get(strategy, ())),
         "budget": {"episodes_per_evaluation": episodes, "grid_points": len(settings["grid"]),
                    "generations": generations, "popsize": popsize,
                    "evaluations_planned": 1 + len(settings["grid"]) + generations * popsize,
                    "evaluations": len(history), "episodes": len(history) * episodes},
         "seed": int(seed), "validation_seed": settings["validation_seed"],
-        "method": f"default, K_r grid {settings['grid']}, then CMA-ES (cma, σ0 = {SIGMA0} in the "
-                  "[0, 1]-rescaled box); common random numbers on the validation episodes",
+        "method": "default, " + (f"K_r grid {settings['grid']}, " if settings["grid"] else "")
+                  + f"then CMA-ES (cma, σ0 = {SIGMA0} in the [0, 1]-rescaled box); common random "
+                  f"numbers on the validation episodes ({side.metric}, "
+                  f"{'higher' if side.higher_is_better else 'lower'} is better)",
         "history": history, "seconds": time.perf_counter() - start,
     }
     write_json_atomic(folder / f"{strategy}.json", result)
@@ -306,21 +415,52 @@ def collect_tuned(out: str | Path) -> dict[str, Any]:
         result = read_json(path)
         task = get_task(result["task"])  # a stale version raises here
         parse_spec(result["spec"])
-        entry = {"spec": result["spec"], "strategy": result["strategy"],
+        entry = {"spec": result["spec"], "strategy": result["strategy"], "team": result["team"],
                  "validation": result["score"], "default_validation": {
                      "estimate": result["default"]["estimate"], "ci": result["default"]["ci"]},
                  "budget": result["budget"], "seed": result["seed"]}
         tasks.setdefault(task.name, {"id": task.id, "baselines": []})["baselines"].append(entry)
     if not tasks:
         raise ValueError(f"no tuning results under {Path(out) / 'tune'}; run mozzie-tune first")
-    return {"about": "Tuned scripted baselines, written by mozzie-tune --write-task-baselines "
-                     "from its validation-episode searches (see mozzie_eval.tune).",
-            "tasks": tasks}
+    return {"about": _ABOUT, "tasks": tasks}
 
 
-def write_task_baselines(out: str | Path, path: str | Path = TUNED_BASELINES_FILE) -> Path:
-    """Write :func:`collect_tuned` to ``path`` (the file :mod:`mozzie_envs.tasks` reads)."""
-    return write_json_atomic(path, collect_tuned(out))
+_ABOUT = ("Tuned scripted baselines, written by mozzie-tune --write-task-baselines from its "
+          "validation-episode searches (see mozzie_eval.tune).")
+
+
+def merge_tuned(old: dict[str, Any], new: dict[str, Any]) -> dict[str, Any]:
+    """The ``tasks`` of a baselines file ``old`` updated with ``new`` (both by task name).
+
+    A task only in ``old`` keeps its entry untouched; a task of ``new`` replaces the strategies
+    it tunes and keeps ``old``'s others when both are for the same task id (version), and
+    replaces the whole entry otherwise. Baselines are listed by strategy, tasks by name.
+    """
+    merged = dict(old)
+    for name, entry in new.items():
+        previous = old.get(name)
+        if previous is not None and previous.get("id") == entry["id"]:
+            by_strategy = {b["strategy"]: b for b in previous["baselines"]}
+            by_strategy.update({b["strategy"]: b for b in entry["baselines"]})
+            entry = {**previous, "baselines": [by_strategy[k] for k in sorted(by_strategy)]}
+        merged[name] = entry
+    return {name: merged[name] for name in sorted(merged)}
+
+
+def write_task_baselines(out: str | Path, path: str | Path = TUNED_BASELINES_FILE,
+                         merge: bool = True) -> Path:
+    """Write :func:`collect_tuned` to ``path`` (the file :mod:`mozzie_envs.tasks` reads).
+
+    With ``merge`` (the default) the entries already in ``path`` that ``out`` does not tune
+    are kept as they are (:func:`merge_tuned`), so that tuning one family into a fresh ``out``
+    does not drop the others; ``merge=False`` writes ``out``'s results alone.
+    """
+    collected = collect_tuned(out)
+    if merge and Path(path).is_file():
+        existing = read_json(path)
+        collected = {**existing, "about": existing.get("about", _ABOUT),
+                     "tasks": merge_tuned(existing.get("tasks", {}), collected["tasks"])}
+    return write_json_atomic(path, collected)
 
 
 # -------------------------------------------------------------------------------------- CLI
@@ -342,16 +482,26 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     parser.add_argument("--write-task-baselines", action="store_true",
                         help="collect <out>/tune/ into the tasks' tuned-baselines file")
     parser.add_argument("--baselines-file", type=Path, default=Path(TUNED_BASELINES_FILE))
+    parser.add_argument("--no-merge", action="store_true",
+                        help="with --write-task-baselines: replace the file instead of keeping "
+                             "its entries for the tasks and strategies not under <out>/tune/")
     args = parser.parse_args(argv)
     if not args.write_task_baselines and args.task is None:
         parser.error("give --task (or --write-task-baselines)")
     return args
 
 
-def task_strategies(task: Task) -> list[str]:
-    """The tunable strategies among the task's guardian baselines, in their order."""
-    names = [parse_spec(spec)[0] for spec in task.side("guardians").baselines]
-    return [name for name in dict.fromkeys(names) if name in TUNABLE]
+def tunable_strategies(side: Side) -> list[str]:
+    """The tunable strategies among a side's baselines, in their order."""
+    names = [parse_spec(spec)[0] for spec in side.baselines]
+    return [name for name in dict.fromkeys(names)
+            if name in TUNABLE and strategy_team(name) == side.team]
+
+
+def task_strategies(task: Task, team: str | None = None) -> list[str]:
+    """The tunable strategies among the baselines of the task's side ``team`` (default: its
+    first side): the guardian strategies or the pursuit laws."""
+    return tunable_strategies(task.side(team))
 
 
 def main(argv: Sequence[str] | None = None,
@@ -370,7 +520,7 @@ def main(argv: Sequence[str] | None = None,
                  f"(default {_interval(r['default'])}; {r['budget']['evaluations']} evaluations "
                  f"× {args.episodes} validation episodes, {r['seconds']:.0f} s)")
     if args.write_task_baselines:
-        echo(f"wrote {write_task_baselines(args.out, args.baselines_file)}")
+        echo(f"wrote {write_task_baselines(args.out, args.baselines_file, not args.no_merge)}")
     return results
 
 

@@ -215,8 +215,9 @@ def _guardian_side() -> tuple[Side, ...]:
     return (Side(team="guardians", metric="p_cap", baselines=GUARDIAN_BASELINES),)
 
 
-def tuned_baselines(task_id: str, path: str | Path = TUNED_BASELINES_FILE) -> tuple[str, ...]:
-    """The tuned guardian baseline specs of the task ``task_id`` (``name-vN``) in ``path``.
+def tuned_entries(task_id: str, path: str | Path = TUNED_BASELINES_FILE) -> tuple[dict, ...]:
+    """The tuned-baseline entries (``{"spec": ..., "strategy": ..., ...}``) of the task
+    ``task_id`` (``name-vN``) in ``path``.
 
     The file maps task names to ``{"id": <task id>, "baselines": [{"spec": ...}, ...]}``;
     entries tuned for another version of the task give nothing (they solved another problem).
@@ -228,15 +229,38 @@ def tuned_baselines(task_id: str, path: str | Path = TUNED_BASELINES_FILE) -> tu
     entry = json.loads(path.read_text(encoding="utf-8")).get("tasks", {}).get(name)
     if not entry or entry.get("id") != task_id:
         return ()
-    return tuple(str(b["spec"]) for b in entry["baselines"])
+    return tuple(entry["baselines"])
 
 
-def _with_tuned(task: Task) -> Task:
-    """``task`` with its tuned guardian baselines (:data:`TUNED_BASELINES_FILE`) appended."""
-    tuned = tuned_baselines(task.id)
-    sides = tuple(dataclasses.replace(side, baselines=side.baselines + tuple(
-                      spec for spec in tuned if spec not in side.baselines))
-                  if side.team == "guardians" else side for side in task.sides)
+def _spec_name(spec: str) -> str:
+    return str(spec).partition(":")[0].strip()
+
+
+def _for_side(entry: dict, side: Side) -> bool:
+    """Whether a tuned entry belongs to ``side``: its ``team`` when it names one, else (entries
+    written before they named it) whether the side's own baselines include its strategy."""
+    if entry.get("team") is not None:
+        return entry["team"] == side.team
+    strategy = entry.get("strategy") or _spec_name(entry["spec"])
+    return strategy in {_spec_name(spec) for spec in side.baselines}
+
+
+def tuned_baselines(task_id: str, path: str | Path = TUNED_BASELINES_FILE,
+                    side: Side | None = None) -> tuple[str, ...]:
+    """The tuned baseline specs of the task ``task_id`` (``name-vN``) in ``path``
+    (:func:`tuned_entries`); with ``side``, only those tuned for that side."""
+    return tuple(str(e["spec"]) for e in tuned_entries(task_id, path)
+                 if side is None or _for_side(e, side))
+
+
+def _with_tuned(task: Task, path: str | Path = TUNED_BASELINES_FILE) -> Task:
+    """``task`` with the tuned baselines of each of its sides (guardian strategies, pursuit
+    laws, …; :data:`TUNED_BASELINES_FILE`) appended to that side's baselines."""
+    entries = tuned_entries(task.id, path)
+    sides = tuple(dataclasses.replace(side, baselines=side.baselines + tuple(dict.fromkeys(
+                      str(e["spec"]) for e in entries
+                      if _for_side(e, side) and str(e["spec"]) not in side.baselines)))
+                  for side in task.sides)
     return dataclasses.replace(task, sides=sides)
 
 
@@ -318,4 +342,4 @@ def get_task(name: str) -> Task:
 
 
 __all__ = ["FAMILIES", "METRICS", "STALE_REASONS", "TUNED_BASELINES_FILE", "VALIDATION_OFFSET",
-           "Side", "TASKS", "Task", "get_task", "tuned_baselines"]
+           "Side", "TASKS", "Task", "get_task", "tuned_baselines", "tuned_entries"]

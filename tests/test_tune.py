@@ -1,5 +1,6 @@
 """mozzie-tune: the K_r grid and CMA-ES search, resume, common random numbers, bounds, the
-task-baselines file, and Orbiting/Circling as task baselines."""
+task-baselines file (merged, per side), Orbiting/Circling as task baselines, and the pursuit laws
+(their spaces, the direction of J, their tuned specs as task baselines)."""
 
 from __future__ import annotations
 
@@ -9,7 +10,13 @@ import sys
 
 import pytest
 
-from mozzie_envs.tasks import VALIDATION_OFFSET, get_task, tuned_baselines
+from mozzie_envs.tasks import (
+    PURSUIT_BASELINES,
+    VALIDATION_OFFSET,
+    _with_tuned,
+    get_task,
+    tuned_baselines,
+)
 from mozzie_eval import tune as tune_mod
 from mozzie_eval.evaluate import evaluate
 from mozzie_eval.policies import make_policy, parse_spec
@@ -103,7 +110,7 @@ def test_resume_with_other_settings_is_refused(tmp_path):
 
 def test_decode_respects_bounds_and_feasibility():
     config = TASK.config
-    for strategy in tune_mod.TUNABLE:
+    for strategy in tune_mod.GUARDIAN_STRATEGIES:
         space = tune_mod.search_space(strategy, config)
         for x in ([-1.0] * len(space), [2.0] * len(space), [0.5] * len(space)):
             params = tune_mod.decode(strategy, x, config)
@@ -140,7 +147,8 @@ def test_orbiting_and_circling_are_task_baselines(spec):
     ["--task", "guardians-gamma0.9", "--strategy", "Nope"],
     ["--task", "no-such-task"],
     ["--task", "guardians-gamma0.9", "--episodes", "0"],
-    ["--task", "pursuit-noisy"],
+    ["--task", "pursuit-noisy", "--strategy", "Orbiting"],  # a guardian strategy, pursuer side
+    ["--task", "guardians-gamma0.9", "--strategy", "BioInspired"],
 ])
 def test_bad_arguments_exit_2_with_one_line(argv, tmp_path):
     proc = subprocess.run([sys.executable, "-m", "mozzie_eval.tune", *argv, "--out",
@@ -148,3 +156,128 @@ def test_bad_arguments_exit_2_with_one_line(argv, tmp_path):
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and "error" in lines[0], proc.stderr
+
+
+# ----------------------------------------------------------------------------- pursuit laws
+PURSUIT_TASKS = ("pursuit-intercept", "pursuit-noisy", "pursuit-tracking")
+
+
+def test_pursuit_laws_are_the_tunable_baselines_of_the_pursuit_tasks():
+    names = [parse_spec(spec)[0] for spec in PURSUIT_BASELINES]
+    assert list(tune_mod.PURSUIT_LAWS) == names
+    for name in PURSUIT_TASKS:
+        assert tune_mod.task_strategies(get_task(name)) == names
+        assert all(tune_mod.strategy_team(law) == "pursuer" for law in names)
+    assert tune_mod.task_strategies(TASK) == ["Static", "RandomSwarming", "VelocityAlignment",
+                                             "Orbiting", "Circling"]
+
+
+@pytest.mark.parametrize("task_name", PURSUIT_TASKS)
+def test_pursuit_spaces_bounds_and_feasibility(task_name):
+    config = get_task(task_name).config
+    u_t = config.target_accel_limit
+    for law in tune_mod.PURSUIT_LAWS:
+        space = tune_mod.search_space(law, config)
+        default = tune_mod.defaults(law, config)
+        assert set(default) == set(space)
+        for key, value in default.items():  # the CMA-ES start is the default itself
+            assert space[key][0] <= value <= space[key][1], (law, key)
+        assert tune_mod.decode(law, tune_mod.encode(law, default, config), config) == default
+        for x in ([-1.0] * len(space), [2.0] * len(space), [0.5] * len(space),
+                  [0.0, 1.0] * len(space)):
+            params = tune_mod.decode(law, x[:len(space)], config)
+            for key, value in params.items():
+                assert space[key][0] <= value <= space[key][1], (law, key, value)
+            # the chapter's conditions: v_cl < 0 (4.3); η1, η2 > ū_T (4.25)–(4.26) and
+            # N'_r, N'_θ > ū_T (4.17) at their limiting values; ε ≤ |v_cl| (Remark 4.4)
+            assert params.get("v_cl", -1.0) < 0
+            for key in ("eta1", "eta2", "n_r_prime", "n_theta_prime"):
+                assert params.get(key, u_t) >= u_t
+            if law == "SlidingMode":
+                assert params["epsilon"] <= abs(params["v_cl"])
+            spec = tune_mod.spec_string(law, params)
+            policy = make_policy(spec, "pursuer", config)  # the law accepts the gains
+            for key, value in params.items():
+                assert getattr(policy, key) == value
+    # κ and N'_θ on a log scale: the box's midpoint is their geometric mean
+    mid = tune_mod.decode("BioInspired", [0.5] * 4, config)
+    assert mid["kappa"] == pytest.approx((1.0 * 1000.0) ** 0.5, rel=1e-3)
+    assert mid["v_cl"] == pytest.approx(sum(tune_mod.search_space("BioInspired", config)["v_cl"])
+                                        / 2)
+
+
+def test_tiny_pursuit_run_writes_a_spec_usable_as_a_baseline(tmp_path):
+    task = get_task("pursuit-intercept")
+    result = tune_mod.tune(task, "SlidingMode", tmp_path, episodes=3, generations=1, popsize=3,
+                           seed=1)
+    assert result["team"] == "pursuer" and result["metric"] == "return"
+    assert [r["phase"] for r in result["history"]][0] == "default"
+    assert result["budget"]["evaluations_planned"] == 1 + 3 and result["budget"]["grid_points"] == 0
+    assert result["score"]["estimate"] == max(r["estimate"] for r in result["history"])
+    assert result["default"]["spec"] == "SlidingMode"
+    scored = evaluate(task, result["spec"], episodes=3, seed=task.seed + VALIDATION_OFFSET)
+    assert scored["score"]["estimate"] == result["score"]["estimate"]  # the spec as scored
+    path = tune_mod.write_task_baselines(tmp_path, tmp_path / "tuned.json")
+    entry = json.loads(path.read_text())["tasks"][task.name]["baselines"][0]
+    assert entry["spec"] == result["spec"] and entry["team"] == "pursuer"
+    tuned = _with_tuned(task, path)
+    baselines = tuned.side().baselines
+    assert baselines[:len(task.side().baselines)] == task.side().baselines
+    if result["spec"] != "SlidingMode":
+        assert baselines[-1] == result["spec"]
+    for spec in baselines:
+        evaluate(tuned, spec, episodes=2)  # every baseline plays
+
+
+def test_tracking_keeps_the_lower_J(tmp_path, monkeypatch):
+    task = get_task("pursuit-tracking")
+    assert not task.side().higher_is_better
+
+    def fake(task, spec, team, episodes, workers):  # J falls with the pure-pursuit gain
+        gain = parse_spec(spec)[1].get("gain", 2.0)
+        return {"estimate": 10.0 * gain, "ci": [10.0 * gain - 1, 10.0 * gain + 1]}
+
+    monkeypatch.setattr(tune_mod, "score_candidate", fake)
+    result = tune_mod.tune(task, "PurePursuit", tmp_path, episodes=2, generations=3, popsize=4)
+    estimates = [r["estimate"] for r in result["history"]]
+    assert result["score"]["estimate"] == min(estimates) < result["default"]["estimate"]
+    assert result["params"]["gain"] == min(r["params"].get("gain", 2.0)
+                                           for r in result["history"])
+    # CMA-ES was told J itself as the loss: its later generations have lower gains
+    gains = [[r["params"]["gain"] for r in result["history"] if r["phase"] == phase]
+             for phase in ("cma0", "cma2")]
+    assert sum(gains[1]) / len(gains[1]) < sum(gains[0]) / len(gains[0])
+
+
+def test_merge_keeps_entries_not_retuned(tmp_path):
+    task = get_task("pursuit-noisy")
+    tune_mod.tune(task, "Naive", tmp_path, episodes=2, generations=0, popsize=2)
+    guardian = {"id": TASK.id, "baselines": [{"spec": "Circling:radius=0.2", "strategy":
+                                              "Circling", "extra": [1, 2]}]}
+    stale_same_task = {"id": task.id, "baselines": [
+        {"spec": "Naive:mu_star=9.0", "strategy": "Naive", "team": "pursuer"},
+        {"spec": "PurePursuit:gain=1.5", "strategy": "PurePursuit", "team": "pursuer"}]}
+    path = tmp_path / "tuned.json"
+    path.write_text(json.dumps({"about": "x", "tasks": {TASK.name: guardian,
+                                                        task.name: stale_same_task}}))
+    tune_mod.write_task_baselines(tmp_path, path)
+    data = json.loads(path.read_text())
+    assert data["tasks"][TASK.name] == guardian  # untouched
+    specs = [b["spec"] for b in data["tasks"][task.name]["baselines"]]
+    assert specs == ["Naive", "PurePursuit:gain=1.5"]  # Naive re-tuned, PurePursuit kept
+    tune_mod.write_task_baselines(tmp_path, path, merge=False)
+    assert list(json.loads(path.read_text())["tasks"]) == [task.name]
+
+
+def test_tuned_specs_join_their_own_side(tmp_path):
+    game = get_task("guardians-vs-intruders")
+    path = tmp_path / "tuned.json"
+    path.write_text(json.dumps({"tasks": {game.name: {"id": game.id, "baselines": [
+        {"spec": "VelocityAlignment:b_a=3.0", "strategy": "VelocityAlignment"},  # no team
+        {"spec": "Circling:radius=0.3", "strategy": "Circling", "team": "guardians"}]}}}))
+    tuned = _with_tuned(game, path)
+    assert tuned.side("guardians").baselines[-2:] == ("VelocityAlignment:b_a=3.0",
+                                                       "Circling:radius=0.3")
+    assert tuned.side("intruders").baselines == game.side("intruders").baselines
+    assert tuned_baselines(game.id, path, side=game.side("intruders")) == ()
+
