@@ -16,6 +16,7 @@ from mozzie_envs.tasks import (
     _with_tuned,
     get_task,
     tuned_baselines,
+    tuned_entries,
 )
 from mozzie_eval import tune as tune_mod
 from mozzie_eval.evaluate import evaluate
@@ -281,3 +282,17 @@ def test_tuned_specs_join_their_own_side(tmp_path):
     assert tuned.side("intruders").baselines == game.side("intruders").baselines
     assert tuned_baselines(game.id, path, side=game.side("intruders")) == ()
 
+
+@pytest.mark.parametrize("task_name", PURSUIT_TASKS)
+def test_committed_file_gives_the_pursuit_tasks_their_tuned_laws(task_name):
+    task = get_task(task_name)
+    entries = tuned_entries(task.id)
+    assert {e["strategy"] for e in entries} == set(tune_mod.PURSUIT_LAWS)
+    baselines = task.side().baselines
+    assert baselines[:len(PURSUIT_BASELINES)] == PURSUIT_BASELINES
+    for entry in entries:
+        assert entry["team"] == "pursuer" and entry["spec"] in baselines
+        better = entry["validation"]["estimate"] - entry["default_validation"]["estimate"]
+        assert better * (1 if task.side().higher_is_better else -1) >= 0
+    for name in ("guardians-gamma0.9", "guardians-gamma0.5", "guardians-latency"):
+        assert len(tuned_entries(get_task(name).id)) == 4  # the guardian entries survive
