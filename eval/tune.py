@@ -25,9 +25,10 @@ For each strategy (default: every tunable strategy among the side's baselines) t
    box of its bounds rescaled to [0, 1]^d (CMA's own bound handling; the gains of
    :data:`LOG_SCALE`, κ and N'_θ, spread geometrically over theirs), started at the best point
    so far with step σ0 = :data:`SIGMA0`, for ``generations`` × ``popsize`` candidates. Its
-   random stream is seeded with ``--seed``. A candidate is first moved onto the strategy's
-   admissible set (:func:`feasible`: an orbit's R_min ≤ v_max²/ū_P, a circle's speed ≤ √(ū_P R),
-   the sliding-mode ε ≤ |v_cl| of Remark 4.4).
+   random stream is seeded with ``--seed`` (+ 1: ``cma`` reads a seed of 0 as "from the
+   clock"), so the same command gives the same search. A candidate is first moved onto the
+   strategy's admissible set (:func:`feasible`: an orbit's R_min ≤ v_max²/ū_P, a circle's
+   speed ≤ √(ū_P R), the sliding-mode ε ≤ |v_cl| of Remark 4.4).
 
 The bounds follow the dissertation where it states conditions (see :func:`search_space` and
 :func:`_pursuit_space`, which cite them): (5.3) for the guardians' c; for the pursuit laws
@@ -336,11 +337,12 @@ class Search:
         state = self.state
         if state["pending"] is None:
             if state["es"] is None:
-                # cma samples from NumPy's global stream, which its "seed" option seeds.
+                # cma samples from NumPy's global stream, which its "seed" option seeds; it
+                # reads 0 (and None) as "seed from the clock", hence the + 1.
                 state["es"] = cma.CMAEvolutionStrategy(
                     self._start_point(config), SIGMA0,
                     {"bounds": [0.0, 1.0], "popsize": self.settings["popsize"],
-                     "seed": self.settings["seed"], "verbose": -9})
+                     "seed": cma_seed(self.settings["seed"]), "verbose": -9})
             else:
                 np.random.set_state(state["numpy_state"])  # noqa: NPY002
             state["pending"] = [np.asarray(x) for x in state["es"].ask()]
@@ -357,6 +359,14 @@ class Search:
         self._save()
 
 
+def cma_seed(seed: int) -> int:
+    """The ``cma`` seed of the user's ``seed`` >= 0: seed + 1, since ``cma`` seeds a 0 from the
+    clock (the tuner's default ``--seed 0`` was not reproducible before this)."""
+    if not 0 <= seed < 2**32 - 1:
+        raise ValueError(f"seed={seed!r} must be in [0, 2**32 - 2]")
+    return int(seed) + 1
+
+
 def tune(task: Task | str, strategy: str, out: str | Path, *, team: str | None = None,
          episodes: int = DEFAULT_EPISODES, generations: int = DEFAULT_GENERATIONS,
          popsize: int = DEFAULT_POPSIZE, grid: bool = True, seed: int = 0,
@@ -369,9 +379,10 @@ def tune(task: Task | str, strategy: str, out: str | Path, *, team: str | None =
         raise ValueError(f"task {task.id}, team {side.team!r}: {strategy} is a strategy of team "
                          f"{own!r}; this side's tunable strategies: {tunable_strategies(side)}")
     for name, value, least in (("episodes", episodes, 1), ("generations", generations, 0),
-                               ("popsize", popsize, 2)):
+                               ("popsize", popsize, 2), ("seed", seed, 0)):
         if isinstance(value, bool) or not isinstance(value, int) or value < least:
             raise ValueError(f"{name}={value!r} must be an integer >= {least}")
+    cma_seed(seed)  # in NumPy's range
     folder = Path(out) / "tune" / task.id
     folder.mkdir(parents=True, exist_ok=True)
     remove_stale_temps(folder)

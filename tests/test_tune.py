@@ -244,10 +244,39 @@ def test_tracking_keeps_the_lower_J(tmp_path, monkeypatch):
     assert result["score"]["estimate"] == min(estimates) < result["default"]["estimate"]
     assert result["params"]["gain"] == min(r["params"].get("gain", 2.0)
                                            for r in result["history"])
-    # CMA-ES was told J itself as the loss: its later generations have lower gains
-    gains = [[r["params"]["gain"] for r in result["history"] if r["phase"] == phase]
-             for phase in ("cma0", "cma2")]
-    assert sum(gains[1]) / len(gains[1]) < sum(gains[0]) / len(gains[0])
+
+
+
+def test_cma_minimises_J_itself(tmp_path, monkeypatch):
+    import cma
+
+    told = []
+    real_tell = cma.CMAEvolutionStrategy.tell
+
+    def spy(self, solutions, function_values, *args, **kwargs):
+        told.append(list(function_values))
+        return real_tell(self, solutions, function_values, *args, **kwargs)
+
+    monkeypatch.setattr(cma.CMAEvolutionStrategy, "tell", spy)
+    for name, sign in (("pursuit-tracking", 1.0), ("pursuit-intercept", -1.0)):
+        told.clear()
+        result = tune_mod.tune(name, "PurePursuit", tmp_path / name, episodes=2, generations=1,
+                               popsize=3)
+        cma0 = [r["estimate"] for r in result["history"] if r["phase"] == "cma0"]
+        # the loss is J (lower is better) on tracking, −return on intercept (a repeat of an
+        # earlier candidate is looked up, so compare as sets)
+        assert set(told[0]) == {sign * e for e in cma0}
+
+
+def test_same_command_same_search(tmp_path, monkeypatch):
+    monkeypatch.setattr(tune_mod, "score_candidate", lambda task, spec, *a: {
+        "estimate": float(len(spec)), "ci": [0.0, 1.0]})
+    runs = [tune_mod.tune("pursuit-noisy", "Naive", tmp_path / str(i), episodes=2,
+                          generations=2, popsize=3, seed=0)["history"] for i in range(2)]
+    assert runs[0] == runs[1]  # seed 0 is a seed, not the clock
+    assert tune_mod.cma_seed(0) == 1
+    with pytest.raises(ValueError, match="seed"):
+        tune_mod.tune("pursuit-noisy", "Naive", tmp_path / "bad", seed=-1)
 
 
 def test_merge_keeps_entries_not_retuned(tmp_path):
