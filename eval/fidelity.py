@@ -13,12 +13,17 @@ configurations of :mod:`mozzie_eval.guardians_sweep` and :mod:`mozzie_eval.captu
 rollouts of :mod:`mozzie_eval.pursuit_table`, the speed runs of :mod:`mozzie_eval.swarm_speed` and
 the cells of :mod:`mozzie_eval.payoff_matrix` — and judges it "held" or "not held", with the
 reason where not. Every environment is the environment's default configuration apart from what
-the claim sets (Γ, α, N_P, the strategy), so the report follows the project's protocol.
+the claim sets (Γ, α, N_P, the strategy), so the report follows the project's protocol; the one
+thing a claim sets beyond those is the steady state of Figs. 5.9 and 5.11 (MODEL.md): their
+cells use the warm-up :data:`STEADY_WARMUP` instead of the environment's 10 s. Where the text's
+sentence and its own table or figure disagree, the claim follows what the table prints and says
+so (Table 4.2).
 
 Statistics: proportions carry 95 % Wilson intervals; means over episodes carry mean ± 1.96·s/√n.
 A claimed exact proportion ("never", "always") is held only if every trial agrees; a claimed
 "≈ p" is held if the interval comes within :data:`APPROX_TOL` of p; an ordering is judged on the
-point estimates (the intervals are shown beside them).
+point estimates (the intervals are shown beside them), except the motion of Fig. 5.9's optimum,
+which must also be resolved by a parametric bootstrap (:func:`judge_optimum_moves`).
 
 Budgets (trials per P_cap cell; Chapter 4 control period; speed runs; game episodes) are in
 :data:`BUDGETS`: the default gives intervals of about ±0.06 at P_cap = 0.5, ``--quick`` is a fast
@@ -80,9 +85,13 @@ class Budget:
     bisect_dt: float  # step of the Γ′ bisection (s)
 
 
+#: Fig. 5.9's K_r grid: 0 to 0.9 in steps of 0.1 ((5.17): K_r ∈ [0, 1)). The optimum moves by
+#: less than 0.1 between N_P = 6 and 14 (README), so a coarser grid cannot place it.
+FIG_5_9_KR = tuple(round(0.1 * i, 1) for i in range(10))
+
 BUDGETS = {
     "default": Budget("default", trials=200, map_trials=100, pursuit_dt=2e-4, pursuit_seeds=20,
-                      kr=(0.0, 0.1, 0.2, 0.3, 0.5, 0.7, 0.9), speed_envs=8, speed_settle=10.0,
+                      kr=FIG_5_9_KR, speed_envs=8, speed_settle=10.0,
                       speed_measure=20.0,
                       speed_w=tuple(float(w) for w in np.geomspace(0.1, 20.0, 10)),
                       game_episodes=200, bisect_dt=0.002),
@@ -158,20 +167,21 @@ class Context:
 
         return self.cache.get_or_run(key, compute)
 
-    def pursuit(self, condition: str, law: str) -> dict[str, Any]:
+    def pursuit(self, condition: str, law: str, dt: float | None = None) -> dict[str, Any]:
         """Cached Fig. 4.6 rollout of one law under one condition of
-        :func:`mozzie_eval.pursuit_table.condition_configs`: each metric's mean and interval."""
+        :func:`mozzie_eval.pursuit_table.condition_configs` (control period ``dt`` of the
+        deterministic ones, default the budget's): each metric's mean and interval."""
         from mozzie_eval import pursuit_table as pt
         from mozzie_eval.payoff_matrix import mean_interval
         from mozzie_eval.rollout import rollout
 
-        config = pt.condition_configs(self.budget.pursuit_dt)[condition]
+        config = pt.condition_configs(dt or self.budget.pursuit_dt)[condition]
         seeds = self.budget.pursuit_seeds
         key = _key("pursuit", condition, law, dataclasses.asdict(config), seeds, self.seed,
                    code_version(PURSUIT_CODE))
 
         def compute() -> dict[str, Any]:
-            res = rollout(config, pt.make_law(pt.law_specs()[law], config),
+            res = rollout(config, pt.make_law(pursuit_law_specs()[law], config),
                           num_envs=pt.num_envs_for(config, seeds), seed=self.seed)
             captured = res.metrics["captured"].astype(bool)
             return {name: mean_interval(values[captured] if name == "T_cap" else values)
@@ -222,24 +232,6 @@ def smallest(values: dict[str, float], best: str, largest: bool = False) -> tupl
     return True, ""
 
 
-def argmax_grid(grid: Sequence[float], values: Sequence[float]) -> float:
-    """The grid point of the largest value (the first on ties)."""
-    return float(grid[int(np.argmax(values))])
-
-
-def interior_optimum(grid: Sequence[float], props: Sequence[dict[str, Any]]) -> tuple[bool, str]:
-    """Held if the best P_cap lies strictly inside the grid and its interval is above the
-    interval at the grid's first point (K_r = 0): an optimum, not a plateau from zero."""
-    est = [p["estimate"] for p in props]
-    i = int(np.argmax(est))
-    if i in (0, len(grid) - 1):
-        return False, f"maximum at the grid edge K_r = {grid[i]:g}"
-    if props[i]["ci"][0] <= props[0]["ci"][1]:
-        return False, (f"maximum at K_r = {grid[i]:g} not above K_r = {grid[0]:g} beyond the "
-                       "intervals")
-    return True, ""
-
-
 def non_decreasing(labels: Sequence[str], values: Sequence[float], strict_end: bool = True
                    ) -> tuple[bool, str]:
     """Held if ``values`` never decrease along ``labels`` and (``strict_end``) end above where
@@ -274,16 +266,89 @@ def verdict(measured: str, interval: str | None, held: bool, reason: str = "") -
 
 # Chapter 4 --------------------------------------------------------------------------------
 TEXT_LAWS = ("BioInspired", "PartialStability", "SlidingMode")  # u_A, u_B, u_C
-NAIVE_LAWS = ("Naive1", "Naive2")  # u_D with μ* = 0.4, 0.7
+NAIVE_LAWS = ("Naive1", "Naive2")  # u_D with μ* = 0.4, 0.7: the naive laws of Figs. 4.6-4.7
 CHAPTER_4_LAWS = TEXT_LAWS + NAIVE_LAWS
+#: Table 4.2's naive law. The text does not state its μ*, but u_D's radial command is the
+#: constant μ* whatever the (noisy) measurements, so the table's commanded μ_max = 0.80 is μ*.
+TABLE_NAIVE = "Naive0.8"
+TABLE_NAIVE_MU = 0.8
+TABLE_4_2_LAWS = TEXT_LAWS + (TABLE_NAIVE,)
+_NAIVE_MU = {"Naive1": 0.4, "Naive2": 0.7, TABLE_NAIVE: TABLE_NAIVE_MU}  # μ* of each u_D row
 
 
-def _pursuit_metrics(condition: str, metrics: Sequence[str]) -> Callable[[Context], dict]:
+def pursuit_law_specs() -> dict[str, tuple[type, dict[str, Any]]]:
+    """The pursuit table's laws (:func:`mozzie_eval.pursuit_table.law_specs`) and Table 4.2's
+    naive law (μ* = :data:`TABLE_NAIVE_MU`)."""
+    from mozzie_baselines.pursuit import Naive
+    from mozzie_eval import pursuit_table as pt
+
+    return {**pt.law_specs(), TABLE_NAIVE: (Naive, {"mu_star": TABLE_NAIVE_MU})}
+
+
+def _pursuit_metrics(condition: str, metrics: Sequence[str],
+                     laws: Sequence[str] = CHAPTER_4_LAWS,
+                     dt: float | None = None) -> Callable[[Context], dict]:
     def measure(ctx: Context) -> dict[str, Any]:
-        runs = {law: ctx.pursuit(condition, law) for law in CHAPTER_4_LAWS}
-        return {"condition": condition, "dt": ctx.budget.pursuit_dt,
-                "metrics": {m: {law: runs[law][m] for law in CHAPTER_4_LAWS} for m in metrics}}
+        runs = {law: ctx.pursuit(condition, law, dt) for law in laws}
+        return {"condition": condition, "dt": dt or ctx.budget.pursuit_dt,
+                "metrics": {m: {law: runs[law][m] for law in laws} for m in metrics}}
     return measure
+
+
+def initial_radial_command() -> float:
+    """u_A's radial command μ_A at t = 0 of the Fig. 4.6 scenario (ideal): x3²/x1 + N'_r
+    sat(x2/|v_cl| + 1) of (4.24) into (4.8), from the environment's first observation."""
+    from mozzie_baselines.pursuit import BioInspired
+    from mozzie_envs.pursuit.batch import PURSUER, PursuitBatch
+    from mozzie_eval import pursuit_table as pt
+
+    obs = PursuitBatch(pt.base_config(), 1).reset(seed=0)[:, PURSUER]
+    return float(BioInspired().acceleration(obs)[0, 0])
+
+
+def measure_fig_4_6_naive(ctx: Context) -> dict[str, Any]:
+    """Fig. 4.6's radial figures of all five laws, with T_cap and u_A's command at t = 0."""
+    data = _pursuit_metrics("ideal", ("mu_max", "E_mu", "T_cap"))(ctx)
+    return {**data, "mu_A_0": initial_radial_command()}
+
+
+def judge_fig_4_6_naive(data: dict[str, Any]) -> dict[str, Any]:
+    """The ordering of u_A against all five laws; where a naive law beats it, say why: its
+    radial command is the constant μ* (μ_max = μ*, E_μ = μ*²·T_cap)."""
+    row = _ordering_judge(("mu_max", "E_mu"), CHAPTER_4_LAWS)(data)
+    if row["held"]:
+        return row
+    t = _means(data, "T_cap", CHAPTER_4_LAWS)
+    notes = [f"{n} commands the constant μ* = {_NAIVE_MU[n]:g} (μ_max = μ*, E_μ = μ*²·T_cap = "
+             f"{_NAIVE_MU[n] ** 2:g} × {t[n]:.3g} s) while u_A commands "
+             f"{data['mu_A_0']:.3g} at t = 0 ((4.24): x3²/x1 + N'_r sat(x2/|v_cl| + 1)) and "
+             f"captures sooner, at {t['BioInspired']:.3g} s; μ* < ū_T = 0.5, no robustness "
+             f"is claimed for it (dt = {data['dt'] * 1e3:g} ms)"
+             for n in NAIVE_LAWS if n in row["reason"]]
+    return {**row, "reason": row["reason"] + " — " + "; ".join(notes)}
+
+
+def judge_fig_4_7_etot(data: dict[str, Any]) -> dict[str, Any]:
+    """u_A's E_tot against the five laws after the near miss; where a naive law spends less,
+    split its E_tot into the constant radial μ*²·T and the normal part, beside its J."""
+    row = _ordering_judge(("E_tot",), CHAPTER_4_LAWS)(data)
+    if row["held"]:
+        return row
+    e_mu, e_tot, j = (_means(data, m, CHAPTER_4_LAWS) for m in ("E_mu", "E_tot", "J"))
+    a = "BioInspired"
+    notes = [f"{n}'s radial command is the constant μ* = {_NAIVE_MU[n]:g}: E_μ {e_mu[n]:.3f} "
+             f"(μ*² × {data['horizon']:g} s) against u_A's {e_mu[a]:.3f}, normal "
+             f"{e_tot[n] - e_mu[n]:.3f} against {e_tot[a] - e_mu[a]:.3f}; it tracks worse "
+             f"(J {j[n]:.3g} against {j[a]:.3g}); μ* < ū_T = 0.5 (dt = {data['dt'] * 1e3:g} ms)"
+             for n in NAIVE_LAWS if n in row["reason"]]
+    return {**row, "reason": row["reason"] + " — " + "; ".join(notes)}
+
+
+def measure_fig_4_7_etot(ctx: Context) -> dict[str, Any]:
+    from mozzie_eval import pursuit_table as pt
+
+    data = _pursuit_metrics("near_miss", ("E_tot", "E_mu", "J"))(ctx)
+    return {**data, "horizon": pt.NEAR_MISS_CHANGES["max_time"]}
 
 
 def _means(data: dict[str, Any], metric: str, laws: Sequence[str]) -> dict[str, float]:
@@ -310,20 +375,72 @@ def _ordering_judge(metrics: Sequence[str], laws: Sequence[str], best: str = "Bi
     return judge
 
 
-def _naive_table_judge(data: dict[str, Any]) -> dict[str, Any]:
-    """Table 4.2's naive row (μ* not stated): held if one of the naive laws has both the shortest
-    T_cap and the largest E_tot of the four laws."""
-    reasons, holds = [], []
-    for naive in NAIVE_LAWS:
-        laws = TEXT_LAWS + (naive,)
-        fast, why_t = smallest(_means(data, "T_cap", laws), naive)
-        costly, why_e = smallest(_means(data, "E_tot", laws), naive, largest=True)
-        holds.append(fast and costly)
-        reasons.append(f"{naive}: " + "; ".join(w for w in (why_t, why_e) if w))
+TABLE_4_2_METRICS = ("mu_max", "U_max", "E_mu", "E_tot", "T_cap")
+
+
+def measure_table_4_2(ctx: Context) -> dict[str, Any]:
+    """Table 4.2's laws (its naive law μ* = 0.8) under the motor limit and the hovercraft's
+    noise, and, as the control, under the motor limit alone at the noisy condition's 10 ms."""
+    from mozzie_eval import pursuit_table as pt
+
+    noisy = _pursuit_metrics("saturated+noise", TABLE_4_2_METRICS, TABLE_4_2_LAWS)(ctx)
+    return {**noisy, "without_noise": _pursuit_metrics("saturated", TABLE_4_2_METRICS,
+                                                       TABLE_4_2_LAWS, pt.NOISE_DT)(ctx)}
+
+
+#: Table 4.2's u_A row as the table prints it: (metric, laws compared, largest wins). There u_A's
+#: μ_max 0.81 is not below the naive 0.80, so "the smallest acceleration" is μ_max against u_B,
+#: u_C and U_max against all four.
+TABLE_4_2_UA = (("mu_max", TEXT_LAWS, False), ("U_max", TABLE_4_2_LAWS, False),
+                ("E_mu", TABLE_4_2_LAWS, False), ("E_tot", TABLE_4_2_LAWS, False),
+                ("T_cap", TABLE_4_2_LAWS, True))
+
+
+def _table_4_2_ua_verdict(data: dict[str, Any]) -> dict[str, Any]:
+    rows = [_ordering_judge((m, ), laws, largest=largest)(data)
+            for m, laws, largest in TABLE_4_2_UA]
+    row = rows[0]
+    for other in rows[1:]:
+        row = _merge(row, other)
+    return row
+
+
+def judge_table_4_2_ua(data: dict[str, Any]) -> dict[str, Any]:
+    """u_A against Table 4.2's laws with noise; where it fails, the same columns without the
+    noise (the same laws and limit, deterministic), to tell the noise model's part."""
+    row = _table_4_2_ua_verdict(data)
+    if row["held"]:
+        return row
+    a, quiet = "BioInspired", data["without_noise"]
+    control = _table_4_2_ua_verdict(quiet)
+    failed = []
+    for m, laws, largest in TABLE_4_2_UA:
+        ok, _ = smallest(_means(data, m, laws), a, largest)
+        if not ok:
+            noisy, calm = _means(data, m, laws), _means(quiet, m, laws)
+            beaten = [n for n in laws if n != a and (noisy[n] >= noisy[a] if largest
+                                                     else noisy[n] <= noisy[a])]
+            failed.append(f"{m} u_A {calm[a]:.3g} → {noisy[a]:.3g}, " + ", ".join(
+                f"{n} {calm[n]:.3g} → {noisy[n]:.3g}" for n in beaten))
+    head = ("without the noise (motor limit only, same 10 ms) u_A holds every column"
+            if control["held"]
+            else "without the noise it fails too (" + control["reason"] + ")")
+    return {**row, "reason": row["reason"] + f" — {head}; without → with noise: "
+            + "; ".join(failed) + ". The simulated errors are Table 4.1's, white at every "
+            "10 ms sample, where the hovercraft filtered its measurements: the maxima are "
+            "single-sample spikes"}
+
+
+def judge_table_4_2_naive(data: dict[str, Any]) -> dict[str, Any]:
+    """Table 4.2's naive row: the shortest T_cap and the largest energy expenditure. In the
+    printed table that is E_μ (0.79, the largest), not E_tot (2.38 < partial stability's 2.48),
+    so E_μ is judged and E_tot shown."""
+    fast, why_t = smallest(_means(data, "T_cap", TABLE_4_2_LAWS), TABLE_NAIVE)
+    costly, why_e = smallest(_means(data, "E_mu", TABLE_4_2_LAWS), TABLE_NAIVE, largest=True)
     measured = "; ".join(f"{m}: " + ", ".join(f"{law} {v:.3g}" for law, v in
-                                              _means(data, m, CHAPTER_4_LAWS).items())
-                         for m in ("T_cap", "E_tot"))
-    return verdict(measured, None, any(holds), " | ".join(reasons))
+                                              _means(data, m, TABLE_4_2_LAWS).items())
+                         for m in ("T_cap", "E_mu", "E_tot"))
+    return verdict(measured, None, fast and costly, "; ".join(w for w in (why_t, why_e) if w))
 
 
 # Chapter 5: capture conditions ------------------------------------------------------------
@@ -560,15 +677,31 @@ def judge_fig_5_7(data: dict[str, Any]) -> dict[str, Any]:
 
 FIG_5_9_GAMMA = (0.9, 0.7, 0.5)  # in the order of falling Γ
 FIG_5_9_NP = (6, 10, 14)
-FIG_5_11_CELLS = ((0.9, 10), (0.7, 10), (0.7, 12), (0.7, 14))
+#: The cells §5.3.5 claims P_cap = 1.0 in: "for Γ greater than 0.7" at N_P = 10 and "for
+#: N_P > 10" at Γ = 0.7. Both are strict, and they meet at (Γ = 0.7, N_P = 10): were that cell
+#: 1.0 the text would say N_P ≥ 10, so it is the boundary, measured and shown, not claimed.
+FIG_5_11_CELLS = ((0.8, 10), (0.9, 10), (0.7, 12), (0.7, 14))
+FIG_5_11_BOUNDARY = (0.7, 10)
+#: Warm-up (earliest arrival, s) of the Fig. 5.9 / 5.11 cells. Both figures are steady-state
+#: results (MODEL.md), and the environment's 10 s leaves the crystallised lattice (K_r = 0) still
+#: ringing down from the disc start: its mean guardian speed is 0.088 m/s at 10 s, 0.013 at 20 s,
+#: 0.002 at 30 s (decay time ≈ 5 s; 100 swarms, N_P = 10). At 10 s velocity alignment (Γ = 0.7,
+#: N_P = 10) missed 5 of 4000 intruders, all arriving within 1.6 s of the warm-up, which a longer
+#: warm-up (same draws) captures: 4000/4000 at 20 s and at 30 s. Random swarming (K_r = 0.3,
+#: Γ = 0.9) gives 0.550 [0.528, 0.572] at 10 s, 0.569 at 20 s, 0.583 [0.561, 0.604] at 50 s
+#: (2000 trials each). 20 s rather than 30 s keeps Fig. 5.9's 50 cells affordable (episodes of
+#: about 38 s instead of 48 s).
+STEADY_WARMUP = 20.0
 
 
 def _sweep_cell(ctx: Context, strategy: str, k_r: float, gamma: float, n_p: int
                 ) -> dict[str, Any]:
-    """A cell of :mod:`mozzie_eval.guardians_sweep` under the environment's defaults."""
+    """A cell of :mod:`mozzie_eval.guardians_sweep`: the environment's defaults, in steady state
+    (warm-up :data:`STEADY_WARMUP`)."""
     from mozzie_eval import guardians_sweep as gs
 
-    return ctx.p_cap(gs.make_config(strategy, gamma, 0.5, n_p, {}), gs.make_policy(strategy, k_r))
+    config = gs.make_config(strategy, gamma, 0.5, n_p, {"warmup": STEADY_WARMUP})
+    return ctx.p_cap(config, gs.make_policy(strategy, k_r))
 
 
 def _curves(ctx: Context, cells: Sequence[tuple[float, int]]) -> dict[str, Any]:
@@ -595,35 +728,103 @@ def measure_fig_5_9b(ctx: Context) -> dict[str, Any]:
     return _curves(ctx, [(0.9, n) for n in FIG_5_9_NP])
 
 
+#: Parametric-bootstrap resamples behind an optimum's interval, and the share of them in which
+#: the optimum must move the claimed way for the motion to count as resolved (one-sided 95 %).
+OPTIMUM_DRAWS = 4000
+RESOLVED = 0.95
+
+
+def optimum_location(grid: Sequence[float], estimates: Sequence[float]) -> float:
+    """K_r* of a P_cap curve: the vertex of the parabola through the best grid point and its two
+    neighbours (kept within them), or the grid point itself at an edge or on a flat top.
+
+    The grid's argmax snaps to 0.1 and on a flat top follows one cell's noise; the three-point
+    vertex is the usual sub-grid estimate of a peak's position.
+    """
+    p = np.asarray(estimates, float)
+    i = int(np.argmax(p))
+    if i in (0, len(p) - 1):
+        return float(grid[i])
+    curvature = p[i - 1] - 2 * p[i] + p[i + 1]
+    if curvature >= 0:  # three equal values: no peak to interpolate
+        return float(grid[i])
+    offset = float(np.clip(0.5 * (p[i - 1] - p[i + 1]) / curvature, -1.0, 1.0))
+    step = grid[i + 1] - grid[i] if offset > 0 else grid[i] - grid[i - 1]
+    return float(grid[i] + offset * step)
+
+
+def optimum_draws(grid: Sequence[float], props: Sequence[dict[str, Any]], draws: int,
+                  rng: np.random.Generator) -> np.ndarray:
+    """K_r* of ``draws`` parametric-bootstrap curves (each cell's count redrawn binomially)."""
+    n = np.array([p["trials"] for p in props])
+    k = rng.binomial(n, np.array([p["successes"] for p in props]) / np.maximum(n, 1),
+                     size=(draws, len(props)))
+    return np.array([optimum_location(grid, row / np.maximum(n, 1)) for row in k])
+
+
+def plateau(grid: Sequence[float], props: Sequence[dict[str, Any]]) -> tuple[float, float]:
+    """The K_r range whose intervals reach the best cell's interval (flat within intervals)."""
+    best = props[int(np.argmax([p["estimate"] for p in props]))]
+    near = [k for k, p in zip(grid, props, strict=True) if p["ci"][1] >= best["ci"][0]]
+    return min(near), max(near)
+
+
 def judge_optimum_moves(data: dict[str, Any]) -> dict[str, Any]:
-    """Interior optimum on every curve, and the optimal K_r non-decreasing along the curves'
-    order (falling Γ, or growing N_P)."""
+    """Fig. 5.9: on every curve the best P_cap beats K_r = 0 beyond the intervals (randomness
+    helps), and the optimum K_r* (:func:`optimum_location`) moves the claimed way along the
+    curves' order (falling Γ, or growing N_P): non-decreasing point estimates, and the last
+    above the first in at least :data:`RESOLVED` of the bootstrap resamples.
+
+    An optimum at the grid's top is allowed: (5.17) bounds K_r < 1, and §5.3.4 advises K_r ≈ 1
+    against fast intruders. The motion must be resolved, not only ordered, because on flat tops
+    the point estimates order themselves by chance; an unresolved motion is not held, with the
+    optima's intervals and each curve's flat range as the reason.
+    """
     kr, curves = data["kr"], data["curves"]
+    rng = np.random.default_rng(0)  # the verdict is a function of the cached counts
+    names = list(curves)
+    best = {n: optimum_location(kr, [p["estimate"] for p in curves[n]]) for n in names}
+    boot = {n: optimum_draws(kr, curves[n], OPTIMUM_DRAWS, rng) for n in names}
+    ci = {n: np.percentile(boot[n], [2.5, 97.5]) for n in names}
     reasons = []
     for name, props in curves.items():
-        ok, why = interior_optimum(kr, props)
-        if not ok:
-            reasons.append(f"{name}: {why}")
-    best = [argmax_grid(kr, [p["estimate"] for p in props]) for props in curves.values()]
-    ok, why = non_decreasing(list(curves), best)
-    if not ok:
-        reasons.append(f"optimal K_r {why}")
+        top = props[int(np.argmax([p["estimate"] for p in props]))]
+        if top["ci"][0] <= props[0]["ci"][1]:
+            reasons.append(f"{name}: best P_cap {top['estimate']:.2f} not above K_r = "
+                           f"{kr[0]:g} beyond the intervals")
+    ok, why = non_decreasing(names, [round(best[n], 3) for n in names])
+    share = float(np.mean(boot[names[-1]] > boot[names[0]]))
+    if not ok or share < RESOLVED:
+        flat = "; ".join("{}: K_r {:g}–{:g}".format(n, *plateau(kr, curves[n])) for n in names)
+        reasons.append(
+            ("" if ok else f"optimal K_r {why}; ")
+            + f"not resolved at {curves[names[0]][0]['trials']} trials per cell: K_r* of "
+            f"{names[-1]} is above that of {names[0]} in {share:.0%} of the bootstrap resamples "
+            f"(needs {RESOLVED:.0%}); the curves are flat within their intervals over {flat}")
     measured = "; ".join(
-        f"{name}: K_r* = {b:g}, P_cap {props[kr.index(b)]['estimate']:.2f} "
-        f"[{props[kr.index(b)]['ci'][0]:.2f}, {props[kr.index(b)]['ci'][1]:.2f}] "
-        f"(K_r=0: {props[0]['estimate']:.2f})"
-        for (name, props), b in zip(curves.items(), best, strict=True))
+        f"{n}: K_r* = {best[n]:.2f} [{ci[n][0]:.2f}, {ci[n][1]:.2f}], P_cap max "
+        f"{max(p['estimate'] for p in curves[n]):.2f} (K_r=0: {curves[n][0]['estimate']:.2f})"
+        for n in names) + f"; P(K_r* {names[-1]} > {names[0]}) = {share:.2f}"
     return verdict(measured, None, not reasons, "; ".join(reasons))
 
 
 def measure_fig_5_11(ctx: Context) -> dict[str, Any]:
-    return {f"Γ={g:g} N_P={n}": _sweep_cell(ctx, "alignment", 0.0, g, n)["p_cap"]
-            for g, n in FIG_5_11_CELLS}
+    claimed = {f"Γ={g:g} N_P={n}": _sweep_cell(ctx, "alignment", 0.0, g, n)["p_cap"]
+               for g, n in FIG_5_11_CELLS}
+    g, n = FIG_5_11_BOUNDARY
+    return {"claimed": claimed,
+            "boundary": {f"Γ={g:g} N_P={n}": _sweep_cell(ctx, "alignment", 0.0, g, n)["p_cap"]}}
 
 
 def judge_fig_5_11(data: dict[str, Any]) -> dict[str, Any]:
-    held, why = exact_proportion(data, 1.0)
-    return verdict(_joined(data), _intervals(data), held, why)
+    """Exact: every trial of every claimed cell. The text gives no trial count for Fig. 5.11 to
+    weigh a rare miss against, and the misses seen at the 10 s warm-up were a swarm not yet in
+    steady state (:data:`STEADY_WARMUP`), not a rare failure of the strategy."""
+    held, why = exact_proportion(data["claimed"], 1.0)
+    boundary = "; ".join(f"{k} (boundary, not claimed): {fmt_prop(p)[0]}"
+                         for k, p in data["boundary"].items())
+    return verdict(_joined(data["claimed"]) + "; " + boundary, _intervals(data["claimed"]),
+                   held, why)
 
 
 # Chapter 6 --------------------------------------------------------------------------------
@@ -689,26 +890,25 @@ CLAIMS: tuple[Claim, ...] = (
     Claim("fig4.6-radial-naive", "§4.2.4, Fig. 4.6 (d, f)",
           "… and also against the naive laws Naive 1 (μ* = 0.4) and Naive 2 (μ* = 0.7) drawn in "
           "the same figure",
-          _pursuit_metrics("ideal", ("mu_max", "E_mu")),
-          _ordering_judge(("mu_max", "E_mu"), CHAPTER_4_LAWS), _P4),
+          measure_fig_4_6_naive, judge_fig_4_6_naive, _P4),
     Claim("fig4.7-J", "§4.2.4, Fig. 4.7-b",
           "After a near miss (tracking 10 s) u_A has the smallest J = ∫ x1² dt",
           _pursuit_metrics("near_miss", ("J",)), _ordering_judge(("J",), CHAPTER_4_LAWS), _P4),
     Claim("fig4.7-Etot", "§4.2.4, Fig. 4.7-c",
-          "After a near miss u_A has the smallest energy consumption E_tot",
-          _pursuit_metrics("near_miss", ("E_tot",)), _ordering_judge(("E_tot",), CHAPTER_4_LAWS),
-          _P4),
+          "After a near miss u_A has the smallest energy consumption E_tot (against u_B, u_C and "
+          "the naive laws)",
+          measure_fig_4_7_etot, judge_fig_4_7_etot, _P4),
     Claim("table4.2-uA", "§4.3.2, Table 4.2",
           "With the 1 m/s² motor limit and the hovercraft's noise, u_A has the smallest "
-          "acceleration (μ_max, U_max), the smallest energies (E_μ, E_tot) and the longest T_cap",
-          _pursuit_metrics("saturated+noise", ("mu_max", "U_max", "E_mu", "E_tot", "T_cap")),
-          lambda d: _merge(_ordering_judge(("mu_max", "U_max", "E_mu", "E_tot"),
-                                           CHAPTER_4_LAWS)(d),
-                           _ordering_judge(("T_cap",), CHAPTER_4_LAWS, largest=True)(d)), _P4),
+          "acceleration (U_max; μ_max against u_B, u_C: the table's naive law has 0.80 against "
+          "u_A's 0.81), the smallest energies (E_μ, E_tot) and the longest T_cap, against u_B, "
+          "u_C and the table's naive law (μ* = 0.8: its commanded μ_max)",
+          measure_table_4_2, judge_table_4_2_ua, _P4),
     Claim("table4.2-naive", "§4.3.2, Table 4.2",
-          "The naive law has the shortest capture time and the largest energy expenditure E_tot "
-          "(its μ* is not stated: held if Naive 1 or Naive 2 does)",
-          _pursuit_metrics("saturated+noise", ("T_cap", "E_tot")), _naive_table_judge, _P4),
+          "The naive law (μ* = 0.8, the table's μ_max) has the shortest capture time and the "
+          "largest energy expenditure (in the table E_μ: 0.79; its E_tot 2.38 is not the "
+          "largest)",
+          measure_table_4_2, judge_table_4_2_naive, _P4),
     Claim("prop5.1", "§5.2.1, Prop. 5.1 (5.1)",
           "Guardians at rest at close encounter never capture when Γ < 1 "
           f"(static ring, N_P = {STATIC_NP})",
@@ -741,15 +941,15 @@ CLAIMS: tuple[Claim, ...] = (
           "(Γ = 0.5, 0.7, 0.9; N_P = 10)",
           measure_fig_5_9_kr0, judge_fig_5_9_kr0, _G5 + ("mozzie_eval.guardians_sweep",)),
     Claim("fig5.9a-optimum", "§5.3.3, Fig. 5.9-a",
-          "P_cap has an interior optimum in K_r, which moves to larger K_r as Γ falls "
-          "(Γ = 0.9, 0.7, 0.5; N_P = 10)",
+          "P_cap is best at some K_r > 0 (the circled critical points), and the optimal K_r "
+          "reduces with increasing Γ (Γ = 0.9, 0.7, 0.5; N_P = 10; steady state)",
           measure_fig_5_9a, judge_optimum_moves, _G5 + ("mozzie_eval.guardians_sweep",)),
     Claim("fig5.9b-optimum", "§5.3.3, Fig. 5.9-b",
-          "The optimal K_r increases with N_P (N_P = 6, 10, 14; Γ = 0.9)",
+          "The optimal K_r increases with N_P (N_P = 6, 10, 14; Γ = 0.9; steady state)",
           measure_fig_5_9b, judge_optimum_moves, _G5 + ("mozzie_eval.guardians_sweep",)),
     Claim("fig5.11", "§5.3.5, Fig. 5.11",
-          "Velocity alignment with K_r = 0: P_cap = 1.0 for Γ ≥ 0.7 at N_P = 10 (a), and for "
-          "N_P > 10 at Γ = 0.7 (b)",
+          "Velocity alignment with K_r = 0 always captures (P_cap = 1.0) \"for Γ greater than "
+          "0.7\" at N_P = 10 (a), and \"for N_P > 10\" at Γ = 0.7 (b) (steady state)",
           measure_fig_5_11, judge_fig_5_11, _G5 + ("mozzie_eval.guardians_sweep",)),
     Claim("sec6.2.3-grouping", "§6.2.3",
           "Grouping the intruders to arrive together (the naive team strategy) improves the "
@@ -770,10 +970,14 @@ CLAIM_IDS = tuple(c.id for c in CLAIMS)
 
 # ------------------------------------------------------------------------------------- rows
 def claim_key(claim: Claim, ctx: Context) -> str:
-    """The cache key of a claim's measurement: its code, the budget, the seed, the defaults."""
+    """The cache key of a claim's measurement: its code, the budget, the seed, the defaults.
+
+    This module's source is part of it: a measurement also depends on the helpers and constants
+    it names (``STEADY_WARMUP``, the cells); the simulations keep their own keys, so after an
+    edit here a claim is reassembled from the cached simulations."""
     return _key("claim", claim.id, inspect.getsource(claim.measure),
                 dataclasses.asdict(ctx.budget), ctx.seed, GuardiansConfig().to_dict(),
-                code_version(claim.code))
+                code_version(claim.code), code_version(("mozzie_eval.fidelity",)))
 
 
 def evaluate_claim(claim: Claim, ctx: Context) -> dict[str, Any]:

@@ -3,6 +3,7 @@
 import json
 import re
 
+import numpy as np
 import pytest
 
 from mozzie_eval import fidelity
@@ -52,6 +53,17 @@ def test_rerun_reuses_the_cache_and_changes_recompute(tmp_path, monkeypatch):
     assert fourth["cache"]["reused"] == 0
 
 
+def test_a_change_to_this_module_reassembles_the_claims(tmp_path, monkeypatch):
+    """A constant a measurement names (STEADY_WARMUP, the cells) is not in the measure's source:
+    the module's own code version is in the claim key."""
+    run(tmp_path)
+    real = fidelity.code_version
+    monkeypatch.setattr(fidelity, "code_version", lambda modules: (
+        "edited" if tuple(modules) == ("mozzie_eval.fidelity",) else real(modules)))
+    again = run(tmp_path)
+    assert again["cache"]["computed"] == len(CHEAP)  # the claims, not the simulations
+
+
 def test_a_damaged_cache_is_recomputed_not_fatal(tmp_path):
     run(tmp_path)
     (tmp_path / "fidelity" / "cache.json").write_text('{"trunc')
@@ -98,35 +110,94 @@ def test_orderings_name_the_laws_that_break_them():
     assert fidelity.smallest({"A": 3.2, "B": 2.9}, "A", largest=True)[0]
 
 
-def test_interior_optimum_and_its_motion():
-    kr = [0.0, 0.3, 0.9]
-    assert fidelity.interior_optimum(kr, [prop(0, 300), prop(150, 300), prop(60, 300)])[0]
-    held, why = fidelity.interior_optimum(kr, [prop(0, 300), prop(50, 300), prop(90, 300)])
-    assert not held and "edge" in why
-    held, why = fidelity.interior_optimum(kr, [prop(100, 300), prop(105, 300), prop(9, 300)])
-    assert not held and "beyond the intervals" in why
+def test_non_decreasing_orderings():
     assert fidelity.non_decreasing(["Γ=0.9", "Γ=0.7", "Γ=0.5"], [0.2, 0.3, 0.5])[0]
     assert not fidelity.non_decreasing(["a", "b"], [0.3, 0.3])[0]  # did not move
     held, why = fidelity.non_decreasing(["a", "b", "c"], [0.3, 0.2, 0.5])
     assert not held and "a → b" in why
 
 
-def synthetic_curves(best_kr):
-    kr = [0.0, 0.1, 0.3, 0.5, 0.9]
-    curves = {}
-    for name, b in best_kr.items():
-        curves[name] = [prop(150 if k == b else 30, 300) if k else prop(0, 300) for k in kr]
-    return {"kr": kr, "curves": curves}
+def test_optimum_location_is_the_three_point_vertex():
+    grid = list(fidelity.FIG_5_9_KR)
+    assert grid == [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9]  # (5.17): K_r < 1
+    peak = [1 - (k - 0.37) ** 2 for k in grid]  # a parabola: its vertex exactly
+    assert fidelity.optimum_location(grid, peak) == pytest.approx(0.37)
+    assert fidelity.optimum_location(grid, grid) == 0.9  # rising to the edge: the edge
+    assert fidelity.optimum_location(grid, [0.5] * 10) == 0.0  # flat: the first maximum
 
 
-def test_fig_5_9_verdict_on_synthetic_curves():
-    good = fidelity.judge_optimum_moves(synthetic_curves({"Γ=0.9": 0.1, "Γ=0.7": 0.3,
-                                                          "Γ=0.5": 0.5}))
-    assert good["held"] and good["reason"] == "" and "K_r* = 0.5" in good["measured"]
-    bad = fidelity.judge_optimum_moves(synthetic_curves({"Γ=0.9": 0.3, "Γ=0.7": 0.1,
-                                                         "Γ=0.5": 0.9}))
-    assert not bad["held"]
-    assert "Γ=0.5: maximum at the grid edge" in bad["reason"] and "decreases" in bad["reason"]
+def curve(per_mille, n=1000):
+    return [prop(round(c * n / 1000), n) for c in per_mille]
+
+
+def fig_5_9(curves, n=1000):
+    return {"kr": list(fidelity.FIG_5_9_KR), "curves": {k: curve(v, n) for k, v in curves.items()}}
+
+
+# P_cap per mille on the 0–0.9 grid, shaped like the steady-state measurements (README).
+PEAK_03 = [0, 180, 470, 590, 570, 460, 430, 350, 260, 230]
+PEAK_05 = [0, 0, 30, 180, 257, 268, 265, 222, 150, 170]
+FLAT_TOP = [0, 0, 0, 0, 32, 85, 100, 93, 98, 90]
+
+
+def test_fig_5_9_a_motion_held_when_resolved():
+    row = fidelity.judge_optimum_moves(fig_5_9({"Γ=0.9": PEAK_03, "Γ=0.7": PEAK_05,
+                                                "Γ=0.5": FLAT_TOP}))
+    assert row["held"] and row["reason"] == "", row
+    # A flat top reaching the grid's edge is allowed (§5.3.4: K_r ≈ 1 for Γ ≪ 1), its
+    # optimum's interval is shown.
+    assert "Γ=0.5: K_r* = 0.6" in row["measured"] and "P(K_r* Γ=0.5 > Γ=0.9) = 1.00" in row[
+        "measured"]
+
+
+def test_fig_5_9_motion_the_wrong_way_or_without_randomness_is_not_held():
+    row = fidelity.judge_optimum_moves(fig_5_9({"Γ=0.9": PEAK_05, "Γ=0.5": PEAK_03}))
+    assert not row["held"] and "decreases" in row["reason"] and "in 0% of the" in row["reason"]
+    row = fidelity.judge_optimum_moves(fig_5_9({"Γ=0.9": [300] * 10, "Γ=0.5": FLAT_TOP}))
+    assert not row["held"] and "Γ=0.9: best P_cap 0.30 not above K_r = 0" in row["reason"]
+
+
+def test_fig_5_9_motion_below_the_resolution_is_not_held_and_says_so():
+    """Two curves whose optima differ by a fraction of the grid step, at 200 trials: the point
+    estimates may be in order, but the motion is not resolved."""
+    shifted = [0, 180, 480, 590, 600, 460, 430, 350, 260, 230]
+    row = fidelity.judge_optimum_moves(fig_5_9({"N_P=6": PEAK_03, "N_P=14": shifted}, n=200))
+    assert not row["held"]
+    assert "not resolved at 200 trials per cell" in row["reason"]
+    assert "flat within their intervals over N_P=6: K_r 0.2–0.5" in row["reason"]
+
+
+def test_fig_5_11_judges_the_claimed_cells_and_shows_the_boundary():
+    assert fidelity.FIG_5_11_BOUNDARY not in fidelity.FIG_5_11_CELLS  # "Γ > 0.7", "N_P > 10"
+    assert all(g > 0.7 or n > 10 for g, n in fidelity.FIG_5_11_CELLS)
+    data = {"claimed": {"Γ=0.9 N_P=10": prop(200, 200), "Γ=0.7 N_P=12": prop(200, 200)},
+            "boundary": {"Γ=0.7 N_P=10": prop(199, 200)}}
+    row = fidelity.judge_fig_5_11(data)
+    assert row["held"] and "Γ=0.7 N_P=10 (boundary, not claimed): 199/200" in row["measured"]
+    data["claimed"]["Γ=0.7 N_P=12"] = prop(199, 200)
+    row = fidelity.judge_fig_5_11(data)
+    assert not row["held"] and row["reason"] == "Γ=0.7 N_P=12: 199/200 = 0.995"
+
+
+def test_steady_warm_up_lets_the_crystallised_lattice_settle():
+    """The K_r = 0 lattice formed from the default disc start is still moving at the
+    environment's 10 s warm-up and has settled by STEADY_WARMUP (the Fig. 5.9/5.11 cells)."""
+    from mozzie_baselines.guardians import VelocityAlignment
+    from mozzie_envs.guardians.batch import GuardiansBatch
+    from mozzie_envs.guardians.config import GuardiansConfig
+    from mozzie_eval.sweep import prepare_policy
+
+    config = GuardiansConfig.from_nondimensional(0.7, 0.5, 10, alert=True, warmup=60.0)
+    batch = GuardiansBatch(config, 16)
+    obs = batch.reset(seed=0)
+    policy = prepare_policy(VelocityAlignment(k_r=0.0), config, 0)
+    speed = {}
+    while batch.time[0] < fidelity.STEADY_WARMUP - 1e-9:
+        obs = batch.step(policy(obs)).obs
+        if abs(batch.time[0] - 10.0) < 1e-9:
+            speed[10] = np.linalg.norm(batch.vel[:, :10], axis=-1).mean()
+    speed["steady"] = np.linalg.norm(batch.vel[:, :10], axis=-1).mean()
+    assert speed[10] > 0.05 and speed["steady"] < 0.02 < 0.3 * speed[10], speed
 
 
 def test_game_verdict_needs_a_gain_against_every_strategy():
@@ -141,15 +212,73 @@ def test_game_verdict_needs_a_gain_against_every_strategy():
     assert not row["held"] and row["reason"].endswith("against Circling")
 
 
-def test_naive_row_of_table_4_2_holds_if_one_naive_law_does():
-    def metrics(t_cap, e_tot):
-        return {"T_cap": {k: {"mean": v} for k, v in t_cap.items()},
-                "E_tot": {k: {"mean": v} for k, v in e_tot.items()}}
+def metrics(**columns):
+    """Synthetic Chapter 4 data: metric → law → mean."""
+    return {"metrics": {m: {law: {"mean": v, "ci": (v, v)} for law, v in laws.items()}
+                        for m, laws in columns.items()}}
 
+
+def test_table_4_2_naive_is_the_tables_own():
+    from mozzie_eval.pursuit_table import TABLE_4_2
+
+    # u_D's radial command is the constant μ*, so the table's commanded μ_max is μ*.
+    assert fidelity.TABLE_NAIVE_MU == TABLE_4_2["rows"]["Naive"][0] == 0.8
+    assert fidelity.pursuit_law_specs()[fidelity.TABLE_NAIVE][1] == {"mu_star": 0.8}
+
+
+def test_table_4_2_naive_row_is_judged_on_e_mu_as_the_table_prints_it():
+    laws = fidelity.TABLE_4_2_LAWS  # u_A, u_B, u_C, naive (μ* = 0.8)
+    t = dict(zip(laws, [2.87, 2.93, 2.72, 2.32], strict=True))
+    e_mu = dict(zip(laws, [0.82, 1.22, 1.14, 1.49], strict=True))
+    e_tot = dict(zip(laws, [2.63, 5.75, 8.08, 3.48], strict=True))  # naive not the largest
+    assert fidelity.judge_table_4_2_naive(metrics(T_cap=t, E_mu=e_mu, E_tot=e_tot))["held"]
+    e_mu["SlidingMode"] = 1.6
+    row = fidelity.judge_table_4_2_naive(metrics(T_cap=t, E_mu=e_mu, E_tot=e_tot))
+    assert not row["held"] and "SlidingMode 1.6" in row["reason"]
+
+
+def table_4_2(mu_max, u_max, e_mu, e_tot, t_cap):
+    laws = fidelity.TABLE_4_2_LAWS
+    cols = {"mu_max": mu_max, "U_max": u_max, "E_mu": e_mu, "E_tot": e_tot, "T_cap": t_cap}
+    return metrics(**{m: dict(zip(laws, v, strict=True)) for m, v in cols.items()})
+
+
+def test_table_4_2_u_a_row_compares_mu_max_with_the_robust_laws_only():
+    # The printed table: u_A's μ_max 0.81 is above the naive 0.80, every other column holds.
+    printed = table_4_2([0.81, 1.18, 1.13, 0.80], [3.70, 5.46, 6.63, 6.70],
+                        [0.30, 0.53, 0.68, 0.79], [1.80, 2.48, 2.02, 2.38],
+                        [3.16, 2.90, 2.88, 2.75])
+    assert fidelity.judge_table_4_2_ua({**printed, "without_noise": printed})["held"]
+    noisy = table_4_2([1.95, 1.63, 2.23, 0.8], [4.97, 4.52, 10.2, 5.57],
+                      [0.82, 1.22, 1.14, 1.49], [2.63, 5.75, 8.08, 3.48],
+                      [2.87, 2.93, 2.72, 2.32])
+    row = fidelity.judge_table_4_2_ua({**noisy, "without_noise": printed})
+    assert not row["held"]
+    assert "mu_max: BioInspired 1.95 is not the smallest: PartialStability 1.63" in row["reason"]
+    assert "Naive0.8" not in row["reason"].split("—")[0].split("U_max")[0]
+    assert "without the noise (motor limit only, same 10 ms) u_A holds every column" in row[
+        "reason"]
+    assert "T_cap u_A 3.16 → 2.87, PartialStability 2.9 → 2.93" in row["reason"]
+
+
+def test_naive_laws_beating_u_a_are_explained():
     laws = fidelity.CHAPTER_4_LAWS
-    t = dict(zip(laws, [2.9, 2.9, 2.7, 3.2, 2.5], strict=True))
-    e = dict(zip(laws, [2.6, 5.7, 8.0, 1.8, 9.0], strict=True))
-    assert fidelity._naive_table_judge({"metrics": metrics(t, e)})["held"]  # Naive2
-    e["Naive2"] = 3.0
-    row = fidelity._naive_table_judge({"metrics": metrics(t, e)})
-    assert not row["held"] and "Naive1" in row["reason"] and "Naive2" in row["reason"]
+    data = metrics(mu_max=dict(zip(laws, [0.635, 0.795, 0.745, 0.4, 0.7], strict=True)),
+                   E_mu=dict(zip(laws, [0.542, 0.905, 0.796, 0.514, 1.19], strict=True)),
+                   T_cap=dict(zip(laws, [2.955, 2.48, 2.60, 3.21, 2.42], strict=True)))
+    row = fidelity.judge_fig_4_6_naive({**data, "mu_A_0": 0.62, "dt": 2e-4})
+    assert not row["held"]
+    assert "Naive1 commands the constant μ* = 0.4" in row["reason"]
+    assert "Naive2" not in row["reason"]  # u_A beats it
+    data = metrics(E_tot=dict(zip(laws, [3.58, 5.94, 27.8, 3.43, 7.88], strict=True)),
+                   E_mu=dict(zip(laws, [2.0, 3.0, 20.0, 1.6, 4.9], strict=True)),
+                   J=dict(zip(laws, [19.5, 91.4, 53.1, 37.2, 30.1], strict=True)))
+    row = fidelity.judge_fig_4_7_etot({**data, "horizon": 10.0, "dt": 2e-4})
+    assert not row["held"] and "E_μ 1.600 (μ*² × 10 s) against u_A's 2.000" in row["reason"]
+    assert "J 37.2 against 19.5" in row["reason"]
+
+
+def test_u_a_starts_above_naive_1():
+    """(4.24) into (4.8) at the Fig. 4.6 start (x1 = 2, x2 = −0.5, x3 = 0.7): x3²/x1 + N'_r
+    sat(x2/|v_cl| + 1) = 0.245 + 0.5 × 0.75 = 0.62 > μ* = 0.4 of Naive 1."""
+    assert fidelity.initial_radial_command() == pytest.approx(0.62)
