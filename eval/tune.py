@@ -21,7 +21,10 @@ For each strategy (default: every tunable strategy among the side's baselines) t
 1. the default: the strategy with its current default gains (the reference score);
 2. Fig. 5.9's grid over K_r (:data:`K_R_GRID`, other gains at their defaults), for the
    strategies that have a random force (RandomSwarming, VelocityAlignment); ``--no-grid`` skips it;
-3. CMA-ES (the ``cma`` library) over the strategy's free gains (:func:`search_space`), in the
+3. ``--initial-samples`` points drawn uniformly in the strategy's box (the [0, 1]-rescaled
+   search space, from a NumPy generator seeded with ``--seed``): a space-filling start, so that
+   the search leaves a plateau where the default scores 0 (e.g. Orbiting at Γ = 0.5);
+4. CMA-ES (the ``cma`` library) over the strategy's free gains (:func:`search_space`), in the
    box of its bounds rescaled to [0, 1]^d (CMA's own bound handling; the gains of
    :data:`LOG_SCALE`, κ and N'_θ, spread geometrically over theirs), started at the best point
    so far with step σ0 = :data:`SIGMA0`, for ``generations`` × ``popsize`` candidates. Its
@@ -43,7 +46,7 @@ convention; the test episodes ``task.seed + t`` are never seen), with the same p
 common random numbers, so two candidates differ only by their gains, and one candidate always
 gets the same score. Parameters are rounded to 4 significant digits before they are scored, so
 the spec string written is exactly the policy that was scored. The budget is
-``1 + len(grid) + generations × popsize`` evaluations of ``episodes`` episodes each (fewer when a
+``1 + len(grid) + initial_samples + generations × popsize`` evaluations of ``episodes`` episodes each (fewer when a
 candidate repeats: repeats are looked up, not replayed). ``--workers`` spreads the guardian
 episodes over processes; pursuit episodes run as one vectorised batch in this process.
 
@@ -86,6 +89,8 @@ from mozzie_eval.policies import make_policy, parse_spec
 
 #: Fig. 5.9's abscissa: K_r from 0 (crystallised) to 1 in steps of 0.1.
 K_R_GRID = tuple(round(0.1 * i, 1) for i in range(11))
+#: Uniform random points scored before CMA-ES (a space-filling start; ``--initial-samples``).
+INITIAL_SAMPLES = 8
 #: CMA-ES initial step in the [0, 1]-rescaled box.
 SIGMA0 = 0.2
 #: Significant digits of the scored (and written) parameters.
@@ -322,6 +327,12 @@ class Search:
         if self.settings["grid"]:
             for k_r in self.settings["grid"]:
                 self.score("grid", {"k_r": float(k_r)})
+        # Drawn whole from a generator of their own: the same points on every run or resume.
+        dimension = len(search_space(self.strategy, config))
+        points = np.random.default_rng(self.settings["seed"]).random(
+            (self.settings.get("initial_samples", 0), dimension))
+        for x in points:
+            self.score("random", decode(self.strategy, x, config))
         generations = self.settings["generations"]
         while self.state["generation"] < generations:
             self._generation(config)
@@ -370,7 +381,7 @@ def cma_seed(seed: int) -> int:
 def tune(task: Task | str, strategy: str, out: str | Path, *, team: str | None = None,
          episodes: int = DEFAULT_EPISODES, generations: int = DEFAULT_GENERATIONS,
          popsize: int = DEFAULT_POPSIZE, grid: bool = True, seed: int = 0,
-         workers: int = 1) -> dict[str, Any]:
+         workers: int = 1, initial_samples: int = INITIAL_SAMPLES) -> dict[str, Any]:
     """Tune ``strategy`` on ``task`` (see the module docstring); writes and returns the result."""
     task = get_task(task) if isinstance(task, str) else task
     own = strategy_team(strategy)  # validates the name
@@ -379,7 +390,8 @@ def tune(task: Task | str, strategy: str, out: str | Path, *, team: str | None =
         raise ValueError(f"task {task.id}, team {side.team!r}: {strategy} is a strategy of team "
                          f"{own!r}; this side's tunable strategies: {tunable_strategies(side)}")
     for name, value, least in (("episodes", episodes, 1), ("generations", generations, 0),
-                               ("popsize", popsize, 2), ("seed", seed, 0)):
+                               ("popsize", popsize, 2), ("seed", seed, 0),
+                               ("initial_samples", initial_samples, 0)):
         if isinstance(value, bool) or not isinstance(value, int) or value < least:
             raise ValueError(f"{name}={value!r} must be an integer >= {least}")
     cma_seed(seed)  # in NumPy's range
@@ -389,6 +401,7 @@ def tune(task: Task | str, strategy: str, out: str | Path, *, team: str | None =
     settings = {"task": task.id, "team": side.team, "strategy": strategy, "episodes": episodes,
                 "generations": generations, "popsize": popsize, "seed": int(seed),
                 "grid": list(K_R_GRID) if grid and strategy in GRID_STRATEGIES else [],
+                "initial_samples": initial_samples,
                 "validation_seed": validation_seed(task)}
     start = time.perf_counter()
     search = Search(task, strategy, side.team, settings, folder / f"{strategy}.state.pkl",
@@ -404,11 +417,14 @@ def tune(task: Task | str, strategy: str, out: str | Path, *, team: str | None =
         "search_space": {k: list(v) for k, v in search_space(strategy, task.config).items()},
         "log_scale": sorted(LOG_SCALE.get(strategy, ())),
         "budget": {"episodes_per_evaluation": episodes, "grid_points": len(settings["grid"]),
+                   "initial_samples": initial_samples,
                    "generations": generations, "popsize": popsize,
-                   "evaluations_planned": 1 + len(settings["grid"]) + generations * popsize,
+                   "evaluations_planned": 1 + len(settings["grid"]) + initial_samples
+                                          + generations * popsize,
                    "evaluations": len(history), "episodes": len(history) * episodes},
         "seed": int(seed), "validation_seed": settings["validation_seed"],
         "method": "default, " + (f"K_r grid {settings['grid']}, " if settings["grid"] else "")
+                  + (f"{initial_samples} uniform random points, " if initial_samples else "")
                   + f"then CMA-ES (cma, σ0 = {SIGMA0} in the [0, 1]-rescaled box); common random "
                   f"numbers on the validation episodes ({side.metric}, "
                   f"{'higher' if side.higher_is_better else 'lower'} is better)",
@@ -487,6 +503,8 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     parser.add_argument("--generations", type=int, default=DEFAULT_GENERATIONS)
     parser.add_argument("--popsize", type=int, default=DEFAULT_POPSIZE)
     parser.add_argument("--no-grid", action="store_true", help="skip Fig. 5.9's K_r grid")
+    parser.add_argument("--initial-samples", type=int, default=INITIAL_SAMPLES,
+                        help="uniform random points scored before CMA-ES starts")
     parser.add_argument("--seed", type=int, default=0, help="seed of the CMA-ES stream")
     parser.add_argument("--workers", type=int, default=1)
     parser.add_argument("--out", type=Path, default=Path("results"))
@@ -525,7 +543,8 @@ def main(argv: Sequence[str] | None = None,
         for strategy in args.strategy or task_strategies(task):
             r = tune(task, strategy, args.out, episodes=args.episodes,
                      generations=args.generations, popsize=args.popsize, grid=not args.no_grid,
-                     seed=args.seed, workers=args.workers)
+                     seed=args.seed, workers=args.workers,
+                     initial_samples=args.initial_samples)
             results.append(r)
             echo(f"{task.id} {strategy}: {r['spec']} {r['metric']} = {_interval(r['score'])} "
                  f"(default {_interval(r['default'])}; {r['budget']['evaluations']} evaluations "

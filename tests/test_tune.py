@@ -24,7 +24,7 @@ from mozzie_eval.policies import make_policy, parse_spec
 
 TASK = get_task("guardians-gamma0.9")
 #: A tiny budget: 2 episodes per evaluation, 2 generations of 3 candidates.
-TINY = {"episodes": 2, "generations": 2, "popsize": 3, "seed": 7}
+TINY = {"episodes": 2, "generations": 2, "popsize": 3, "seed": 7, "initial_samples": 0}
 
 
 @pytest.fixture
@@ -210,7 +210,7 @@ def test_pursuit_spaces_bounds_and_feasibility(task_name):
 def test_tiny_pursuit_run_writes_a_spec_usable_as_a_baseline(tmp_path):
     task = get_task("pursuit-intercept")
     result = tune_mod.tune(task, "SlidingMode", tmp_path, episodes=3, generations=1, popsize=3,
-                           seed=1)
+                           seed=1, initial_samples=0)
     assert result["team"] == "pursuer" and result["metric"] == "return"
     assert [r["phase"] for r in result["history"]][0] == "default"
     assert result["budget"]["evaluations_planned"] == 1 + 3 and result["budget"]["grid_points"] == 0
@@ -281,7 +281,8 @@ def test_same_command_same_search(tmp_path, monkeypatch):
 
 def test_merge_keeps_entries_not_retuned(tmp_path):
     task = get_task("pursuit-noisy")
-    tune_mod.tune(task, "Naive", tmp_path, episodes=2, generations=0, popsize=2)
+    tune_mod.tune(task, "Naive", tmp_path, episodes=2, generations=0, popsize=2,
+                  initial_samples=0)
     guardian = {"id": TASK.id, "baselines": [{"spec": "Circling:radius=0.2", "strategy":
                                               "Circling", "extra": [1, 2]}]}
     stale_same_task = {"id": task.id, "baselines": [
@@ -325,3 +326,23 @@ def test_committed_file_gives_the_pursuit_tasks_their_tuned_laws(task_name):
         assert better * (1 if task.side().higher_is_better else -1) >= 0
     for name in ("guardians-gamma0.9", "guardians-gamma0.5", "guardians-latency"):
         assert len(tuned_entries(get_task(name).id)) == 4  # the guardian entries survive
+
+
+def test_initial_random_points_are_seeded_in_the_box_and_start_the_search(tmp_path):
+    task = get_task("pursuit-intercept")
+    kwargs = {"episodes": 2, "generations": 1, "popsize": 2, "initial_samples": 3}
+    first = tune_mod.tune(task, "PurePursuit", tmp_path / "a", seed=4, **kwargs)
+    again = tune_mod.tune(task, "PurePursuit", tmp_path / "b", seed=4, **kwargs)
+    other = tune_mod.tune(task, "PurePursuit", tmp_path / "c", seed=5, **kwargs)
+    randoms = [r for r in first["history"] if r["phase"] == "random"]
+    assert len(randoms) == 3 and first["budget"]["evaluations_planned"] == 1 + 3 + 2
+    assert [r["spec"] for r in randoms] == [r["spec"] for r in again["history"]
+                                            if r["phase"] == "random"]
+    assert [r["spec"] for r in randoms] != [r["spec"] for r in other["history"]
+                                            if r["phase"] == "random"]
+    space = tune_mod.search_space("PurePursuit", task.config)
+    for record in randoms:
+        for key, value in record["params"].items():
+            assert space[key][0] <= value <= space[key][1]
+    with pytest.raises(ValueError, match="initial_samples"):
+        tune_mod.tune(task, "PurePursuit", tmp_path / "d", initial_samples=-1, episodes=2)
