@@ -158,7 +158,9 @@ class _GuardiansCore:
     """The guardians core seen from one team: its rows' observations, rewards, presence."""
 
     def __init__(self, config: GuardiansConfig, num_envs: int, team: str):
-        self.batch = b = GuardiansBatch(config, num_envs)
+        # copy=False: the rows' observations are float32 copies of the core's buffer, made
+        # before the next step overwrites it; what an opponent receives is copied (below).
+        self.batch = b = GuardiansBatch(config, num_envs, copy=False)
         self.team = team
         learning_intruders = config.intruders == "agents"
         self.opponent_learnable = team == "intruders" or learning_intruders
@@ -202,7 +204,8 @@ class _GuardiansCore:
         return self._guardians() if self.team == "guardians" else self._intruders()
 
     def opponent_observations(self) -> np.ndarray:
-        return self._intruders() if self.team == "guardians" else self._guardians()
+        # The guardians' are the core's buffer: the opponent gets a copy it may keep.
+        return self._intruders() if self.team == "guardians" else self._guardians().copy()
 
     def alive(self) -> np.ndarray:
         return ~(self.batch.retired if self.team == "guardians" else self.batch.resolved)

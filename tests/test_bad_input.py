@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 
 from mozzie_envs import guardians_v1, pursuit_v0
 from mozzie_envs.core import kernels, validation
-from mozzie_envs.guardians import GuardiansConfig, sensing
+from mozzie_envs.guardians import GuardiansConfig
 from mozzie_envs.guardians.batch import GuardiansBatch
 from mozzie_envs.guardians.intruders import BreakAway
 from mozzie_envs.pursuit import PursuitConfig
@@ -323,7 +323,7 @@ def test_capture_step_observations_agree_between_the_kernel_and_the_reference(mo
         return out
 
     fast = episode()
-    monkeypatch.setattr(sensing, "nearest_slots", kernels.nearest_slots_numpy)
+    monkeypatch.setattr(kernels, "BACKEND", "numpy")  # every kernel's NumPy reference
     reference = episode()
     assert len(fast) == len(reference)
     for a, b in zip(fast, reference, strict=True):

@@ -44,6 +44,110 @@ def test_pair_distances_kernel_equals_numpy(start, count):
                                   kernels.pair_distances_numpy(pos, start, count))
 
 
+def _guardian_case(rng, B=7, M=5, T=2):
+    """Guardians and intruders with the edge cases: agents on the boundaries of ρ_s = 1 and
+    ρ_p = 0.5, on top of each other, at equal distances; retired guardians, absent intruders."""
+    N = M + T
+    pos = rng.uniform(-1.2, 1.2, size=(B, N, 2))
+    pos[:, 1] = pos[:, 0] + [1.0, 0.0]  # exactly ρ_s apart
+    pos[:, M] = pos[:, 0] + [0.0, 0.5]  # an intruder exactly ρ_p from guardian 0
+    pos[:, 2] = pos[:, 3]  # two guardians on top of each other
+    pos[:, 4] = 2 * pos[:, 0] - pos[:, 1]  # as far from guardian 0 as guardian 1 (a tie)
+    vel = rng.normal(size=(B, N, 2))
+    retired = rng.uniform(size=(B, M)) < 0.2
+    present = rng.uniform(size=(B, T)) < 0.7
+    received = rng.uniform(size=(B, M, M)) < 0.4
+    lock = rng.uniform(size=(B, M, T)) < 0.5
+    return pos, vel, retired, present, received, lock
+
+
+@needs_numba
+@pytest.mark.parametrize("full", [False, True])
+def test_perceive_kernel_equals_numpy(full):
+    rng = np.random.default_rng(1)
+    pos, _, retired, present, _, lock = _guardian_case(rng)
+    results = []
+    for fn in (kernels.perceive_numpy, kernels._perceive_kernel):
+        locks, dist = lock.copy(), np.full(lock.shape, np.nan)
+        fn(locks, dist, pos, retired, present, 1.0, 0.5, full)
+        results.append((locks, dist))
+    for a, b in zip(*results, strict=True):
+        np.testing.assert_array_equal(a, b)
+    assert results[0][0].any() and not results[0][0].all()
+
+
+@needs_numba
+def test_alert_links_kernel_equals_numpy():
+    rng = np.random.default_rng(2)
+    pos, _, retired, _, _, _ = _guardian_case(rng)
+    bits = rng.uniform(size=retired.shape) < 0.6
+    expected = kernels.alert_links_numpy(bits, retired, pos, 1.0)
+    np.testing.assert_array_equal(kernels._alert_links_kernel(bits, retired, pos, 1.0), expected)
+    assert expected.any() and not expected.all()
+
+
+@needs_numba
+@pytest.mark.parametrize("k", [0, 2, 6, 9])
+@pytest.mark.parametrize("full", [False, True])
+def test_guardian_slots_kernel_equals_numpy_over_a_reused_buffer(k, full):
+    """Step after step into one buffer, leaving the slots that stay empty untouched, the kernel
+    writes what the reference writes into a fresh one."""
+    rng = np.random.default_rng(k)
+    B, M = 7, 5
+    out = np.zeros((B, M, 4 + 7 * k))
+    filled = np.zeros((B, M), np.int64)
+    for _ in range(4):
+        case = _guardian_case(rng, B, M)
+        expected = np.full(out.shape, np.nan)
+        kernels.guardian_slots_numpy(expected, *case, 1.0, full, 1.0, 0.5)
+        kernels._guardian_slots_kernel(out, *case, 1.0, full, 1.0, 0.5, filled)
+        np.testing.assert_array_equal(out, expected)
+        np.testing.assert_array_equal(filled, (expected[..., 4 + 6::7] > 0).sum(axis=-1))
+    if k:
+        assert 0 < filled.sum() < filled.size * k  # some slots filled, some empty
+
+
+@needs_numba
+def test_guardian_slots_reference_equals_the_generic_nearest_slots():
+    """The guardians' kernel is nearest_slots with their own entries, alert bits and flags."""
+    rng = np.random.default_rng(3)
+    pos, vel, retired, present, received, lock = _guardian_case(rng)
+    B, M = retired.shape
+    N = pos.shape[1]
+    got = np.full((B, M, 4 + 7 * 4), np.nan)
+    kernels.guardian_slots(got, pos, vel, retired, present, received, lock, 1.0, False, 1.0, 0.5)
+    dist = kernels.pair_distances_numpy(pos, 0, M)
+    visible = kernels.guardian_visibility_numpy(dist, retired, present, 1.0, False)
+    alert = np.zeros((B, M, N), bool)
+    alert[:, :, :M] = received.transpose(0, 2, 1)
+    flag = np.zeros((B, M, N))
+    flag[:, :, M:] = np.where(lock, 1.0, 0.5)
+    own = np.concatenate([pos[:, :M], vel[:, :M]], axis=-1)
+    expected = np.full_like(got, np.nan)
+    kernels._nearest_slots_kernel(expected, own, visible, dist, pos, vel, alert, flag, 0)
+    np.testing.assert_array_equal(got, expected)
+
+
+@needs_numba
+def test_integrate_zoh_kernel_equals_numpy(monkeypatch):
+    from mozzie_envs.core.dynamics import integrate_zoh
+
+    rng = np.random.default_rng(4)
+    pos, vel = rng.normal(size=(2, 6, 4, 2))
+    acc = rng.normal(size=(6, 3, 2))
+    results = []
+    for backend in ("numba", "numpy"):
+        monkeypatch.setattr(kernels, "BACKEND", backend)
+        p, v = pos.copy(), vel.copy()
+        integrate_zoh(p[:, :3], v[:, :3], acc, 0.02)  # strided views, as the guardians' step
+        results.append((p, v))
+    for a, b in zip(*results, strict=True):
+        np.testing.assert_array_equal(a, b)
+    monkeypatch.setattr(kernels, "BACKEND", "numba")
+    assert kernels.integrate_zoh_3d(pos[:, :3], vel[:, :3], acc, 0.1) is True
+    assert kernels.integrate_zoh_3d(pos, vel, acc[:, :1], 0.1) is False  # broadcast: NumPy's
+
+
 def _slots(rng, lead=(6, 10), k=10):
     """Random slot fields with the edge cases: empty slots, zero offsets, ties, boundaries."""
     rel_pos = rng.normal(size=lead + (k, 2))

@@ -18,7 +18,10 @@ def integrate_zoh(pos: np.ndarray, vel: np.ndarray, acc: np.ndarray, dt: float) 
     """Advance double integrators by ``dt`` under a constant acceleration, in place.
 
     Zero-order hold is exact for the model (A1): p' = p + v dt + a dt²/2, v' = v + a dt.
+    (B, N, 2) arrays of the same shape take the compiled kernel, the same operations.
     """
+    if isinstance(acc, np.ndarray) and kernels.integrate_zoh_3d(pos, vel, acc, dt):
+        return
     pos += vel * dt + (0.5 * dt * dt) * acc
     vel += acc * dt
 

@@ -3,14 +3,19 @@
 ``pair_distances`` computes every observer's distances to all agents; ``nearest_slots`` writes
 each observation in one pass, its own entries and the K nearest visible agents (an insertion
 sort per observer instead of a full ``argsort``), computing the relative states of just those
-agents from the positions and velocities: no (B, M, N, 4) relative states are materialised,
-and the kernels work one environment at a time, so a large batch adds no memory traffic beyond
-the observations themselves. ``spacing_force`` and ``masked_sum`` are the neighbour sums of the
-scripted swarming strategies, (5.16) and (5.24), and ``nearest_flagged`` their pursuit target
-(5.5), over an observation's slots; ``saturate_norm_2d`` is the saturation (5.19). The NumPy
-versions are the reference; both are stable (ties keep agent order) and agree bit for bit, the
-same operations in the same order (``tests/test_kernels.py``). Set ``MOZZIE_KERNELS=numpy`` to
-force the reference path.
+agents from the positions and velocities: no (B, M, N, 4) relative states are materialised.
+The guardians' step has its own: ``perceive`` (their distances to the intruders and the locks,
+A3), ``alert_links`` (the alert channel's links within range) and ``guardian_slots`` (their
+observations: what each perceives, A2, worked out from the particles, its own entries and its
+nearest slots with the alert bits and intruder flags read where they are kept), so that no
+(B, N_P, N) array of distances, masks or slot inputs is built; and ``integrate_zoh_3d``, the
+exact step without temporaries. All work one environment at a time and write into arrays the
+caller keeps, so a large batch adds no memory traffic beyond those arrays. ``spacing_force`` and
+``masked_sum`` are the neighbour sums of the scripted swarming strategies, (5.16) and (5.24),
+and ``nearest_flagged`` their pursuit target (5.5), over an observation's slots;
+``saturate_norm_2d`` is the saturation (5.19). The NumPy versions are the reference; both are
+stable (ties keep agent order) and agree bit for bit, the same operations in the same order
+(``tests/test_kernels.py``). Set ``MOZZIE_KERNELS=numpy`` to force the reference path.
 """
 
 from __future__ import annotations
@@ -47,6 +52,50 @@ def pair_distances_numpy(pos: np.ndarray, start: int, count: int) -> np.ndarray:
     return np.sqrt(rel[..., 0] * rel[..., 0] + rel[..., 1] * rel[..., 1])
 
 
+def guardian_visibility_numpy(dist: np.ndarray, retired: np.ndarray, present: np.ndarray,
+                              sense_range: float, full: bool) -> np.ndarray:
+    """Reference: visible (B, M, N), what the M = ``retired.shape[1]`` guardians (particles
+    0 … M − 1; the intruders after them) perceive (A2): agent j within ``sense_range`` (any
+    distance if ``full``) at ``dist`` (B, M, N) and in the game (a guardian not ``retired``, an
+    intruder ``present``), j ≠ i, and guardian i itself not retired."""
+    M, N = retired.shape[1], dist.shape[2]
+    in_range = True if full else dist <= sense_range
+    exists = np.concatenate([~retired, present], axis=1)
+    not_self = ~np.eye(M, N, dtype=bool)
+    return in_range & (exists[:, None, :] & not_self & ~retired[..., None])
+
+
+def perceive_numpy(lock: np.ndarray, to_intruders: np.ndarray, pos: np.ndarray,
+                   retired: np.ndarray, present: np.ndarray, sense_range: float,
+                   recognise_range: float, full: bool) -> None:
+    """Reference: the guardians' recognition (A3), written in place.
+
+    The M = ``retired.shape[1]`` guardians are particles 0 … M − 1 of ``pos`` (B, N, 2), the
+    N − M intruders the particles after them. ``to_intruders`` (B, M, N − M): ‖r_j − r_i‖ from
+    guardian i to intruder j; ``lock`` (B, M, N − M), read and written: intruder j is
+    recognised by guardian i (within ``recognise_range``, kept while within ``sense_range``;
+    every present one if ``full``), if j is present and i not retired.
+    """
+    M = retired.shape[1]
+    to_intruders[...] = pair_distances_numpy(pos, 0, M)[:, :, M:]
+    if full:
+        new = np.broadcast_to(present[:, None, :], lock.shape)
+    else:
+        new = (lock & (to_intruders <= sense_range)) | (to_intruders < recognise_range)
+    lock[...] = new & present[:, None, :] & ~retired[..., None]
+
+
+def alert_links_numpy(bits: np.ndarray, retired: np.ndarray, pos: np.ndarray,
+                      channel_range: float) -> np.ndarray:
+    """Reference: link (B, M, M) [sender i, receiver j] of the M guardians (particles 0 … M − 1
+    of ``pos``): i sends (``bits`` (B, M)), j ≠ i is not ``retired`` and within
+    ``channel_range`` of i."""
+    M = retired.shape[1]
+    dist = pair_distances_numpy(pos[:, :M], 0, M)
+    return (bits[:, :, None] & ~retired[:, None, :] & (dist <= channel_range)
+            & ~np.eye(M, dtype=bool))
+
+
 def nearest_slots_numpy(out: np.ndarray, own: np.ndarray, visible: np.ndarray, dist: np.ndarray,
                         pos: np.ndarray, vel: np.ndarray, first: np.ndarray, second: np.ndarray,
                         start: int = 0) -> None:
@@ -80,7 +129,46 @@ def nearest_slots_numpy(out: np.ndarray, own: np.ndarray, visible: np.ndarray, d
     view[:, :, take:] = 0.0
 
 
+def guardian_slots_numpy(out: np.ndarray, pos: np.ndarray, vel: np.ndarray,
+                         retired: np.ndarray, present: np.ndarray, received: np.ndarray,
+                         lock: np.ndarray, sense_range: float, full: bool, recognised: float,
+                         perceived: float) -> None:
+    """Reference: the observations ``out`` (B, M, 4 + 7K) of the M = ``retired.shape[1]``
+    guardians (particles 0 … M − 1 of ``pos``/``vel`` (B, N, 2)): :func:`nearest_slots` over
+    what they perceive (:func:`guardian_visibility_numpy`), own entries [r_i, v_i], slot entries
+    ``first`` the bit ``received`` (B, M, M) [sender, receiver] from guardian j (none from an
+    intruder) and ``second`` the intruder flag: 0 for a guardian, ``recognised`` where ``lock``
+    (B, M, N − M), else ``perceived`` (float32 values)."""
+    M = retired.shape[1]
+    B, N = pos.shape[:2]
+    dist = pair_distances_numpy(pos, 0, M)
+    visible = guardian_visibility_numpy(dist, retired, present, sense_range, full)
+    alert = np.zeros((B, M, N), bool)
+    alert[:, :, :M] = received.transpose(0, 2, 1)  # the bit from sender j to receiver i
+    flag = np.zeros((B, M, N), np.float32)  # 0, ½ and 1 are exact in float32
+    flag[:, :, M:] = np.where(lock, recognised, perceived)
+    own = np.concatenate([pos[:, :M], vel[:, :M]], axis=-1)
+    nearest_slots_numpy(out, own, visible, dist, pos, vel, alert, flag)
+
+
 if numba is not None:
+
+    @numba.njit(cache=True, nogil=True, inline="always")
+    def _sort_visible(visible_row, dist_row, order, sorted_dist):  # pragma: no cover
+        """Insertion sort of the visible agents by distance (stable); returns their count."""
+        count = 0
+        for j in range(dist_row.shape[0]):
+            if visible_row[j]:
+                d = dist_row[j]
+                p = count
+                while p > 0 and sorted_dist[p - 1] > d:
+                    order[p] = order[p - 1]
+                    sorted_dist[p] = sorted_dist[p - 1]
+                    p -= 1
+                order[p] = j
+                sorted_dist[p] = d
+                count += 1
+        return count
 
     @numba.njit(cache=True, nogil=True)
     def _nearest_slots_kernel(out, own, visible, dist, pos, vel, first, second,
@@ -95,18 +183,7 @@ if numba is not None:
                 for c in range(C):
                     out[b, i, c] = own[b, i, c]
                 o = start + i
-                count = 0
-                for j in range(N):  # insertion sort of the visible agents by distance (stable)
-                    if visible[b, i, j]:
-                        d = dist[b, i, j]
-                        p = count
-                        while p > 0 and sorted_dist[p - 1] > d:
-                            order[p] = order[p - 1]
-                            sorted_dist[p] = sorted_dist[p - 1]
-                            p -= 1
-                        order[p] = j
-                        sorted_dist[p] = d
-                        count += 1
+                count = _sort_visible(visible[b, i], dist[b, i], order, sorted_dist)
                 for s in range(k):
                     base = C + s * SLOT_SIZE
                     if s < count:
@@ -117,6 +194,55 @@ if numba is not None:
                         out[b, i, base + 3] = vel[b, j, 1] - vel[b, o, 1]
                         out[b, i, base + 4] = 1.0 * first[b, i, j]
                         out[b, i, base + 5] = 1.0 * second[b, i, j]
+                        out[b, i, base + 6] = 1.0
+                    else:
+                        for c in range(SLOT_SIZE):
+                            out[b, i, base + c] = 0.0
+
+    @numba.njit(cache=True, nogil=True)
+    def _guardian_slots_kernel(out, pos, vel, retired, present, received, lock, sense_range,
+                               full, recognised, perceived, filled):  # pragma: no cover
+        B, N = pos.shape[0], pos.shape[1]
+        M = retired.shape[1]
+        k = (out.shape[2] - 4) // SLOT_SIZE
+        order = np.empty(N, np.int64)
+        sorted_dist = np.empty(N)
+        dist = np.empty(N)
+        visible = np.empty(N, np.bool_)
+        recognised32, perceived32 = np.float32(recognised), np.float32(perceived)
+        for b in range(B):  # one environment at a time, from its particles (all in cache)
+            for i in range(M):
+                out[b, i, 0] = pos[b, i, 0]
+                out[b, i, 1] = pos[b, i, 1]
+                out[b, i, 2] = vel[b, i, 0]
+                out[b, i, 3] = vel[b, i, 1]
+                out_i = retired[b, i]
+                for j in range(N):  # what guardian i perceives (A2), as the reference
+                    dx = pos[b, j, 0] - pos[b, i, 0]
+                    dy = pos[b, j, 1] - pos[b, i, 1]
+                    d = np.sqrt(dx * dx + dy * dy)
+                    dist[j] = d
+                    exists = (not retired[b, j]) if j < M else present[b, j - M]
+                    visible[j] = (full or d <= sense_range) and exists and j != i and not out_i
+                count = _sort_visible(visible, dist, order, sorted_dist)
+                # Slots from filled[b, i] on hold zeros already: leave them untouched.
+                end = min(k, max(count, filled[b, i]))
+                filled[b, i] = min(count, k)
+                for s in range(end):
+                    base = 4 + s * SLOT_SIZE
+                    if s < count:
+                        j = order[s]
+                        out[b, i, base] = pos[b, j, 0] - pos[b, i, 0]
+                        out[b, i, base + 1] = pos[b, j, 1] - pos[b, i, 1]
+                        out[b, i, base + 2] = vel[b, j, 0] - vel[b, i, 0]
+                        out[b, i, base + 3] = vel[b, j, 1] - vel[b, i, 1]
+                        if j < M:
+                            out[b, i, base + 4] = 1.0 * received[b, j, i]
+                            out[b, i, base + 5] = 0.0
+                        else:
+                            out[b, i, base + 4] = 0.0
+                            flag = recognised32 if lock[b, i, j - M] else perceived32
+                            out[b, i, base + 5] = 1.0 * flag
                         out[b, i, base + 6] = 1.0
                     else:
                         for c in range(SLOT_SIZE):
@@ -134,6 +260,38 @@ if numba is not None:
                     dy = pos[b, j, 1] - pos[b, o, 1]
                     dist[b, i, j] = np.sqrt(dx * dx + dy * dy)
         return dist
+
+    @numba.njit(cache=True, nogil=True)
+    def _perceive_kernel(lock, to_intruders, pos, retired, present, sense_range,
+                         recognise_range, full):  # pragma: no cover
+        B, M, T = lock.shape
+        for b in range(B):
+            for i in range(M):
+                out_i = retired[b, i]
+                for t in range(T):
+                    j = M + t
+                    dx = pos[b, j, 0] - pos[b, i, 0]
+                    dy = pos[b, j, 1] - pos[b, i, 1]
+                    d = np.sqrt(dx * dx + dy * dy)
+                    to_intruders[b, i, t] = d
+                    if full:
+                        held = True
+                    else:
+                        held = (lock[b, i, t] and d <= sense_range) or d < recognise_range
+                    lock[b, i, t] = held and present[b, t] and not out_i
+
+    @numba.njit(cache=True, nogil=True)
+    def _alert_links_kernel(bits, retired, pos, channel_range):  # pragma: no cover
+        B, M = retired.shape
+        link = np.empty((B, M, M), np.bool_)
+        for b in range(B):
+            for i in range(M):
+                for j in range(M):
+                    dx = pos[b, j, 0] - pos[b, i, 0]
+                    dy = pos[b, j, 1] - pos[b, i, 1]
+                    link[b, i, j] = (bits[b, i] and not retired[b, j] and i != j
+                                     and np.sqrt(dx * dx + dy * dy) <= channel_range)
+        return link
 
 
 def pair_distances(pos: np.ndarray, start: int, count: int) -> np.ndarray:
@@ -153,6 +311,56 @@ def nearest_slots(out: np.ndarray, own: np.ndarray, visible: np.ndarray, dist: n
         _nearest_slots_kernel(out, own, visible, dist, pos, vel, first, second, int(start))
     else:
         nearest_slots_numpy(out, own, visible, dist, pos, vel, first, second, start)
+
+
+def perceive(lock: np.ndarray, to_intruders: np.ndarray, pos: np.ndarray, retired: np.ndarray,
+             present: np.ndarray, sense_range: float, recognise_range: float,
+             full: bool) -> None:
+    """The guardians' distances to the intruders and their locks, in place (see
+    :func:`perceive_numpy`), with the compiled kernel when numba is available."""
+    if BACKEND == "numba":
+        _perceive_kernel(lock, to_intruders, pos, retired, present, float(sense_range),
+                         float(recognise_range), bool(full))
+    else:
+        perceive_numpy(lock, to_intruders, pos, retired, present, sense_range,
+                       recognise_range, full)
+
+
+def alert_links(bits: np.ndarray, retired: np.ndarray, pos: np.ndarray,
+                channel_range: float) -> np.ndarray:
+    """The alert links (B, M, M) within range (see :func:`alert_links_numpy`), compiled when
+    numba is available."""
+    if BACKEND == "numba":
+        return _alert_links_kernel(bits, retired, pos, float(channel_range))
+    return alert_links_numpy(bits, retired, pos, channel_range)
+
+
+def guardian_slots(out: np.ndarray, pos: np.ndarray, vel: np.ndarray, retired: np.ndarray,
+                   present: np.ndarray, received: np.ndarray, lock: np.ndarray,
+                   sense_range: float, full: bool, recognised: float, perceived: float,
+                   filled: np.ndarray | None = None) -> None:
+    """Write the guardians' observations ``out`` (see :func:`guardian_slots_numpy`), with the
+    compiled kernel when numba is available; the kernel works out the distances and what is
+    perceived from the particles, one environment at a time, rather than reading (B, M, N)
+    arrays of them.
+
+    ``filled`` (B, M) int64, for an ``out`` that is rewritten every step: how many slots of
+    each observation may be non-zero (its filled slots when last written; every slot from it
+    on must be zero), updated here. The kernel then leaves those zeros alone, so that the
+    memory it touches follows the perceived agents rather than K (at B = 8,192 the
+    observations are 48 MB, most of it empty slots). None: ``out`` is written whole.
+    """
+    k = (out.shape[-1] - 4) // SLOT_SIZE
+    if BACKEND != "numba":
+        guardian_slots_numpy(out, pos, vel, retired, present, received, lock, sense_range,
+                             full, recognised, perceived)
+        if filled is not None:
+            filled[...] = k  # conservative: any slot may be non-zero
+        return
+    if filled is None:
+        filled = np.full(retired.shape, k, np.int64)
+    _guardian_slots_kernel(out, pos, vel, retired, present, received, lock, float(sense_range),
+                           bool(full), float(recognised), float(perceived), filled)
 
 
 # --------------------------------------------------------------------------- swarming forces
@@ -316,3 +524,31 @@ def saturate_norm_2d(acc: np.ndarray, limit: float) -> np.ndarray | None:
             or acc.dtype != np.float64 or np.ndim(limit) != 0):
         return None
     return _saturate_norm_kernel(_rows(acc, 1), float(limit)).reshape(acc.shape)
+
+
+if numba is not None:
+
+    @numba.njit(cache=True, nogil=True)
+    def _integrate_zoh_kernel(pos, vel, acc, dt, half_dt2):  # pragma: no cover
+        B, M, D = pos.shape
+        for b in range(B):
+            for i in range(M):
+                for c in range(D):  # NumPy's order: p += v·dt + (½dt²)·a, then v += a·dt
+                    v, a = vel[b, i, c], acc[b, i, c]
+                    pos[b, i, c] = pos[b, i, c] + (v * dt + half_dt2 * a)
+                    vel[b, i, c] = v + a * dt
+
+
+def integrate_zoh_3d(pos: np.ndarray, vel: np.ndarray, acc: np.ndarray, dt: float) -> bool:
+    """The exact step of :func:`mozzie_envs.core.dynamics.integrate_zoh` in place with the
+    compiled kernel, the same operations (no temporaries); False where the kernel does not apply
+    (numba off, shapes other than three equal axes, broadcasting, another dtype), for the
+    caller's NumPy path."""
+    if (BACKEND != "numba" or pos.ndim != 3 or pos.shape != vel.shape
+            or np.shape(acc) != pos.shape or pos.size == 0
+            or not all(a.dtype == np.float64 for a in (pos, vel, acc))):
+        return False
+    dt = float(dt)
+    _integrate_zoh_kernel(pos, vel, acc, dt, 0.5 * dt * dt)
+    return True
+

@@ -82,11 +82,27 @@ class StepResult:
 
 
 class GuardiansBatch:
-    """B guardian-swarm environments stepped in array operations."""
+    """B guardian-swarm environments stepped in array operations.
 
-    def __init__(self, config: GuardiansConfig, num_envs: int):
+    Observations are written into one buffer (B, N_P, obs_size) that every :meth:`step`,
+    :meth:`reset` and :meth:`observations` overwrites in place (a fresh ~48 MB array per step
+    at B = 8,192 cost more, in page faults and cache misses, than building it; empty slots that
+    were empty already are not even rewritten). What they return follows Gymnasium's vector-env
+    convention (``SyncVectorEnv(copy=True)``): with ``copy=True`` (the default) a copy of the
+    buffer, which no later step changes; with ``copy=False`` a read-only view of the buffer
+    itself, whose values the next ``step``/``reset``/``observations`` call replaces, for callers
+    that read the observations before stepping again (the faces, which convert them to float32,
+    a copy, anyway, and the throughput benchmark). Rewards, flags, :meth:`metrics` and
+    :meth:`intruder_observations` are fresh arrays either way.
+    """
+
+    def __init__(self, config: GuardiansConfig, num_envs: int, copy: bool = True):
         self.config = cfg = config
         self.num_envs = B = require_int("num_envs", num_envs, 1)
+        if not isinstance(copy, (bool, np.bool_)):
+            raise ValueError(f"copy={copy!r} must be True (return copies of the observations) "
+                             "or False (return the buffer the next step overwrites)")
+        self.copy = bool(copy)
         self.n_guardians = NP = cfg.n_guardians
         self.n_intruders = NT = cfg.n_intruders
         N = NP + NT
@@ -125,16 +141,19 @@ class GuardiansBatch:
         self._flight = (None if cfg.intruders == "agents"
                         else intruders.FLIGHT_POLICIES[cfg.intruders]().bind(cfg))
         self._init_rng: list[np.random.Generator | None] = [None] * B
-        self._not_self = ~np.eye(NP, N, dtype=bool)
+        # Written in place by every sensing pass and observation (see the class doc).
+        self._to_intruders = np.zeros((B, NP, NT))  # [b, i, j] = ‖r_j − r_i‖, intruder j
+        self._obs = np.zeros((B, NP, self.obs_size))
+        self._filled = np.zeros((B, NP), np.int64)  # slots of _obs that may be non-zero
         self._was_reset = False
         self._sense()
 
     def _bytes_per_env(self) -> int:
         """A rough count of one environment's array bytes, to refuse what cannot fit.
 
-        Sensing holds, per guardian and agent, distances, masks, the slots' alert and flag
-        entries and their temporaries (at most about 64 bytes; relative states are not kept);
-        observations 8 bytes per entry (built twice per step); the alert channel a bit per
+        Sensing holds, per guardian and agent, distances, masks and the temporaries of the
+        alert links and bookkeeping (at most about 64 bytes; relative states are not kept);
+        observations 8 bytes per entry, twice (the buffer and a copy); the alert channel a bit per
         guardian pair per step of delay (and random-drop chunks); the latency buffer 16 bytes
         per guardian per step of delay.
         """
@@ -152,7 +171,8 @@ class GuardiansBatch:
 
         Seeding follows the pursuit task: environment b gets ``seed + b`` (or ``seed[b]`` from a
         sequence); without a seed each environment continues its own streams.
-        Returns the guardians' observations (B, N_P, obs_size).
+        Returns the guardians' observations (B, N_P, obs_size): a copy, or with ``copy=False``
+        the buffer the next step overwrites (see the class doc).
         """
         mask = np.ones(self.num_envs, bool) if envs is None else np.asarray(envs, bool)
         idx = np.flatnonzero(mask)
@@ -228,7 +248,8 @@ class GuardiansBatch:
 
         ``intruder_actions`` (B, N_T, 2) are needed when ``intruders="agents"``; otherwise the
         scripted flight policy acts. ``active`` marks the environments whose random streams
-        advance (see the pursuit task).
+        advance (see the pursuit task). ``StepResult.obs`` is a copy of the observation buffer,
+        or with ``copy=False`` the buffer itself (see the class doc).
         """
         if not self._was_reset:
             raise RuntimeError("step() called before reset(); call reset() first")
@@ -250,8 +271,8 @@ class GuardiansBatch:
         present = self.present
         self._sense(present)
         reward, intruder_reward = self._book(previous, t_before, present)
-        if (self.resolved & present).any():  # who left in this step is no longer perceived
-            self.visible &= self._in_game(self.present)
+        # The observations are made from the state after booking: who left in this step is no
+        # longer perceived.
         if cfg.station_cost and cfg.reward == "capture":
             reward = reward - self._station_cost()
         if cfg.certificate_shaping and cfg.reward == "capture":
@@ -311,9 +332,7 @@ class GuardiansBatch:
         self.alert_sent = bits
         gvel = self.vel[:, :NP]
         # The geometry of this step is the one last sensed: [b, i(sender), j(receiver)] = r_j − r_i.
-        dist = self.dist[:, :, :NP]
-        link = (bits[:, :, None] & ~self.retired[:, None, :] & (dist <= cfg.channel_range)
-                & self._not_self[:, :NP])
+        link = kernels.alert_links(bits, self.retired, self.pos, cfg.channel_range)
         if cfg.phi1 is not None or cfg.phi2 is not None:
             heading = unit(gvel)  # a guardian at rest has no heading: its dot products are 0
             if cfg.phi1 is not None:  # (5.29), read as a cone: v̂_i · r̂_j/i > cos φ1
@@ -333,30 +352,31 @@ class GuardiansBatch:
 
     # ---------------------------------------------------------------- sensing
     def _sense(self, present: np.ndarray | None = None) -> None:
-        """Relative states between all agents, guardians' perception masks and locks (A2, A3)."""
-        cfg, NP = self.config, self.n_guardians
+        """Distances from the guardians to the intruders and the locks (A3), in place; what each
+        guardian perceives (A2) is worked out with its observation (:meth:`observations`)."""
+        cfg = self.config
         present = self.present if present is None else present
-        # (B, N_P, N): [i, j] = ‖r_j − r_i‖ for every guardian i and agent j.
-        self.dist = kernels.pair_distances(self.pos, 0, NP)
-        in_range = True if cfg.full_observation else self.dist <= cfg.rho_s
-        self.visible = in_range & self._in_game(present)
-        to_intruder = self.dist[:, :, NP:]
-        if cfg.full_observation:
-            lock = np.broadcast_to(present[:, None, :], self.lock.shape)
-        else:
-            lock = (self.lock & (to_intruder <= cfg.rho_s)) | (to_intruder < cfg.rho_p)
-        self.lock = lock & present[:, None, :] & ~self.retired[..., None]
+        kernels.perceive(self.lock, self._to_intruders, self.pos, self.retired, present,
+                         cfg.rho_s, cfg.rho_p, cfg.full_observation)
+
+    @property
+    def dist(self) -> np.ndarray:
+        """(B, N_P, N): [b, i, j] = ‖r_j − r_i‖ for every guardian i and agent j (a new array,
+        computed from the positions, the geometry of the last sensing)."""
+        return kernels.pair_distances(self.pos, 0, self.n_guardians)
+
+    @property
+    def visible(self) -> np.ndarray:
+        """(B, N_P, N): guardian i perceives agent j (A2: within ρ_s, or any distance with
+        ``full_observation``, and in the game; a new array, as the observations see it)."""
+        cfg = self.config
+        return kernels.guardian_visibility_numpy(self.dist, self.retired, self.present,
+                                                 cfg.rho_s, cfg.full_observation)
 
     def _intruder_rel_vel(self) -> np.ndarray:
         """(B, N_P, N_T, 2): [i, j] = v_j − v_i for every guardian i and intruder j."""
         NP = self.n_guardians
         return self.vel[:, None, NP:] - self.vel[:, :NP, None]
-
-    def _in_game(self, present: np.ndarray) -> np.ndarray:
-        """(B, N_P, N): guardian i is in the swarm and agent j ≠ i is in the game (a guardian
-        that left with its intruder, and an intruder captured or gone, are not)."""
-        exists = np.concatenate([~self.retired, present], axis=1)
-        return exists[:, None, :] & self._not_self & ~self.retired[..., None]
 
     @property
     def resolved(self) -> np.ndarray:
@@ -371,8 +391,8 @@ class GuardiansBatch:
     # ------------------------------------------------------------- bookkeeping
     def _certificate_potential(self, present: np.ndarray) -> np.ndarray:
         """Φ (B,) of ``certificate_shaping``: Σ_j −min(V_j/(½ρ_s²), CAP), 0 for captured j."""
-        cfg, NP = self.config, self.n_guardians
-        dist = self.dist[:, :, NP:]  # (B, N_P, N_T)
+        cfg = self.config
+        dist = self._to_intruders  # (B, N_P, N_T)
         speed = norm(self._intruder_rel_vel())
         scaled = (0.5 * dist**2 + speed**2 / (2 * cfg.certificate_gain)) / (0.5 * cfg.rho_s**2)
         seen = (dist < cfg.rho_s) & ~self.retired[..., None] & present[:, None, :]
@@ -396,13 +416,13 @@ class GuardiansBatch:
         near O, a lock, an intruder past O): the updates are masked by the same conditions, so
         skipping an empty case changes nothing but the time it takes.
         """
-        cfg, NP = self.config, self.n_guardians
+        cfg = self.config
         none = np.zeros((self.num_envs, self.n_intruders), bool)
         if not present.any():  # e.g. the warm-up
             zero = np.zeros(self.num_envs)
             return zero, zero.copy()
         t = self.time[:, None]
-        dist = self.dist[:, :, NP:]  # (B, N_P, N_T)
+        dist = self._to_intruders  # (B, N_P, N_T)
         close = (dist < cfg.rho_p) & ~self.retired[..., None]
         rel_speed = norm(self._intruder_rel_vel()) if close.any() or self.lock.any() else None
         new_encounter = (self._book_encounters(present, close, dist, rel_speed, t)
@@ -537,8 +557,14 @@ class GuardiansBatch:
 
     # ------------------------------------------------------------ observations
     def observations(self) -> np.ndarray:
-        """Egocentric guardian observations (B, N_P, 4 + 7K); see :mod:`layout`."""
-        return sensing.guardian_observations(self)
+        """Egocentric guardian observations (B, N_P, 4 + 7K), built into the buffer; a copy with
+        ``copy=True``, else the buffer (see the class doc); :mod:`layout` has the entries."""
+        sensing.guardian_observations(self, self._obs, self._filled)
+        if self.copy:
+            return self._obs.copy()
+        view = self._obs.view()  # read-only: the kernel relies on the zeros it wrote
+        view.flags.writeable = False
+        return view
 
     def intruder_observations(self) -> np.ndarray:
         """Intruder observations (B, N_T, 6 + 7K_T); see :mod:`layout`."""

@@ -35,7 +35,9 @@ class GuardiansParallelEnv(StatefulFace, ParallelEnv):
                           if cfg.intruders == "agents" else [])
         self.possible_agents = self.guardians + self.intruders
         self.agents: list[str] = []
-        self._batch = GuardiansBatch(cfg, 1)
+        # copy=False: the observations are read (converted to float32, a copy) before the next
+        # step overwrites the core's buffer.
+        self._batch = GuardiansBatch(cfg, 1, copy=False)
         self._summary: dict[str, Any] | None = None
         self._summary_stamp: bytes | None = None
         self._roster_key: tuple[str, ...] | None = None

@@ -4,20 +4,21 @@ from __future__ import annotations
 
 import numpy as np
 
-from mozzie_envs.core.kernels import nearest_slots, pair_distances
+from mozzie_envs.core.kernels import guardian_slots, nearest_slots, pair_distances
 from mozzie_envs.guardians import layout
 
 
-def guardian_observations(batch) -> np.ndarray:
-    """Egocentric guardian observations (B, N_P, 4 + 7K); see :mod:`layout`."""
-    NP, NT, B = batch.n_guardians, batch.n_intruders, batch.num_envs
-    alert = np.zeros((B, NP, NP + NT), bool)
-    alert[:, :, :NP] = batch.received.transpose(0, 2, 1)  # the bit from sender j to receiver i
-    flag = np.zeros((B, NP, NP + NT), np.float32)  # 0, ½ and 1 are exact in float32
-    flag[:, :, NP:] = np.where(batch.lock, layout.RECOGNISED_INTRUDER, layout.PERCEIVED_INTRUDER)
-    own = np.concatenate([batch.pos[:, :NP], batch.vel[:, :NP]], axis=-1)
-    out = np.empty((B, NP, batch.obs_size))
-    nearest_slots(out, own, batch.visible, batch.dist, batch.pos, batch.vel, alert, flag)
+def guardian_observations(batch, out: np.ndarray | None = None,
+                          filled: np.ndarray | None = None) -> np.ndarray:
+    """Egocentric guardian observations (B, N_P, 4 + 7K) written into ``out`` (a fresh array
+    if None) and returned; see :mod:`layout`. ``filled``: the slot counts of an ``out`` that
+    is rewritten every step (see :func:`~mozzie_envs.core.kernels.guardian_slots`)."""
+    if out is None:
+        out = np.empty((batch.num_envs, batch.n_guardians, batch.obs_size))
+    cfg = batch.config
+    guardian_slots(out, batch.pos, batch.vel, batch.retired, batch.present, batch.received,
+                   batch.lock, cfg.rho_s, cfg.full_observation, layout.RECOGNISED_INTRUDER,
+                   layout.PERCEIVED_INTRUDER, filled)
     return out
 
 
