@@ -21,9 +21,13 @@ one intruder and the alert channel on (actions (B, 10, 3): acceleration and aler
 [−1, 1], pre-generated as a pool of 16 steps that is cycled, so that B = 8192 does not need
 gigabytes of actions). The intruder is on its way in during every repetition (it arrives at O at
 the end of one), so sensing and locks are exercised. Agent-steps count the N_P acting guardians.
+The core is built with ``copy=False`` (its own rate: it hands out its observation buffer, which
+the timing loop does not keep), and the sizes' timed repetitions are interleaved, so that the
+B curve — the rate at each B over the rate at B = 1024, printed as ``vs B=1024`` — is measured
+under the same load; the target is that it does not fall (B = 8192 against B = 1024).
 The PettingZoo face ``guardians_v1.parallel_env()`` (agent-name dictionaries, float32 arrays) is
 timed at B = 1 the same way, unless ``--no-face``. Each repetition is ``--guardians-steps`` steps
-(default: ``min(--steps, 100)``; one step at B = 8192 takes of the order of 0.1 s). Writes
+(default: ``min(--steps, 100)``; one step at B = 8192 takes of the order of 20 ms). Writes
 ``<out>/throughput/guardians.json``.
 
 With the guardians, in the same run (each part skips with a message when its packages are
@@ -110,6 +114,9 @@ GUARDIANS_VS_MPE = 300.0
 FACE_VS_MPE = 10.0
 #: Pursuit batch env-steps/s.
 PURSUIT_ENV_STEPS = 500_000.0
+#: The guardians core's rate may not fall with the batch: its agent-steps/s at B = CURVE_ENVS
+#: over those at B = BATCHED_MIN_ENVS, at least CURVE_MIN_RATIO (in one run, interleaved).
+CURVE_ENVS, CURVE_MIN_RATIO = 8192, 0.9
 #: Resident memory of a guardians batch at B = MEMORY_ENVS, GiB (upper bound).
 MEMORY_ENVS, MEMORY_GIB = 8192, 1.0
 
@@ -145,21 +152,47 @@ def time_repeats(bench: Bench, actions: Any, steps: int, repeats: int, warmup: i
 
 
 def measure_throughput(make_bench: Callable[[int], Bench], sizes: Sequence[int], steps: int,
-                       repeats: int = 5, warmup: int = 1, seed: int = 0) -> list[dict[str, Any]]:
-    """Median env-steps/s and agent-steps/s of ``make_bench(B).step`` for each B in ``sizes``."""
+                       repeats: int = 5, warmup: int = 1, seed: int = 0,
+                       interleave: bool = False) -> list[dict[str, Any]]:
+    """Median env-steps/s and agent-steps/s of ``make_bench(B).step`` for each B in ``sizes``.
+
+    One size after the other, or with ``interleave`` every size's warm-ups first and then its
+    timed repetitions in turns (B₁, B₂, …, B₁, B₂, …), so that a change in the machine's load
+    during the run falls on every size alike and the ratios between sizes stay meaningful.
+    """
+    sizes = list(sizes)
+    times: list[list[float]] = [[] for _ in sizes]
+    agents = [0] * len(sizes)
+    prepared: dict[int, tuple[Bench, Any]] = {}
+
+    def timed(i: int, count: int, warm: int) -> None:
+        if i not in prepared:
+            bench = make_bench(sizes[i])
+            prepared[i] = bench, bench.sample(np.random.default_rng(seed), steps)
+        bench, actions = prepared[i]
+        times[i] += time_repeats(bench, actions, steps, count, warm)
+        agents[i] = bench.agents_per_env
+
+    if interleave:
+        for i in range(len(sizes)):
+            timed(i, 0, warmup)
+        for _ in range(repeats):
+            for i in range(len(sizes)):
+                timed(i, 1, 0)
+    else:
+        for i in range(len(sizes)):
+            timed(i, repeats, warmup)
+            prepared.clear()  # one size's arrays at a time
     rows = []
-    for size in sizes:
-        bench = make_bench(size)
-        actions = bench.sample(np.random.default_rng(seed), steps)
-        times = time_repeats(bench, actions, steps, repeats, warmup)
-        median = statistics.median(times)
+    for size, seconds, per_env in zip(sizes, times, agents, strict=True):
+        median = statistics.median(seconds)
         env_steps = size * steps / median
         rows.append({
             "num_envs": size, "steps": steps, "repeats": repeats, "warmup": warmup,
-            "seconds": times, "median_seconds": median,
+            "interleaved": interleave, "seconds": seconds, "median_seconds": median,
             "step_us": median / steps * 1e6,
             "env_steps_per_s": env_steps,
-            "agent_steps_per_s": env_steps * bench.agents_per_env,
+            "agent_steps_per_s": env_steps * per_env,
         })
     return rows
 
@@ -220,12 +253,16 @@ def guardians_config(steps: int):
                                max_time=max(span, travel) + 5.0)
 
 
-def guardians_bench(config, seed: int = 0) -> Callable[[int], Bench]:
-    """Benchmark factory for ``GuardiansBatch`` (uniform actions in [−1, 1], cycled pool)."""
+def guardians_bench(config, seed: int = 0, copy: bool = False) -> Callable[[int], Bench]:
+    """Benchmark factory for ``GuardiansBatch`` (uniform actions in [−1, 1], cycled pool).
+
+    ``copy=False`` (default) times the core's own rate: it hands out its observation buffer,
+    which the timing loop never keeps; ``copy=True`` adds the copy the default core returns.
+    """
     from mozzie_envs.guardians.batch import GuardiansBatch
 
     def make(num_envs: int) -> Bench:
-        batch = GuardiansBatch(config, num_envs)
+        batch = GuardiansBatch(config, num_envs, copy=copy)
         shape = (num_envs, config.n_guardians, batch.act_size)
 
         def sample(rng: np.random.Generator, steps: int) -> CyclicActions:
@@ -303,11 +340,16 @@ def format_table(header: Sequence[str], lines: Sequence[Sequence[str]]) -> str:
     return "\n".join(text)
 
 
-def format_rows(rows: list[dict[str, Any]], peer: list[dict[str, Any]] | None) -> str:
-    """Fixed-width table, with the peer's env-steps/s and the ratio when measured."""
+def format_rows(rows: list[dict[str, Any]], peer: list[dict[str, Any]] | None,
+                reference: int | None = None) -> str:
+    """Fixed-width table, with the peer's env-steps/s and the ratio when measured, and with
+    ``reference`` (a B among the rows) each row's agent-steps/s over that row's."""
     header = ["B", "µs/step", "env-steps/s", "agent-steps/s"]
     if peer:
         header += ["CartPole env-steps/s", "ratio"]
+    base = row_at(rows, reference)
+    if base is not None:
+        header.append(f"vs B={reference}")
     lines = []
     for i, row in enumerate(rows):
         cells = [str(row["num_envs"]), f"{row['step_us']:.1f}", f"{row['env_steps_per_s']:,.0f}",
@@ -315,8 +357,15 @@ def format_rows(rows: list[dict[str, Any]], peer: list[dict[str, Any]] | None) -
         if peer:
             other = peer[i]["env_steps_per_s"]
             cells += [f"{other:,.0f}", f"{row['env_steps_per_s'] / other:.2f}"]
+        if base is not None:
+            cells.append(f"{row['agent_steps_per_s'] / base['agent_steps_per_s']:.2f}")
         lines.append(cells)
     return format_table(header, lines)
+
+
+def row_at(rows: list[dict[str, Any]] | None, num_envs: int | None) -> dict[str, Any] | None:
+    """The row measured at B = ``num_envs`` (None: no such row)."""
+    return next((row for row in rows or [] if row["num_envs"] == num_envs), None)
 
 
 # ------------------------------------------------------------------------------ the MPE peer
@@ -674,6 +723,18 @@ def evaluate_targets(pursuit: list[dict[str, Any]] | None,
                   f"{mpe_rate:,.0f} agent-steps/s")
         targets.append(_target(name, row["agent_steps_per_s"] / mpe_rate, threshold, "x", True,
                                detail))
+    small, large = row_at(guardians, BATCHED_MIN_ENVS), row_at(guardians, CURVE_ENVS)
+    name = (f"guardians batch agent-steps/s at B = {CURVE_ENVS} / at B = {BATCHED_MIN_ENVS} "
+            "(the rate does not fall with the batch)")
+    if small is None or large is None:
+        targets.append(_target(name, None, CURVE_MIN_RATIO, "x", True,
+                               f"B = {BATCHED_MIN_ENVS} and B = {CURVE_ENVS} not both measured "
+                               "in this run"))
+    else:
+        targets.append(_target(name, large["agent_steps_per_s"] / small["agent_steps_per_s"],
+                               CURVE_MIN_RATIO, "x", True,
+                               f"{large['agent_steps_per_s']:,.0f} vs "
+                               f"{small['agent_steps_per_s']:,.0f} agent-steps/s"))
     row = best_row(pursuit, "env_steps_per_s", BATCHED_MIN_ENVS)
     targets.append(_target(
         f"pursuit batch (B >= {BATCHED_MIN_ENVS}), env-steps/s",
@@ -700,7 +761,7 @@ def format_targets(targets: list[dict[str, Any]]) -> str:
     for t in targets:
         unit = "×" if t["unit"] == "x" else f" {t['unit']}"
         rule = "≥" if t["rule"] == ">=" else "<"
-        digits = {"GiB": 3, "x": 1}.get(t["unit"], 0)
+        digits = {"GiB": 3, "x": 1 if abs(t["value"] or 0) >= 10 else 2}.get(t["unit"], 0)
         value = "-" if t["value"] is None else f"{t['value']:,.{digits}f}"
         lines.append(f"{t['status']}  {t['name']}: {value}{'' if t['value'] is None else unit} "
                      f"(target {rule} {t['threshold']:,g}{unit}) — {t['detail']}")
@@ -814,11 +875,11 @@ def run_guardians(args: argparse.Namespace, machine: dict[str, Any],
     steps = args.guardians_steps
     config = guardians_config(steps)
     timing = {"steps": steps, "repeats": args.repeats, "warmup": args.warmup}
-    rows = measure_throughput(guardians_bench(config), args.sizes, **timing)
-    print(f"GuardiansBatch.step, N_P={config.n_guardians}, K={config.k_neighbors}, "
-          f"N_T={config.n_intruders}, alert on, {steps} steps × {args.repeats} repeats (median), "
-          "random actions; agent-steps count the guardians")
-    print(format_rows(rows, None))
+    rows = measure_throughput(guardians_bench(config), args.sizes, **timing, interleave=True)
+    print(f"GuardiansBatch(copy=False).step, N_P={config.n_guardians}, K={config.k_neighbors}, "
+          f"N_T={config.n_intruders}, alert on, {steps} steps × {args.repeats} repeats (median; "
+          "the sizes' repetitions interleaved), random actions; agent-steps count the guardians")
+    print(format_rows(rows, None, BATCHED_MIN_ENVS))
     if face:
         print("guardians_v1.parallel_env (PettingZoo, dictionaries), B = 1:")
         print(format_rows(face, None))
@@ -827,6 +888,7 @@ def run_guardians(args: argparse.Namespace, machine: dict[str, Any],
         "version": mozzie_envs.__version__,
         "machine": machine,
         "config": config.to_dict(),
+        "copy": False,
         "guardians": rows,
         "parallel_env": face,
     }

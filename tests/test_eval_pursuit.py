@@ -185,9 +185,15 @@ def test_throughput_smoke(tmp_path, capsys):
     assert memory["num_envs"] == 8 and 0 <= memory["final_growth_bytes"] <= memory[
         "peak_growth_bytes"]
     names = [t["name"] for t in summary["targets"]]
-    assert len(names) == 4 and {t["status"] for t in summary["targets"]} <= {"PASS", "FAIL", "SKIP"}
-    # Tiny sizes: nothing batched (B >= 1024) and memory not at B = 8192, so those are skipped.
+    assert len(names) == 5 and {t["status"] for t in summary["targets"]} <= {"PASS", "FAIL", "SKIP"}
+    # Tiny sizes: nothing batched (B >= 1024), no B curve and memory not at B = 8192, so those
+    # are skipped.
     assert [t["status"] for t in summary["targets"] if "B >= 1024" in t["name"]] == ["SKIP"] * 2
+    assert summary["targets"][2]["status"] == "SKIP" and "not both" in summary["targets"][2][
+        "detail"]
+    guardians = json.loads((tmp_path / "throughput" / "guardians.json").read_text(
+        encoding="utf-8"))
+    assert guardians["copy"] is False and all(row["interleaved"] for row in guardians["guardians"])
     assert summary["targets"][-1]["status"] == "SKIP" and "B = 8" in summary["targets"][-1][
         "detail"]
     face = summary["targets"][1]
@@ -209,18 +215,21 @@ def test_throughput_targets_are_checked_on_one_runs_numbers():
     mpe = {"rows": [{"num_envs": 1, "env_steps_per_s": 500.0, "agent_steps_per_s": 5_500.0}]}
     memory = {"num_envs": 8192, "peak_growth_bytes": 2**29, "final_growth_bytes": 2**28}
     targets = throughput.evaluate_targets(
-        rows(b32=9e6, b1024=6e5, b8192=4e5), rows(b1=1e4, b1024=2e5, b8192=1e5),
+        rows(b32=9e6, b1024=6e5, b8192=4e5), rows(b1=1e4, b1024=2e5, b8192=1.9e5),
         rows(b1=3e3), mpe, memory)
-    assert [t["status"] for t in targets] == ["PASS", "FAIL", "PASS", "PASS"]
+    assert [t["status"] for t in targets] == ["PASS", "FAIL", "PASS", "PASS", "PASS"]
     assert targets[0]["value"] == pytest.approx(2e6 / 5_500) and "B = 1024" in targets[0]["detail"]
     assert targets[1]["value"] == pytest.approx(3e4 / 5_500)
-    assert targets[2]["value"] == 6e5  # the best B >= 1024, not the B = 32 row
-    assert targets[3]["value"] == 0.5
-    failing = throughput.evaluate_targets(rows(b1024=4e5), None, None, None,
-                                          {**memory, "peak_growth_bytes": 2**30})
-    assert [t["status"] for t in failing] == ["SKIP", "SKIP", "FAIL", "FAIL"]
+    assert targets[2]["value"] == pytest.approx(0.95)  # the B curve: 8192 over 1024
+    assert targets[3]["value"] == 6e5  # the best B >= 1024, not the B = 32 row
+    assert targets[4]["value"] == 0.5
+    failing = throughput.evaluate_targets(rows(b1024=4e5), rows(b1024=2e5, b8192=1e5), None,
+                                          None, {**memory, "peak_growth_bytes": 2**30})
+    assert [t["status"] for t in failing] == ["SKIP", "SKIP", "FAIL", "FAIL", "FAIL"]
+    assert failing[2]["value"] == pytest.approx(0.5)
     text = throughput.format_targets(targets + failing)
-    assert text.count("PASS") == 3 and "target ≥ 300×" in text and "target < 1 GiB" in text
+    assert text.count("PASS") == 4 and "target ≥ 300×" in text and "target < 1 GiB" in text
+    assert "0.95× (target ≥ 0.9×)" in text
 
 
 def test_throughput_quick_shrinks_only_defaults():
