@@ -530,25 +530,38 @@ if numba is not None:
 
     @numba.njit(cache=True, nogil=True)
     def _integrate_zoh_kernel(pos, vel, acc, dt, half_dt2):  # pragma: no cover
-        B, M, D = pos.shape
-        for b in range(B):
-            for i in range(M):
-                for c in range(D):  # NumPy's order: p += v·dt + (½dt²)·a, then v += a·dt
-                    v, a = vel[b, i, c], acc[b, i, c]
-                    pos[b, i, c] = pos[b, i, c] + (v * dt + half_dt2 * a)
-                    vel[b, i, c] = v + a * dt
+        for b in range(pos.shape[0]):
+            p, v, a = pos[b], vel[b], acc[b]
+            for j in range(p.shape[0]):  # NumPy's order: p += v·dt + (½dt²)·a, then v += a·dt
+                vj, aj = v[j], a[j]
+                p[j] = p[j] + (vj * dt + half_dt2 * aj)
+                v[j] = vj + aj * dt
+
+
+def _as_rows(arrays: tuple[np.ndarray, ...]) -> tuple[np.ndarray, ...] | None:
+    """Views (R, L) of equally shaped (B, M, D) arrays, written through: one row each if all are
+    C-contiguous, else one per environment where every array's (M, D) block is contiguous;
+    None where neither holds."""
+    if all(a.flags.c_contiguous for a in arrays):
+        return tuple(a.reshape(1, -1) for a in arrays)
+    if all(a.strides[2] == a.itemsize and a.strides[1] == a.shape[2] * a.itemsize
+           for a in arrays):
+        return tuple(a.reshape(a.shape[0], -1) for a in arrays)
+    return None
 
 
 def integrate_zoh_3d(pos: np.ndarray, vel: np.ndarray, acc: np.ndarray, dt: float) -> bool:
     """The exact step of :func:`mozzie_envs.core.dynamics.integrate_zoh` in place with the
     compiled kernel, the same operations (no temporaries); False where the kernel does not apply
-    (numba off, shapes other than three equal axes, broadcasting, another dtype), for the
-    caller's NumPy path."""
+    (numba off, shapes other than three equal axes, broadcasting, another dtype, a layout it
+    cannot write through), for the caller's NumPy path."""
     if (BACKEND != "numba" or pos.ndim != 3 or pos.shape != vel.shape
             or np.shape(acc) != pos.shape or pos.size == 0
             or not all(a.dtype == np.float64 for a in (pos, vel, acc))):
         return False
+    rows = _as_rows((pos, vel, acc))
+    if rows is None:
+        return False
     dt = float(dt)
-    _integrate_zoh_kernel(pos, vel, acc, dt, 0.5 * dt * dt)
+    _integrate_zoh_kernel(*rows, dt, 0.5 * dt * dt)
     return True
-
