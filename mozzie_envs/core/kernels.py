@@ -344,7 +344,7 @@ def guardian_slots(out: np.ndarray, pos: np.ndarray, vel: np.ndarray, retired: n
     perceived from the particles, one environment at a time, rather than reading (B, M, N)
     arrays of them.
 
-    ``filled`` (B, M) int64, for an ``out`` that is rewritten every step: how many slots of
+    ``filled`` (B, M) integers, for an ``out`` that is rewritten every step: how many slots of
     each observation may be non-zero (its filled slots when last written; every slot from it
     on must be zero), updated here. The kernel then leaves those zeros alone, so that the
     memory it touches follows the perceived agents rather than K (at B = 8,192 the

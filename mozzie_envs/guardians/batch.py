@@ -144,7 +144,9 @@ class GuardiansBatch:
         # Written in place by every sensing pass and observation (see the class doc).
         self._to_intruders = np.zeros((B, NP, NT))  # [b, i, j] = ‖r_j − r_i‖, intruder j
         self._obs = np.zeros((B, NP, self.obs_size))
-        self._filled = np.zeros((B, NP), np.int64)  # slots of _obs that may be non-zero
+        # How many slots of each observation in _obs may be non-zero (small ints: it is read and
+        # written with every observation, so its size counts at large B).
+        self._filled = np.zeros((B, NP), np.int16 if cfg.k_neighbors < 2**15 else np.int64)
         self._was_reset = False
         self._sense()
 
