@@ -46,9 +46,10 @@ convention; the test episodes ``task.seed + t`` are never seen), with the same p
 common random numbers, so two candidates differ only by their gains, and one candidate always
 gets the same score. Parameters are rounded to 4 significant digits before they are scored, so
 the spec string written is exactly the policy that was scored. The budget is
-``1 + len(grid) + initial_samples + generations × popsize`` evaluations of ``episodes`` episodes each (fewer when a
-candidate repeats: repeats are looked up, not replayed). ``--workers`` spreads the guardian
-episodes over processes; pursuit episodes run as one vectorised batch in this process.
+``1 + len(grid) + initial_samples + generations × popsize`` evaluations of ``episodes``
+episodes each (fewer when a candidate repeats: repeats are looked up, not replayed).
+``--workers`` spreads the guardian episodes over processes; pursuit episodes run as one
+vectorised batch in this process.
 
 Outputs under ``<out>/tune/<task id>/``, written atomically:
 
