@@ -25,11 +25,8 @@ actions.
 
 Version History
     v0: initial release.
-    v1: a perceived but unrecognised intruder is no swarm mate (its flag is ½ in the
-    observation); Γ of ``from_nondimensional`` is set through v_T with Table 5.1's guardians
-    fixed; guardians start at rest uniform in a disc (``initial_layout="disc"``), the
-    steady-state swarm; b_a = 10 s⁻¹, c = ū_P/ρ_s, b = 4√c; latency in whole steps;
-    accelerating intruders are captured by "hold". ``guardians_v0`` now raises DeprecatedEnv.
+    v1: the guardian model of :mod:`mozzie_envs.guardians_v1` v1 (see its Version History);
+    ``guardians_vs_intruders_v0`` now raises DeprecatedEnv.
 """
 
 from __future__ import annotations
