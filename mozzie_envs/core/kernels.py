@@ -170,6 +170,14 @@ if numba is not None:
                 count += 1
         return count
 
+    @numba.njit(cache=True, nogil=True, inline="always")
+    def _write_relative_state(out, b, i, base, pos, vel, j, o):  # pragma: no cover
+        """Slot fields 0–3 of observer i: agent j's position and velocity relative to agent o."""
+        out[b, i, base] = pos[b, j, 0] - pos[b, o, 0]
+        out[b, i, base + 1] = pos[b, j, 1] - pos[b, o, 1]
+        out[b, i, base + 2] = vel[b, j, 0] - vel[b, o, 0]
+        out[b, i, base + 3] = vel[b, j, 1] - vel[b, o, 1]
+
     @numba.njit(cache=True, nogil=True)
     def _nearest_slots_kernel(out, own, visible, dist, pos, vel, first, second,
                               start):  # pragma: no cover
@@ -188,10 +196,7 @@ if numba is not None:
                     base = C + s * SLOT_SIZE
                     if s < count:
                         j = order[s]
-                        out[b, i, base] = pos[b, j, 0] - pos[b, o, 0]
-                        out[b, i, base + 1] = pos[b, j, 1] - pos[b, o, 1]
-                        out[b, i, base + 2] = vel[b, j, 0] - vel[b, o, 0]
-                        out[b, i, base + 3] = vel[b, j, 1] - vel[b, o, 1]
+                        _write_relative_state(out, b, i, base, pos, vel, j, o)
                         out[b, i, base + 4] = 1.0 * first[b, i, j]
                         out[b, i, base + 5] = 1.0 * second[b, i, j]
                         out[b, i, base + 6] = 1.0
@@ -232,10 +237,7 @@ if numba is not None:
                     base = 4 + s * SLOT_SIZE
                     if s < count:
                         j = order[s]
-                        out[b, i, base] = pos[b, j, 0] - pos[b, i, 0]
-                        out[b, i, base + 1] = pos[b, j, 1] - pos[b, i, 1]
-                        out[b, i, base + 2] = vel[b, j, 0] - vel[b, i, 0]
-                        out[b, i, base + 3] = vel[b, j, 1] - vel[b, i, 1]
+                        _write_relative_state(out, b, i, base, pos, vel, j, i)
                         if j < M:
                             out[b, i, base + 4] = 1.0 * received[b, j, i]
                             out[b, i, base + 5] = 0.0
