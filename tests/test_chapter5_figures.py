@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from mozzie_baselines.guardians import RandomSwarming, VelocityAlignment
+from mozzie_envs.guardians import layout
 from mozzie_envs.guardians.batch import GuardiansBatch
 from mozzie_envs.guardians.config import DISC_RADIUS_PER_SQRT_N, GuardiansConfig
 from mozzie_eval.sweep import capture_probability
@@ -64,11 +65,16 @@ def test_default_start_gives_the_p_cap_of_a_long_warm_up(strategy, k_r):
     assert disc.ci[0] <= long.ci[1] and long.ci[0] <= disc.ci[1], (disc, long)
 
 
-def test_a_swarm_still_forming_is_a_different_experiment():
-    """From the ring at rest with the 10 s warm-up the K_r = 0 swarm is still a hollow ring
-    when the intruder arrives: at Γ = 0.7 velocity alignment then captures almost nothing of
-    what it captures in steady state (the next test)."""
+def test_a_swarm_still_forming_is_a_different_experiment(monkeypatch):
+    """The ring at rest is symmetric: the K_r = 0 swarm leaves it only as rounding breaks the
+    symmetry, so what velocity alignment captures at Γ = 0.7 after the 10 s warm-up depends on
+    the arithmetic (200 trials: 0.585 with the float32 observations, 0.000 with float64 ones),
+    and falls short of the steady state's ≈ 1 (the next test) either way. The disc start
+    captures as in steady state with either (0.995 at 200 trials)."""
+    assert cell("alignment", 0.0, 0.7, trials=40, initial_layout="ring").ci[1] < 0.9
+    monkeypatch.setattr(layout, "OBS_DTYPE", np.float64)
     assert cell("alignment", 0.0, 0.7, trials=40, initial_layout="ring").estimate <= 0.2
+    assert cell("alignment", 0.0, 0.7, trials=40).estimate >= 0.9
 
 
 @pytest.mark.parametrize("gamma, n_guardians", [(0.9, 10), (0.7, 10), (0.7, 14)])

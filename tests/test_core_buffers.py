@@ -2,8 +2,12 @@
 code that built fresh arrays every step, and no face hands out an array that a later step
 changes (Gymnasium's ``copy`` convention: the core copies unless told ``copy=False``).
 
-``tests/data/core_rollouts.json`` holds per-step digests of seeded rollouts recorded with
-the code before the buffers (commit bc715d8, fresh arrays every step); ``python -m
+``tests/data/core_rollouts.json`` holds per-step digests of seeded rollouts. They were recorded
+with the code before the buffers (commit bc715d8, fresh arrays every step), which the buffered
+code reproduced bit for bit; then re-recorded when the observations became float32, after
+checking that with float64 observations the buffered code still gave the old digests and that
+the float32 observations are the float64 ones rounded once
+(:func:`test_float32_observations_are_the_float64_ones_rounded_once`). ``python -m
 tests.test_core_buffers`` re-records them (only ever from code known to be right).
 """
 
@@ -21,7 +25,7 @@ import pytest
 
 from mozzie_envs import guardians_v1, guardians_vs_intruders_v1, pursuit_v0
 from mozzie_envs.core import kernels
-from mozzie_envs.guardians import GuardiansBatch, GuardiansConfig
+from mozzie_envs.guardians import GuardiansBatch, GuardiansConfig, layout
 from mozzie_envs.guardians.layout import unpack
 from mozzie_envs.pursuit.gym_env import PursuitEnv
 
@@ -147,11 +151,10 @@ def _fixture() -> dict:
 @pytest.mark.parametrize("backend", ["numba", "numpy"])
 @pytest.mark.parametrize("copy", [True, False])
 @pytest.mark.parametrize("name", sorted(ROLLOUT_CONFIGS))
-def test_guardian_episodes_are_bit_identical_to_the_fresh_array_code(monkeypatch, name, copy,
-                                                                     backend):
+def test_guardian_episodes_are_bit_identical_to_the_recording(monkeypatch, name, copy, backend):
     """Every step of every rollout (observations, rewards, flags, intruder observations, state,
-    records) equals the recording made with the code that built fresh arrays, whichever the
-    ``copy`` flag and kernel backend."""
+    records) equals the recording (see the module doc), whichever the ``copy`` flag and kernel
+    backend."""
     expected = _fixture()["digests"][name]
     if backend == "numba" and kernels.numba is None:
         pytest.skip("numba not installed")
@@ -159,6 +162,34 @@ def test_guardian_episodes_are_bit_identical_to_the_fresh_array_code(monkeypatch
     got = rollout_digests(name, copy=copy)
     first = next((k for k, (a, b) in enumerate(zip(got, expected, strict=True)) if a != b), None)
     assert first is None, f"{name}: digest {first} of {len(expected)} differs"
+
+
+def _random_rollout(cfg: GuardiansConfig, steps: int = 240) -> list[np.ndarray]:
+    """Guardian and intruder observations and the state of a seeded rollout on random actions."""
+    batch, rng = GuardiansBatch(cfg, ROLLOUT_ENVS), np.random.default_rng(1)
+    out = [batch.reset(seed=5), batch.intruder_observations()]
+    for _ in range(steps):
+        step = _step(batch, rng)
+        out += [step.obs, batch.intruder_observations(), batch.pos.copy(), batch.vel.copy()]
+    return out
+
+
+@pytest.mark.parametrize("backend", ["numba", "numpy"])
+@pytest.mark.parametrize("name", ["bench", "full_observation", "hold_latency", "agents"])
+def test_float32_observations_are_the_float64_ones_rounded_once(monkeypatch, name, backend):
+    """The observations are computed in float64 and stored as float32: on the same actions the
+    float32 core's observations are exactly the float64 core's rounded to float32, and its state
+    is the float64 core's, bit for bit (the state does not depend on the observations' dtype)."""
+    if backend == "numba" and kernels.numba is None:
+        pytest.skip("numba not installed")
+    monkeypatch.setattr(kernels, "BACKEND", backend)
+    cfg = GuardiansConfig(**QUICK, **ROLLOUT_CONFIGS[name])
+    got = _random_rollout(cfg)
+    monkeypatch.setattr(layout, "OBS_DTYPE", np.float64)
+    wide = _random_rollout(cfg)
+    assert got[0].dtype == got[1].dtype == np.float32 and wide[0].dtype == np.float64
+    for a, b in zip(got, wide, strict=True):
+        np.testing.assert_array_equal(a, b.astype(a.dtype))  # the state: float64 both
 
 
 @pytest.mark.parametrize("name", sorted(PURSUIT_CONFIGS))

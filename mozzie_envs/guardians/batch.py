@@ -74,7 +74,7 @@ class _Records(dict):
 class StepResult:
     """Arrays returned by a batched step."""
 
-    obs: np.ndarray  # (B, N_P, obs_size)
+    obs: np.ndarray  # (B, N_P, obs_size) float32
     reward: np.ndarray  # (B,) shared by the guardians
     terminated: np.ndarray  # (B,) bool: every intruder captured or gone
     truncated: np.ndarray  # (B,) bool
@@ -84,15 +84,16 @@ class StepResult:
 class GuardiansBatch:
     """B guardian-swarm environments stepped in array operations.
 
-    Observations are written into one buffer (B, N_P, obs_size) that every :meth:`step`,
-    :meth:`reset` and :meth:`observations` overwrites in place (a fresh ~48 MB array per step
+    Observations are float32 (:data:`~mozzie_envs.guardians.layout.OBS_DTYPE`, the faces'
+    spaces) and written into one buffer (B, N_P, obs_size) that every :meth:`step`,
+    :meth:`reset` and :meth:`observations` overwrites in place (a fresh ~24 MB array per step
     at B = 8,192 cost more, in page faults and cache misses, than building it; empty slots that
     were empty already are not even rewritten). What they return follows Gymnasium's vector-env
     convention (``SyncVectorEnv(copy=True)``): with ``copy=True`` (the default) a copy of the
     buffer, which no later step changes; with ``copy=False`` a read-only view of the buffer
     itself, whose values the next ``step``/``reset``/``observations`` call replaces, for callers
-    that read the observations before stepping again (the faces, which convert them to float32,
-    a copy, anyway, and the throughput benchmark). Rewards, flags, :meth:`metrics` and
+    that read the observations before stepping again (the faces, which copy them into their
+    own arrays anyway, and the throughput benchmark). Rewards, flags, :meth:`metrics` and
     :meth:`intruder_observations` are fresh arrays either way.
     """
 
@@ -143,7 +144,7 @@ class GuardiansBatch:
         self._init_rng: list[np.random.Generator | None] = [None] * B
         # Written in place by every sensing pass and observation (see the class doc).
         self._to_intruders = np.zeros((B, NP, NT))  # [b, i, j] = ‖r_j − r_i‖, intruder j
-        self._obs = np.zeros((B, NP, self.obs_size))
+        self._obs = np.zeros((B, NP, self.obs_size), layout.OBS_DTYPE)
         # How many slots of each observation in _obs may be non-zero (small ints: it is read and
         # written with every observation, so its size counts at large B).
         self._filled = np.zeros((B, NP), np.int16 if cfg.k_neighbors < 2**15 else np.int64)
@@ -155,14 +156,15 @@ class GuardiansBatch:
 
         Sensing holds, per guardian and agent, distances, masks and the temporaries of the
         alert links and bookkeeping (at most about 64 bytes; relative states are not kept);
-        observations 8 bytes per entry, twice (the buffer and a copy); the alert channel a bit per
+        observations 4 bytes per entry, twice (the buffer and a copy), intruder observations
+        8 (with their temporaries); the alert channel a bit per
         guardian pair per step of delay (and random-drop chunks); the latency buffer 16 bytes
         per guardian per step of delay.
         """
         cfg, NP, NT = self.config, self.n_guardians, self.n_intruders
         N = NP + NT
         drops = 8 * DEFAULT_CHUNK if cfg.alert and cfg.alert_drop > 0 else 0
-        return (64 * NP * N + 40 * NT * N + 16 * NP * self.obs_size
+        return (64 * NP * N + 40 * NT * N + 8 * NP * self.obs_size
                 + 8 * NT * self.intruder_obs_size + NP * NP * (2 + cfg.alert_delay + drops)
                 + 16 * NP * cfg.delay + 64 * N)
 
@@ -296,7 +298,7 @@ class GuardiansBatch:
         elif getattr(self._flight, "blind", False):
             return None
         else:
-            act = self._flight(self.intruder_observations())
+            act = np.asarray(self._flight(self.intruder_observations()), dtype=float)
         scaled = np.clip(act, -1.0, 1.0) * cfg.intruder_accel_limit
         return saturate_norm(scaled, cfg.intruder_accel_limit)
 

@@ -106,7 +106,7 @@ class BreakAway(IntruderPolicy):
         self.gain = gain
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
-        view = unpack_intruder(obs)
+        view = unpack_intruder(np.asarray(obs, dtype=float))  # float32 observations, float64 maths
         if view.mask.shape[-1] == 0:  # K_T = 0: nothing seen, nothing to break away from
             return np.zeros(view.own_vel.shape)
         guardians = view.guardian * view.mask > 0

@@ -48,6 +48,10 @@ index          meaning                                                     units
 
 Intruder action: [a_x, a_y] in [−1, 1]², scaled by ū_T and saturated to ‖a‖ ≤ ū_T; the speed
 is then limited to v_T.
+
+Both observations are float32 (:data:`OBS_DTYPE`) from the core on, as the faces' spaces declare:
+every policy, scripted or learned, through the core or a face, reads the same numbers. The state
+itself (positions, velocities, the integration) stays float64.
 """
 
 from __future__ import annotations
@@ -58,6 +62,9 @@ import numpy as np
 
 OWN_SIZE = 4
 SLOT_SIZE = 7
+#: dtype of the guardian and intruder observations. Half the bytes of float64: at B = 8,192 the
+#: guardians' buffer (24 MB instead of 48 MB a step) is what bounds the core's rate.
+OBS_DTYPE = np.float32
 INTRUDER_OWN_SIZE = 6
 INTRUDER_ACT_SIZE = 2
 #: Values of a guardian slot's intruder flag.

@@ -10,11 +10,11 @@ from mozzie_envs.guardians import layout
 
 def guardian_observations(batch, out: np.ndarray | None = None,
                           filled: np.ndarray | None = None) -> np.ndarray:
-    """Egocentric guardian observations (B, N_P, 4 + 7K) written into ``out`` (a fresh array
-    if None) and returned; see :mod:`layout`. ``filled``: the slot counts of an ``out`` that
-    is rewritten every step (see :func:`~mozzie_envs.core.kernels.guardian_slots`)."""
+    """Egocentric guardian observations (B, N_P, 4 + 7K) written into ``out`` (a fresh float32
+    array if None) and returned; see :mod:`layout`. ``filled``: the slot counts of an ``out``
+    that is rewritten every step (see :func:`~mozzie_envs.core.kernels.guardian_slots`)."""
     if out is None:
-        out = np.empty((batch.num_envs, batch.n_guardians, batch.obs_size))
+        out = np.empty((batch.num_envs, batch.n_guardians, batch.obs_size), layout.OBS_DTYPE)
     cfg = batch.config
     guardian_slots(out, batch.pos, batch.vel, batch.retired, batch.present, batch.received,
                    batch.lock, cfg.rho_s, cfg.full_observation, layout.RECOGNISED_INTRUDER,
@@ -23,7 +23,7 @@ def guardian_observations(batch, out: np.ndarray | None = None,
 
 
 def intruder_observations(batch) -> np.ndarray:
-    """Intruder observations (B, N_T, 6 + 7K_T); see :mod:`layout`."""
+    """Intruder observations (B, N_T, 6 + 7K_T), float32; see :mod:`layout`."""
     NP, NT, B = batch.n_guardians, batch.n_intruders, batch.num_envs
     N = batch.pos.shape[1]
     cfg = batch.config
@@ -36,6 +36,6 @@ def intruder_observations(batch) -> np.ndarray:
     guardian[:, :, :NP] = True
     own = np.concatenate([-batch.pos[:, NP:], batch.vel[:, NP:], active[..., None],
                           batch.intruded[..., None]], axis=-1)
-    out = np.empty((B, NT, batch.intruder_obs_size))
+    out = np.empty((B, NT, batch.intruder_obs_size), layout.OBS_DTYPE)
     nearest_slots(out, own, visible, dist, batch.pos, batch.vel, guardian, ~guardian, start=NP)
     return out
