@@ -6,7 +6,7 @@ Usage::
         [--gamma 0.5 0.7 0.9 1.1] [--np 6 8 10 12 14] [--alpha 0.5]
         [--layout figure|product] [--ref-gamma G] [--ref-np 10]
         [--trials 1000] [--chunk 100] [--workers N] [--seed 0] [--out results]
-        [--quick] [--no-plot]
+        [--quick] [--no-plot] [--initial-layout disc|ring] [--warmup S]
 
 Each cell is a configuration ``GuardiansConfig.from_nondimensional(Γ, α, N_P)`` (α = 0.5, Γ set
 through the intruder speed v_T with the guardians of Table 5.1 fixed, §5.3.3; ``alert=True``
@@ -27,6 +27,9 @@ already has, so an interrupted sweep continues where it stopped and sweeps with 
 accumulate in the same file. The file counts its runs, and each cell records the run that
 computed it. The figure ``fig5_9_random.png`` / ``fig5_11_alignment.png`` shows the cells of the
 current grid. ``--quick`` is a smoke test: a 2 × 1 × 1 grid of 8 trials on shortened episodes.
+``--initial-layout`` and ``--warmup`` change the protocol's start (the guardians at rest in the
+disc or on the ring, and the time before the first intruder arrives), to compare a swarm still
+forming with one in steady state; they are environment overrides, part of each cell's key.
 """
 
 from __future__ import annotations
@@ -216,6 +219,11 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     parser.add_argument("--quick", action="store_true",
                         help="smoke test: K_r 0 0.5, Γ 0.9, N_P 4, 8 trials, short episodes")
     parser.add_argument("--no-plot", action="store_true", help="skip the figure")
+    parser.add_argument("--initial-layout", choices=("disc", "ring"),
+                        help="the guardians' start (default: the environment's, the disc)")
+    parser.add_argument("--warmup", type=float,
+                        help="seconds before the first intruder can arrive (default: the "
+                             "environment's, 10 s)")
     args = parser.parse_args(argv)
     if args.quick:
         args.kr = args.kr or [0.0, 0.5]
@@ -236,13 +244,25 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
         parser.error("every --kr must be in [0, 1) (5.17)")
     if min(args.n_guardians) < 1 or min(args.gamma) <= 0:
         parser.error("--np values must be >= 1 and --gamma values > 0")
+    if args.warmup is not None and not args.warmup >= 0:
+        parser.error(f"--warmup {args.warmup} must be >= 0 s")
     return args
+
+
+def protocol_env(args: argparse.Namespace) -> dict[str, Any]:
+    """The environment settings the command line changes (part of every cell's key)."""
+    env = dict(QUICK_ENV) if args.quick else {}
+    if args.initial_layout is not None:
+        env["initial_layout"] = args.initial_layout
+    if args.warmup is not None:
+        env["warmup"] = args.warmup
+    return env
 
 
 def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     """Run (or resume) the sweep, print one line per cell, write JSON and the figure."""
     args = parse_args(argv)
-    env = dict(QUICK_ENV) if args.quick else {}
+    env = protocol_env(args)
     cells = grid(args.kr, args.gamma, args.n_guardians, args.layout, args.ref_gamma, args.ref_np)
     path = args.out / "guardians_sweep" / f"{args.strategy}.json"
     remove_stale_temps(path.parent)  # of a write that a killed sweep left unfinished

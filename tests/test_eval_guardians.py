@@ -136,6 +136,18 @@ def test_sweep_runs_a_tiny_grid_and_resumes(tmp_path, capsys):
     assert sorted(c["run"] for c in cells.values()) == [1, 1, 3]
 
 
+def test_sweep_protocol_options_reach_the_cells(tmp_path):
+    argv = ["--quick", "--workers", "1", "--out", str(tmp_path), "--kr", "0", "--no-plot"]
+    ring = guardians_sweep.main(argv + ["--initial-layout", "ring", "--warmup", "4"])
+    (cell,) = ring["records"]
+    assert cell["config"]["initial_layout"] == "ring" and cell["config"]["warmup"] == 4.0
+    assert cell["params"]["env"]["initial_layout"] == "ring"
+    disc = guardians_sweep.main(argv)  # another protocol: another cell, not the ring's
+    assert len(disc["computed"]) == 1 and disc["records"][0]["config"]["initial_layout"] == "disc"
+    with pytest.raises(SystemExit):
+        guardians_sweep.parse_args(["--warmup", "-1"])
+
+
 def test_sweep_grid_layouts():
     figure = guardians_sweep.grid([0.0, 0.5], [0.5, 0.9], [6, 10], "figure", 0.9, 10)
     assert len(figure) == 2 * 2 + 2 * 1  # Γ slice at N_P = 10, plus N_P = 6 at Γ = 0.9
