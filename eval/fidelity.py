@@ -688,7 +688,7 @@ FIG_5_11_BOUNDARY = (0.7, 10)
 #: 0.002 at 30 s (decay time ≈ 5 s; 100 swarms, N_P = 10). At 10 s velocity alignment (Γ = 0.7,
 #: N_P = 10) missed 5 of 4000 intruders, all arriving within 1.6 s of the warm-up, which a longer
 #: warm-up (same draws) captures: 4000/4000 at 20 s and at 30 s. Random swarming (K_r = 0.3,
-#: Γ = 0.9) gives 0.550 [0.528, 0.572] at 10 s, 0.569 at 20 s, 0.583 [0.561, 0.604] at 50 s
+#: Γ = 0.9) gives 0.550 [0.528, 0.572] at 10 s, 0.558 at 20 s, 0.560 [0.538, 0.582] at 50 s
 #: (2000 trials each). 20 s rather than 30 s keeps Fig. 5.9's 50 cells affordable (episodes of
 #: about 38 s instead of 48 s).
 STEADY_WARMUP = 20.0

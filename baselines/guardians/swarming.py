@@ -17,6 +17,8 @@ from mozzie_envs.guardians.layout import GuardianObservation
 #: force (5.17)–(5.18) for each K_r, found as Fig. 5.7 does by ``mozzie-swarm-speed``
 #: (Table 5.1/5.3 nominal swarm, 32 swarms × 40 s per point, dt = 0.02 s). The maxima sit near
 #: √2 rad/√s for every K_r; Table 5.3's W = 0.13 per 0.01 s step is ≈ 1.3 rad/√s (MODEL.md).
+#: Rerun with the float32 observations it finds the same within 0.02 rad/√s but at K_r = 0.1
+#: (1.58, where the speed curve is flat about its maximum); the table is kept.
 SPEED_MAXIMISING_W: dict[float, float] = {
     0.1: 1.45, 0.2: 1.41, 0.3: 1.38, 0.4: 1.38, 0.5: 1.42, 0.6: 1.41, 0.7: 1.40, 0.8: 1.39,
     0.9: 1.39,
