@@ -4,6 +4,7 @@ Usage::
 
     mozzie-throughput [--out results] [--envs pursuit guardians] [--sizes 1 32 1024 8192]
                               [--steps 500] [--guardians-steps 100] [--repeats 5]
+                              [--curve-rounds 20]
                               [--noise none|hovercraft] [--no-peer] [--no-face] [--quick]
                               [--no-mpe] [--mpe-steps N] [--no-memory] [--memory-envs 8192]
                               [--ppo | --no-ppo] [--ppo-envs 8] [--ppo-timesteps 20000]
@@ -22,9 +23,12 @@ one intruder and the alert channel on (actions (B, 10, 3): acceleration and aler
 gigabytes of actions). The intruder is on its way in during every repetition (it arrives at O at
 the end of one), so sensing and locks are exercised. Agent-steps count the N_P acting guardians.
 The core is built with ``copy=False`` (its own rate: it hands out its observation buffer, which
-the timing loop does not keep), and the sizes' timed repetitions are interleaved, so that the
-B curve — the rate at each B over the rate at B = 1024, printed as ``vs B=1024`` — is measured
-under the same load; the target is that it does not fall (B = 8192 against B = 1024).
+the timing loop does not keep) and timed in ``--curve-rounds`` rounds (default 20), each round
+one repetition of every size in turn. The B curve — the rate at each B over the rate at
+B = 1024, printed as ``vs B=1024`` — is the median over the rounds of the ratio within a round,
+with a 95 % bootstrap interval (:func:`paired_ratio`): a round's sizes run back to back under the
+same load, which on a shared machine moves a memory-bound step at large B by ±15 % from one
+minute to the next. The target is that it does not fall (B = 8192 against B = 1024).
 The PettingZoo face ``guardians_v1.parallel_env()`` (agent-name dictionaries, float32 arrays) is
 timed at B = 1 the same way, unless ``--no-face``. Each repetition is ``--guardians-steps`` steps
 (default: ``min(--steps, 100)``; one step at B = 8192 takes of the order of 20 ms). Writes
@@ -54,8 +58,8 @@ missing; ``pip install -e ".[bench]"`` has them all):
 Then the project's targets are checked on these numbers (:func:`evaluate_targets`; PASS, FAIL or
 SKIP per target, printed with the numbers) and everything — machine, library versions, settings,
 all rows, targets — goes to ``<out>/throughput/summary.json``. ``--quick`` shrinks the defaults
-(sizes 1 1024, 100 steps, 3 repeats, 5,120 PPO timesteps × 2): about 10 s on 2 cores, against
-about 70 s for the default run.
+(sizes 1 1024, 100 steps, 3 repeats and rounds, 5,120 PPO timesteps × 2): about 10 s on 2
+cores, against about 100 s for the default run.
 
 :func:`measure_throughput` and :class:`Bench` are the reusable part: any batched environment (or
 face) becomes a benchmark by wrapping its reset and step.
@@ -94,7 +98,7 @@ ACTION_POOL = 16
 #: Options whose defaults ``--quick`` shrinks: name → (full default, quick default).
 SIZED_DEFAULTS: dict[str, tuple[Any, Any]] = {
     "sizes": (list(DEFAULT_SIZES), [1, 1024]), "steps": (500, 100), "repeats": (5, 3),
-    "ppo_timesteps": (20_000, 5_120), "ppo_repeats": (5, 2),
+    "ppo_timesteps": (20_000, 5_120), "ppo_repeats": (5, 2), "curve_rounds": (20, 3),
 }
 #: Distributions whose versions are recorded with the machine.
 LIBRARIES = ("numpy", "gymnasium", "pettingzoo", "mpe2", "supersuit", "stable-baselines3",
@@ -358,9 +362,27 @@ def format_rows(rows: list[dict[str, Any]], peer: list[dict[str, Any]] | None,
             other = peer[i]["env_steps_per_s"]
             cells += [f"{other:,.0f}", f"{row['env_steps_per_s'] / other:.2f}"]
         if base is not None:
-            cells.append(f"{row['agent_steps_per_s'] / base['agent_steps_per_s']:.2f}")
+            cells.append(f"{paired_ratio(row, base)[0]:.2f}")
         lines.append(cells)
     return format_table(header, lines)
+
+
+def paired_ratio(row: dict[str, Any], base: dict[str, Any], seed: int = 0
+                 ) -> tuple[float, tuple[float, float] | None]:
+    """``row``'s rate over ``base``'s: with interleaved repetitions the median over the rounds
+    of the ratio within each round (a round times every size back to back, so a change of the
+    machine's load falls on both), with a 95 % bootstrap interval; else the ratio of the
+    medians, without one."""
+    rounds = len(row.get("seconds", ()))
+    if not (row.get("interleaved") and base.get("interleaved")
+            and rounds == len(base.get("seconds", ())) and rounds > 0):
+        return row["agent_steps_per_s"] / base["agent_steps_per_s"], None
+    per_env = row["agent_steps_per_s"] * row["median_seconds"]  # agent-steps per repetition
+    base_per_env = base["agent_steps_per_s"] * base["median_seconds"]
+    ratios = (per_env / np.asarray(row["seconds"])) / (base_per_env / np.asarray(base["seconds"]))
+    resampled = np.random.default_rng(seed).choice(ratios, (2000, rounds))
+    low, high = np.percentile(np.median(resampled, axis=1), [2.5, 97.5])
+    return float(np.median(ratios)), (float(low), float(high))
 
 
 def row_at(rows: list[dict[str, Any]] | None, num_envs: int | None) -> dict[str, Any] | None:
@@ -731,9 +753,11 @@ def evaluate_targets(pursuit: list[dict[str, Any]] | None,
                                f"B = {BATCHED_MIN_ENVS} and B = {CURVE_ENVS} not both measured "
                                "in this run"))
     else:
-        targets.append(_target(name, large["agent_steps_per_s"] / small["agent_steps_per_s"],
-                               CURVE_MIN_RATIO, "x", True,
-                               f"{large['agent_steps_per_s']:,.0f} vs "
+        ratio, interval = paired_ratio(large, small)
+        spread = ("" if interval is None else f"median of {len(large['seconds'])} rounds' "
+                  f"ratios, 95 % interval [{interval[0]:.2f}, {interval[1]:.2f}]; ")
+        targets.append(_target(name, ratio, CURVE_MIN_RATIO, "x", True,
+                               f"{spread}medians {large['agent_steps_per_s']:,.0f} vs "
                                f"{small['agent_steps_per_s']:,.0f} agent-steps/s"))
     row = best_row(pursuit, "env_steps_per_s", BATCHED_MIN_ENVS)
     targets.append(_target(
@@ -786,6 +810,9 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     parser.add_argument("--repeats", type=int, default=None,
                         help="timed repetitions (median; default 5)")
     parser.add_argument("--warmup", type=int, default=1, help="untimed repetitions first")
+    parser.add_argument("--curve-rounds", type=int, default=None,
+                        help="timed rounds of the guardians core, every size in turn (its "
+                             "table and B curve; default 20, --quick 3)")
     parser.add_argument("--noise", default="none", choices=("none", "hovercraft"),
                         help="measurement noise of the timed configuration")
     parser.add_argument("--no-peer", action="store_true", help="skip the CartPole peer")
@@ -824,7 +851,8 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
         args.mpe_steps = args.steps
     if args.ppo is None:
         args.ppo = importlib.util.find_spec("stable_baselines3") is not None
-    for name in ("steps", "repeats", "guardians_steps", "mpe_steps", "memory_envs", "ppo_envs",
+    for name in ("steps", "repeats", "curve_rounds", "guardians_steps", "mpe_steps",
+                 "memory_envs", "ppo_envs",
                  "ppo_timesteps", "ppo_repeats", "torch_threads"):
         if getattr(args, name) < 1:
             parser.error(f"--{name.replace('_', '-')}={getattr(args, name)} must be >= 1")
@@ -874,11 +902,12 @@ def run_guardians(args: argparse.Namespace, machine: dict[str, Any],
     guardians.json."""
     steps = args.guardians_steps
     config = guardians_config(steps)
-    timing = {"steps": steps, "repeats": args.repeats, "warmup": args.warmup}
+    timing = {"steps": steps, "repeats": args.curve_rounds, "warmup": args.warmup}
     rows = measure_throughput(guardians_bench(config), args.sizes, **timing, interleave=True)
     print(f"GuardiansBatch(copy=False).step, N_P={config.n_guardians}, K={config.k_neighbors}, "
-          f"N_T={config.n_intruders}, alert on, {steps} steps × {args.repeats} repeats (median; "
-          "the sizes' repetitions interleaved), random actions; agent-steps count the guardians")
+          f"N_T={config.n_intruders}, alert on, {steps} steps × {args.curve_rounds} rounds of "
+          "every size in turn (median; vs B: median of the rounds' ratios), random actions; "
+          "agent-steps count the guardians")
     print(format_rows(rows, None, BATCHED_MIN_ENVS))
     if face:
         print("guardians_v1.parallel_env (PettingZoo, dictionaries), B = 1:")

@@ -209,10 +209,33 @@ def test_region_boundaries_match_the_closed_forms():
 
 
 # ---------------------------------------------------------------------------------- throughput
+def _timed_row(num_envs, seconds, interleaved=True, steps=10, agents=2):
+    median = float(np.median(seconds))
+    return {"num_envs": num_envs, "seconds": list(seconds), "median_seconds": median,
+            "interleaved": interleaved, "agent_steps_per_s": num_envs * steps * agents / median}
+
+
+def test_b_curve_is_the_median_of_the_rounds_ratios():
+    """A load change that slows a whole round cancels in that round's ratio; the ratio of the
+    medians would not see through it."""
+    base = _timed_row(10, [1.0, 2.0, 1.0, 2.0, 1.0])  # rounds 2 and 4 ran under load
+    large = _timed_row(80, [8.0, 16.0, 8.0, 16.0, 8.0 / 0.9])  # 8x the work: ratio 1, 1, ..., 0.9
+    ratio, (low, high) = throughput.paired_ratio(large, base)
+    assert ratio == pytest.approx(1.0) and low == pytest.approx(0.9) and high == pytest.approx(1.0)
+    both = throughput.evaluate_targets(None, [base | {"num_envs": 1024},
+                                             large | {"num_envs": 8192}], None, None, None)
+    curve = next(t for t in both if "does not fall" in t["name"])
+    assert curve["status"] == "PASS" and "median of 5 rounds" in curve["detail"]
+    sequential = _timed_row(80, [8.0, 16.0, 8.0, 16.0, 16.0], interleaved=False)
+    value, interval = throughput.paired_ratio(sequential, base)
+    assert interval is None and value == pytest.approx(sequential["agent_steps_per_s"]
+                                                      / base["agent_steps_per_s"])
+
+
 def test_throughput_guardians_at_tiny_size(tmp_path, capsys):
     report = throughput.main(["--envs", "guardians", "--sizes", "1", "3", "--guardians-steps",
-                              "5", "--repeats", "2", "--out", str(tmp_path), "--no-mpe",
-                              "--no-memory", "--no-ppo"])
+                              "5", "--repeats", "2", "--curve-rounds", "2", "--out",
+                              str(tmp_path), "--no-mpe", "--no-memory", "--no-ppo"])
     assert report["pursuit"] is None and not (tmp_path / "throughput" / "pursuit.json").exists()
     saved = json.loads((tmp_path / "throughput" / "guardians.json").read_text(encoding="utf-8"))
     assert [row["num_envs"] for row in saved["guardians"]] == [1, 3]

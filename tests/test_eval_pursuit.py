@@ -236,6 +236,7 @@ def test_throughput_quick_shrinks_only_defaults():
     quick = throughput.parse_args(["--quick", "--steps", "7", "--no-ppo"])
     assert quick.sizes == [1, 1024] and quick.steps == 7 and quick.mpe_steps == 7
     assert quick.repeats == 3 and quick.guardians_steps == 7 and not quick.ppo
+    assert quick.curve_rounds == 3 and throughput.parse_args([]).curve_rounds == 20
     full = throughput.parse_args([])
     assert full.sizes == [1, 32, 1024, 8192] and full.steps == 500 and full.ppo_timesteps == 20_000
     with pytest.raises(SystemExit):

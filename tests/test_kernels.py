@@ -129,6 +129,23 @@ def test_guardian_slots_reference_equals_the_generic_nearest_slots():
 
 
 @needs_numba
+@pytest.mark.parametrize("width", [2, 3])
+def test_commanded_accelerations_kernel_equals_numpy(width):
+    """Clip, scale and saturate (5.19) in one pass: the values of the NumPy operations, bit for
+    bit, in range and out of it; None where the kernel does not apply."""
+    from mozzie_envs.core.dynamics import saturate_norm
+
+    actions = np.random.default_rng(4).uniform(-3, 3, (40, 7, width))
+    actions[0, :3, :2] = [[0.0, 0.0], [1.0, -1.0], [np.inf, 0.5]]
+    got = kernels.commanded_accelerations(actions, 2.7)
+    want = saturate_norm(np.clip(actions[..., :2], -1.0, 1.0) * 2.7, 2.7)
+    np.testing.assert_array_equal(got, want)
+    assert np.all(np.linalg.norm(got, axis=-1) <= 2.7 * (1 + 1e-15))
+    assert kernels.commanded_accelerations(actions.astype(np.float32), 2.7) is None
+    assert kernels.commanded_accelerations(actions[:, ::2], 2.7) is None  # not contiguous
+
+
+@needs_numba
 def test_integrate_zoh_kernel_equals_numpy(monkeypatch):
     from mozzie_envs.core.dynamics import integrate_zoh
 

@@ -531,6 +531,33 @@ def saturate_norm_2d(acc: np.ndarray, limit: float) -> np.ndarray | None:
 if numba is not None:
 
     @numba.njit(cache=True, nogil=True)
+    def _commanded_accelerations_kernel(actions, limit, out):  # pragma: no cover
+        for i in range(actions.shape[0]):
+            x = min(max(actions[i, 0], -1.0), 1.0) * limit  # np.clip's order: max, then min
+            y = min(max(actions[i, 1], -1.0), 1.0) * limit
+            scale = min(1.0, limit / max(np.sqrt(x * x + y * y), 1e-300))
+            out[i, 0] = x * scale
+            out[i, 1] = y * scale
+
+
+def commanded_accelerations(actions: np.ndarray, limit: float) -> np.ndarray | None:
+    """The accelerations (..., 2) that normalised actions (..., A ≥ 2) command: the first two
+    entries clipped to [−1, 1], scaled by ``limit`` and saturated to ‖a‖ ≤ ``limit`` (5.19), in
+    one compiled pass with the operations of ``np.clip``, ``*`` and :func:`saturate_norm_2d`
+    (the same values); None where the kernel does not apply (numba off, not float64, a layout
+    other than C-contiguous), for the caller's NumPy path."""
+    if (BACKEND != "numba" or actions.ndim < 2 or actions.shape[-1] < 2 or actions.size == 0
+            or actions.dtype != np.float64 or not actions.flags.c_contiguous
+            or np.ndim(limit) != 0):
+        return None
+    out = np.empty(actions.shape[:-1] + (2,))
+    _commanded_accelerations_kernel(_rows(actions, 1), float(limit), _rows(out, 1))
+    return out
+
+
+if numba is not None:
+
+    @numba.njit(cache=True, nogil=True)
     def _integrate_zoh_kernel(pos, vel, acc, dt, half_dt2):  # pragma: no cover
         for b in range(pos.shape[0]):
             p, v, a = pos[b], vel[b], acc[b]

@@ -259,10 +259,13 @@ class GuardiansBatch:
             raise RuntimeError("step() called before reset(); call reset() first")
         cfg, NP = self.config, self.n_guardians
         active = np.ones(self.num_envs, bool) if active is None else np.asarray(active, bool)
-        actions = np.clip(actions, -1.0, 1.0)
-        command = saturate_norm(actions[..., :2] * cfg.accel_limit, cfg.accel_limit)  # (5.19)
+        actions = np.asarray(actions)
+        command = kernels.commanded_accelerations(actions, cfg.accel_limit)  # (5.19)
+        if command is None:  # the same operations in NumPy
+            clipped = np.clip(actions[..., :2], -1.0, 1.0)
+            command = saturate_norm(clipped * cfg.accel_limit, cfg.accel_limit)
         applied = (self._latency.push(command) + self.bias) * ~self.retired[..., None]
-        if cfg.alert:
+        if cfg.alert:  # clipping keeps the sign (and NaN > 0 is False either way)
             self._send_alerts((actions[..., 2] > 0) & ~self.retired, active)
         intruder_accel = self._intruder_acceleration(intruder_actions)
         previous = self.pos[:, NP:].copy()
