@@ -350,7 +350,7 @@ def guardian_slots(out: np.ndarray, pos: np.ndarray, vel: np.ndarray, retired: n
     each observation may be non-zero (its filled slots when last written; every slot from it
     on must be zero), updated here. The kernel then leaves those zeros alone, so that the
     memory it touches follows the perceived agents rather than K (at B = 8,192 the
-    observations are 48 MB, most of it empty slots). None: ``out`` is written whole.
+    observations are 24 MB, most of it empty slots). None: ``out`` is written whole.
     """
     k = (out.shape[-1] - 4) // SLOT_SIZE
     if BACKEND != "numba":

@@ -62,8 +62,8 @@ import numpy as np
 
 OWN_SIZE = 4
 SLOT_SIZE = 7
-#: dtype of the guardian and intruder observations. Half the bytes of float64: at B = 8,192 the
-#: guardians' buffer (24 MB instead of 48 MB a step) is what bounds the core's rate.
+#: dtype of the guardian and intruder observations, the faces' spaces' own. Half the bytes of
+#: float64: at B = 8,192 the guardians' buffer is 24 MB a step instead of 48 MB.
 OBS_DTYPE = np.float32
 INTRUDER_OWN_SIZE = 6
 INTRUDER_ACT_SIZE = 2
