@@ -49,6 +49,10 @@ Action space — ``Box(-1, 1, (2,), float32)``, or ``(3,)`` with ``alert=True``
     The third entry's sign is the alert bit (> 0: alerted). A bit reaches the guardians within
     ``alert_range`` (default ρ_s), through the cones (5.29)–(5.30) when φ1, φ2 are set, after
     ``alert_delay`` steps, each link dropped with probability ``alert_drop``.
+    With ``control="strategy"`` the action is the swarming force of the switching (5.9): a
+    guardian whose observation shows a recognised intruder (flag 1) runs the pursuit law (5.5)
+    on the nearest one at every step instead, as the scripted strategies do (gains
+    ``pursuit_c``, ``pursuit_b``); its alert bit stays the action's.
 
 Rewards (per team, zero-sum)
     ``reward="capture"`` (default here): the guardians share ``capture_reward`` per capture and
@@ -123,6 +127,10 @@ Arguments (all fields of :class:`mozzie_envs.guardians.GuardiansConfig`)
     alert_range       None         channel range, m (None: ρ_s)
     alert_delay       0            channel delay, steps
     alert_drop        0.0          probability a link drops a bit
+    control           "full"       "full": the action steers always; "strategy": (5.9),
+                                   pursuit (5.5) once an intruder is recognised
+    pursuit_c         None         c of that pursuit (None: the certificate's c, ū_P/ρ_s)
+    pursuit_b         None         b of that pursuit (None: 4√c, damping ratio 2)
     guardian_init     None         explicit positions/velocities (None: initial_layout)
     initial_layout    "disc"       at rest, uniform in a disc drawn per episode (the formed
                                    swarm's size: steady state at arrival), or "ring"

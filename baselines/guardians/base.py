@@ -2,20 +2,17 @@
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
 
-from mozzie_envs import analysis
-from mozzie_envs.core import kernels
 from mozzie_envs.core.dynamics import saturate_norm
 from mozzie_envs.core.validation import require_positive
+from mozzie_envs.guardians import pursuit
 from mozzie_envs.guardians.config import GuardiansConfig
 from mozzie_envs.guardians.layout import GuardianObservation, unpack
+from mozzie_envs.guardians.pursuit import PURSUIT_DAMPING_RATIO  # noqa: F401 (re-exported)
 
-#: Damping ratio b / (2√c) of the default pursuit gain b (over-damped, §5.2.2).
-PURSUIT_DAMPING_RATIO = 2.0
 
 def require_direction(direction: int) -> int:
     if direction not in (1, -1):
@@ -56,8 +53,7 @@ class GuardianPolicy:
         self.rho_p = float(config.rho_p)
         self.dt = float(config.dt)
         self.alert = bool(config.alert)
-        self.c = float(config.certificate_gain) if self._c is None else self._c
-        self.b = 2.0 * PURSUIT_DAMPING_RATIO * math.sqrt(self.c) if self._b is None else self._b
+        self.c, self.b = pursuit.pursuit_gains(config.certificate_gain, self._c, self._b)
         self._on_bind(config)
         self._memory, self._lead = None, None
         return self
@@ -76,18 +72,15 @@ class GuardianPolicy:
     def command(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The commanded acceleration (..., 2) in m/s² (‖a‖ ≤ ū_P) and the alert bits (...)."""
         view = self._view(obs)
-        locked, r_rel, v_rel = self.target(view)
         acc = saturate_norm(self._swarm(view, self._memory), self.accel_limit)  # (5.19)
-        if locked.any():  # (5.9): λ_P = 1 -> (5.5) with β* of (A.3)
-            acc[locked] = analysis.pursuit_force(r_rel[locked], v_rel[locked], self.c, self.b,
-                                                 self.accel_limit)
+        locked = pursuit.pursue_locked(acc, view, self.c, self.b, self.accel_limit)  # (5.9)
         alerted = self._alerted(view, locked, self._memory)
         return acc, alerted
 
     def to_action(self, acc: np.ndarray, alerted: np.ndarray) -> np.ndarray:
         """a / ū_P (norm ≤ 1), with the ±1 alert entry appended when the channel is on."""
         self._require_bound()
-        action = saturate_norm(np.asarray(acc, dtype=float) / self.accel_limit, 1.0)
+        action = pursuit.normalised(acc, self.accel_limit)
         if self.alert:
             bit = np.where(np.asarray(alerted, bool), 1.0, -1.0)
             action = np.concatenate([action, bit[..., None]], axis=-1)
@@ -96,8 +89,9 @@ class GuardianPolicy:
     @staticmethod
     def target(view: GuardianObservation) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(locked (...), r_T/P (..., 2), v_T/P (..., 2)) of the nearest recognised intruder
-        (A3; zeros if none is recognised), by :func:`mozzie_envs.core.kernels.nearest_flagged`."""
-        return kernels.nearest_flagged(view.rel_pos, view.rel_vel, view.recognised)
+        (A3; zeros if none is recognised), as the environment's "strategy" control reads it
+        (:func:`mozzie_envs.guardians.pursuit.nearest_recognised`)."""
+        return pursuit.nearest_recognised(view)
 
     # ------------------------------------------------------------------------------- hooks
     def _on_bind(self, config: GuardiansConfig) -> None:

@@ -5,7 +5,9 @@ and spaces; this module holds all the physics, sensing, alert channel and bookke
 
 One step k → k+1 (time t = k·dt):
 1. each guardian's action is clipped to [−1, 1], its acceleration part scaled by ū_P and
-   saturated to ‖a‖ ≤ ū_P keeping direction (5.19); it enters the latency buffer and the one
+   saturated to ‖a‖ ≤ ū_P keeping direction (5.19) (with ``control="strategy"``, a guardian
+   that has an intruder recognised in its observation gets the pursuit law (5.5) instead,
+   :mod:`pursuit`); it enters the latency buffer and the one
    commanded d steps ago is applied, plus the guardian's constant bias (§5.4.2);
 2. alert bits (if the channel is on) are sent over the links that exist now: range, directional
    cones (5.29)–(5.30) read as in MODEL.md, random drops; they arrive ``alert_delay`` steps later
@@ -33,7 +35,7 @@ from mozzie_envs.core.latency import LatencyBuffer
 from mozzie_envs.core.streams import DEFAULT_CHUNK, ChunkedStream, env_generators
 from mozzie_envs.core.validation import check_memory, require_int
 from mozzie_envs.core.vectors import norm, unit
-from mozzie_envs.guardians import intruders, layout, payoff, sensing
+from mozzie_envs.guardians import intruders, layout, payoff, pursuit, sensing
 from mozzie_envs.guardians.config import GuardiansConfig
 
 #: Per-intruder episode records, each (B, N_T): see :meth:`GuardiansBatch.metrics`.
@@ -148,6 +150,8 @@ class GuardiansBatch:
         # How many slots of each observation in _obs may be non-zero (small ints: it is read and
         # written with every observation, so its size counts at large B).
         self._filled = np.zeros((B, NP), np.int16 if cfg.k_neighbors < 2**15 else np.int64)
+        self._pursuit_gains = pursuit.pursuit_gains(cfg.certificate_gain, cfg.pursuit_c,
+                                                    cfg.pursuit_b)
         self._was_reset = False
         self._sense()
 
@@ -260,6 +264,8 @@ class GuardiansBatch:
         cfg, NP = self.config, self.n_guardians
         active = np.ones(self.num_envs, bool) if active is None else np.asarray(active, bool)
         actions = np.asarray(actions)
+        if cfg.control == "strategy":
+            actions = self._pursue_recognised(actions)
         command = kernels.commanded_accelerations(actions, cfg.accel_limit)  # (5.19)
         if command is None:  # the same operations in NumPy
             clipped = np.clip(actions[..., :2], -1.0, 1.0)
@@ -290,6 +296,21 @@ class GuardiansBatch:
         terminated = resolved.all(axis=1)
         truncated = (self.steps >= cfg.max_steps) & ~terminated
         return StepResult(self.observations(), reward, terminated, truncated, intruder_reward)
+
+    def _pursue_recognised(self, actions: np.ndarray) -> np.ndarray:
+        """The "strategy" control (5.9): where a guardian's observation (the one it acts on,
+        read as the scripted strategies read it) shows a recognised intruder, its acceleration
+        entries become the pursuit law (5.5) as a normalised action; the rest is the action's."""
+        cfg = self.config
+        view = layout.unpack(self._obs.astype(float))
+        acc = np.zeros(view.own_pos.shape)
+        locked = pursuit.pursue_locked(acc, view, *self._pursuit_gains, cfg.accel_limit)
+        if not locked.any():
+            return actions
+        out = np.array(actions, dtype=float)  # a copy: the caller's actions stay as they were
+        out[..., :2] = np.where(locked[..., None], pursuit.normalised(acc, cfg.accel_limit),
+                                out[..., :2])
+        return out
 
     def _intruder_acceleration(self, intruder_actions: np.ndarray | None) -> np.ndarray | None:
         """The intruders' accelerations (B, N_T, 2), or None when they all fly straight."""

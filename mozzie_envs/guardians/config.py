@@ -38,6 +38,8 @@ ACCELERATING_INTRUDERS = ("adaptive", "agents")
 #: Intruder strategies (§5.1.2, §6.2.3): scripted ones, or "agents" (learning intruders).
 INTRUDER_STRATEGIES = ("random", "schedule", "grouped", "adaptive", "agents")
 REWARDS = ("capture", "payoff")
+#: Who steers a guardian: "full", its action at all times; "strategy", the switching (5.9).
+CONTROLS = ("full", "strategy")
 #: The three payoff regimes of §6.2.3 (keywords to pass with a config).
 PAYOFF_PRESETS: dict[str, dict[str, float]] = {
     "pure_guarding": {"eta": 0.0},  # η = 0: guardians lose unless they stop every intruder
@@ -176,6 +178,16 @@ class GuardiansConfig(EnvConfig):
     """Steps between sending an alert bit and its arrival."""
     alert_drop: float = 0.0
     """Probability that an alert bit is lost on a sender→receiver link each step."""
+    control: str = "full"
+    """"full": a guardian's action commands its acceleration at all times; "strategy": the
+    dissertation's switching (5.9), in which the action is the swarming force (and the alert bit)
+    and a guardian whose observation shows a recognised intruder (flag 1) runs the pursuit law
+    (5.5) on the nearest one instead, at every step, exactly as the scripted strategies do
+    (:mod:`mozzie_envs.guardians.pursuit`; its alert bit stays the action's)."""
+    pursuit_c: float | None = None
+    """c of the "strategy" control's pursuit law (5.5); None: the capture certificate's c."""
+    pursuit_b: float | None = None
+    """b of the "strategy" control's pursuit law (5.5); None: 2·2·√c (damping ratio 2)."""
     guardian_init: GuardianInit | None = None
     """Explicit initial positions/velocities (the same every episode); None: ``initial_layout``."""
     initial_layout: str = "disc"
@@ -280,6 +292,10 @@ class GuardiansConfig(EnvConfig):
         require_nonnegative("certificate_shaping", self.certificate_shaping)
         require_choice("intruders", self.intruders, INTRUDER_STRATEGIES)
         require_choice("reward", self.reward, REWARDS)
+        require_choice("control", self.control, CONTROLS)
+        for name in ("pursuit_c", "pursuit_b"):
+            if getattr(self, name) is not None:
+                require_positive(name, getattr(self, name))
         schedule = IntruderSchedule.coerce(self.intruder_schedule)
         object.__setattr__(self, "intruder_schedule", schedule)
         if schedule is not None:
