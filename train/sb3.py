@@ -107,6 +107,7 @@ from mozzie_envs.sb3 import SharedVecEnv
 from mozzie_envs.tasks import TASKS, VALIDATION_OFFSET, Task, get_task
 from mozzie_eval.io import remove_stale_temps, to_jsonable, write_text_atomic
 from mozzie_eval.policies import policy_label, task_policy, warn_untrusted
+from mozzie_train import extractors
 from mozzie_train.callbacks import (
     CheckpointCallback,
     ValidationCallback,
@@ -308,6 +309,9 @@ def check_hyperparams(hp: dict[str, Any], algo: str) -> dict[str, Any]:
     kwargs = dict(hp.get("policy_kwargs") or {})
     if "activation_fn" in kwargs:
         kwargs["activation_fn"] = _activation_name(_activation(kwargs["activation_fn"]))
+    if "features_extractor_class" in kwargs:
+        kwargs["features_extractor_class"] = extractors.features_extractor_name(
+            extractors.features_extractor(kwargs["features_extractor_class"]))
     hp["policy_kwargs"] = kwargs
     if "noise_std" in hp:
         if algo == "ppo":
@@ -349,6 +353,9 @@ def _make_model(cls: type[BaseAlgorithm], hp: dict[str, Any], venv: Any, seed: i
     policy_kwargs = dict(hp["policy_kwargs"])
     if "activation_fn" in policy_kwargs:
         policy_kwargs["activation_fn"] = _activation(policy_kwargs["activation_fn"])
+    if "features_extractor_class" in policy_kwargs:
+        policy_kwargs["features_extractor_class"] = extractors.features_extractor(
+            policy_kwargs["features_extractor_class"])
     if hp.get("noise_std") is not None:
         dim = venv.action_space.shape[-1]
         kwargs["action_noise"] = NormalActionNoise(np.zeros(dim), float(hp["noise_std"])
