@@ -301,6 +301,23 @@ _SUITE = (
          "below Γ), at dt = 0.01 s so that the delay is 17 whole steps. Metric: P_cap.",
          _guardians(0.9, latency=0.17, dt=0.01), _guardian_side(), episodes=1000,
          quick_episodes=100, action_repeat=2 * GUARDIAN_ACTION_REPEAT),
+    Task("guardians-strategy-gamma0.9", 1, "guardians",
+         "guardians-gamma0.9 in the strategy track: the dissertation's switching (5.9) is the "
+         "environment's (control=\"strategy\"), so the action is the swarming force and the "
+         "alert bit, and a guardian that has recognised the intruder runs the pursuit law (5.5) "
+         "at every step, as the scripted strategies do. Metric: P_cap.",
+         _guardians(0.9, control="strategy"), _guardian_side(), episodes=1000,
+         quick_episodes=100, action_repeat=GUARDIAN_ACTION_REPEAT),
+    Task("guardians-strategy-gamma0.5", 1, "guardians",
+         "guardians-gamma0.5 in the strategy track (see guardians-strategy-gamma0.9). "
+         "Metric: P_cap.",
+         _guardians(0.5, control="strategy"), _guardian_side(), episodes=1000,
+         quick_episodes=100, action_repeat=GUARDIAN_ACTION_REPEAT),
+    Task("guardians-strategy-latency", 1, "guardians",
+         "guardians-latency in the strategy track (see guardians-strategy-gamma0.9): the "
+         "pursuit law's commands go through the same 0.17 s latency. Metric: P_cap.",
+         _guardians(0.9, latency=0.17, dt=0.01, control="strategy"), _guardian_side(),
+         episodes=1000, quick_episodes=100, action_repeat=2 * GUARDIAN_ACTION_REPEAT),
     Task("guardians-vs-intruders", 1, "game",
          "The payoff game of §6.2.3: ten guardians against three learning intruders (Γ = 0.9, "
          "α = 0.5, random arrivals), η = 0.5, τ = ∞ (the 'intermediate' preset). Both teams "

@@ -69,6 +69,9 @@ guardians-gamma0.9: &guardians
   checkpoint_freq: 1000000
 guardians-gamma0.5: *guardians
 guardians-latency: *guardians
+guardians-strategy-gamma0.9: *guardians
+guardians-strategy-gamma0.5: *guardians
+guardians-strategy-latency: *guardians
 
 # The payoff game (either team; the intruders have 3 rows per env instead of 10).
 guardians-vs-intruders:

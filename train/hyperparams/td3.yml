@@ -48,6 +48,9 @@ guardians-gamma0.9: &guardians
   checkpoint_freq: 50000
 guardians-gamma0.5: *guardians
 guardians-latency: *guardians
+guardians-strategy-gamma0.9: *guardians
+guardians-strategy-gamma0.5: *guardians
+guardians-strategy-latency: *guardians
 guardians-vs-intruders:
   <<: *guardians
   eval_episodes: 30
