@@ -377,9 +377,9 @@ def paired_ratio(row: dict[str, Any], base: dict[str, Any], seed: int = 0
     if not (row.get("interleaved") and base.get("interleaved")
             and rounds == len(base.get("seconds", ())) and rounds > 0):
         return row["agent_steps_per_s"] / base["agent_steps_per_s"], None
-    per_env = row["agent_steps_per_s"] * row["median_seconds"]  # agent-steps per repetition
-    base_per_env = base["agent_steps_per_s"] * base["median_seconds"]
-    ratios = (per_env / np.asarray(row["seconds"])) / (base_per_env / np.asarray(base["seconds"]))
+    work = row["agent_steps_per_s"] * row["median_seconds"]  # agent-steps per repetition
+    base_work = base["agent_steps_per_s"] * base["median_seconds"]
+    ratios = (work / np.asarray(row["seconds"])) / (base_work / np.asarray(base["seconds"]))
     resampled = np.random.default_rng(seed).choice(ratios, (2000, rounds))
     low, high = np.percentile(np.median(resampled, axis=1), [2.5, 97.5])
     return float(np.median(ratios)), (float(low), float(high))
