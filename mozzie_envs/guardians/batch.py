@@ -302,6 +302,8 @@ class GuardiansBatch:
         read as the scripted strategies read it) shows a recognised intruder, its acceleration
         entries become the pursuit law (5.5) as a normalised action; the rest is the action's."""
         cfg = self.config
+        if not layout.unpack(self._obs).recognised.any():  # the usual step: nobody pursues
+            return actions
         view = layout.unpack(self._obs.astype(float))
         acc = np.zeros(view.own_pos.shape)
         locked = pursuit.pursue_locked(acc, view, *self._pursuit_gains, cfg.accel_limit)
