@@ -60,7 +60,7 @@ import numpy as np
 
 from mozzie_envs import analysis
 from mozzie_envs.guardians.config import GuardiansConfig
-from mozzie_envs.tasks import TASKS, Task, get_task
+from mozzie_envs.tasks import TASKS, Task, get_task, tuned_entries
 from mozzie_eval.evaluate import evaluate, format_interval
 from mozzie_eval.io import (
     new_figure,
@@ -346,8 +346,23 @@ def plot_sweeps(data: dict[str, Any], path: Path) -> Path:
     return save_figure_atomic(fig, path, dpi=120)
 
 
+def tuned_best(task_id: str, team: str) -> dict[str, Any] | None:
+    """The best tuned scripted baseline of ``team`` on ``task_id`` by its validation score
+    (``mozzie_envs/tuned_baselines.json``: the learning curves' validation episodes), or None."""
+    name = task_id.rsplit("-v", 1)[0]
+    if name not in TASKS or TASKS[name].id != task_id:
+        return None  # an older version's tuned baselines solved another problem
+    side = TASKS[name].side(team)
+    entries = [e for e in tuned_entries(task_id) if e.get("team", team) == team]
+    if not entries:
+        return None
+    sign = 1.0 if side.higher_is_better else -1.0
+    return max(entries, key=lambda e: sign * e["validation"]["estimate"])
+
+
 def plot_learning_curves(runs: list[Run], path: Path) -> Path | None:
-    """Validation score against timesteps for every run with evaluations, one panel per task."""
+    """Validation score against timesteps for every run with evaluations, one panel per task,
+    with the best tuned scripted baseline's validation score as a horizontal line."""
     curves = [(run, run.evaluations()) for run in runs]
     curves = [(run, ev) for run, ev in curves if ev]
     if not curves:
@@ -373,6 +388,11 @@ def plot_learning_curves(runs: list[Run], path: Path) -> Path | None:
                 enc = np.array([np.nan if e.get("p_enctr") is None else e["p_enctr"]
                                 for e in ev], float)
                 ax.plot(x, enc, ls="--", color=line.get_color(), label=f"{run.label}: P_enctr")
+        scripted = tuned_best(task_id, team)
+        if scripted is not None:
+            ax.axhline(scripted["validation"]["estimate"], color="k", ls=":", lw=1.2,
+                       label=f"best tuned scripted: {scripted['strategy']} "
+                             f"{scripted['validation']['estimate']:.3f}")
         metric = get_task(task_id.rsplit("-v", 1)[0]).side(team).metric
         if metric == "return":  # early returns are thousands below the final ones
             ax.set_yscale("symlog", linthresh=10.0)

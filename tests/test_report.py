@@ -142,3 +142,20 @@ def test_runs_of_an_older_task_version_are_evaluated_on_the_current_one(tmp_path
     assert rows[-1]["kind"] == "learned" and seen[-1] == ("pursuit-intercept-v1", run.label)
     current = dataclasses.replace(run, task="pursuit-intercept-v1")
     assert not current.stale and "trained on" not in current.label
+
+
+def test_learning_curves_draw_the_best_tuned_scripted_baseline():
+    """The horizontal line of each panel is the tuned baseline with the best validation score of
+    that task version and side; none for an older version or a side without tuned entries."""
+    import json as _json
+
+    from mozzie_envs.tasks import TUNED_BASELINES_FILE
+
+    tuned = _json.loads(TUNED_BASELINES_FILE.read_text(encoding="utf-8"))["tasks"]
+    for name in ("guardians-strategy-gamma0.5", "pursuit-noisy"):
+        task = get_task(name)
+        entries = [e for e in tuned[name]["baselines"] if e["team"] == task.team]
+        expected = max(e["validation"]["estimate"] for e in entries)
+        best = report.tuned_best(task.id, task.team)
+        assert best["validation"]["estimate"] == expected
+    assert report.tuned_best("guardians-gamma0.9-v0", "guardians") is None

@@ -106,8 +106,8 @@ from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 from mozzie_envs.sb3 import SharedVecEnv
 from mozzie_envs.tasks import TASKS, VALIDATION_OFFSET, Task, get_task
 from mozzie_eval.io import remove_stale_temps, to_jsonable, write_text_atomic
-from mozzie_eval.policies import policy_label, task_policy, warn_untrusted
-from mozzie_train import extractors
+from mozzie_eval.policies import make_policy, policy_label, task_policy, warn_untrusted
+from mozzie_train import extractors, warm_start
 from mozzie_train.callbacks import (
     CheckpointCallback,
     ValidationCallback,
@@ -134,7 +134,7 @@ ALGORITHMS: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "sac": SAC, "td3": TD3
 HYPERPARAMS_DIR = Path(__file__).resolve().parent / "hyperparams"
 #: Hyperparameters train() consumes itself; all others are the algorithm's keyword arguments.
 TRAIN_KEYS = ("n_timesteps", "n_envs", "policy", "policy_kwargs", "eval_freq", "eval_episodes",
-              "checkpoint_freq", "noise_std", "normalize_reward")
+              "checkpoint_freq", "noise_std", "normalize_reward", "warm_start")
 #: What may change when a run is resumed (the rest is fixed by the checkpoint).
 RESUMABLE_KEYS = ("n_timesteps", "eval_freq", "eval_episodes", "checkpoint_freq")
 #: Hyperparameters that may be given as ``lin_<value>`` (linear decay to 0).
@@ -313,6 +313,8 @@ def check_hyperparams(hp: dict[str, Any], algo: str) -> dict[str, Any]:
         kwargs["features_extractor_class"] = extractors.features_extractor_name(
             extractors.features_extractor(kwargs["features_extractor_class"]))
     hp["policy_kwargs"] = kwargs
+    if hp.get("warm_start") is not None:
+        hp["warm_start"] = warm_start.check_warm_start(hp["warm_start"], algo)
     if "noise_std" in hp:
         if algo == "ppo":
             raise ValueError("noise_std: PPO explores with its stochastic policy and takes no "
@@ -481,6 +483,10 @@ def train(task: Task | str, algo: str = "ppo", *, timesteps: int | None = None, 
     hp = _effective_hyperparams(algo, task, None if meta is None else meta["hyperparams"],
                                 hyperparams, explicit)
 
+    settings = hp.get("warm_start")
+    teacher = None  # made before the run directory, so that a bad spec leaves none behind
+    if settings is not None and not resume:  # a resumed run is past its warm start
+        teacher = make_policy(settings["teacher"], team, task.config).bind(task.config)
     opponent, opponent_label = _resolve_opponent(task, team, opponent)
     venv = VecMonitor(SharedVecEnv(task.config, hp["n_envs"], team=team, opponent=opponent,
                                    seed=seed, action_repeat=task.action_repeat))
@@ -513,9 +519,14 @@ def train(task: Task | str, algo: str = "ppo", *, timesteps: int | None = None, 
     logger = make_logger(run_dir, tensorboard, verbose,
                          resume_from=int(model.num_timesteps) if resume else None)
     model.set_logger(logger)
+    callbacks = [validation, checkpoint]
+    if teacher is not None:
+        _warm_start(model, teacher, settings, seed, validation, run_dir, meta)
+    if settings is not None and settings["critic_timesteps"] > model.num_timesteps:
+        callbacks.append(warm_start.FrozenActor(settings["critic_timesteps"]))
     try:
         model.learn(max(hp["n_timesteps"] - model.num_timesteps, 0),
-                    callback=CallbackList([validation, checkpoint]),
+                    callback=CallbackList(callbacks),
                     reset_num_timesteps=not resume, progress_bar=progress_bar)
     except KeyboardInterrupt:
         save_checkpoint(model, run_dir)  # so that --resume loses at most the current rollout
@@ -530,6 +541,17 @@ def train(task: Task | str, algo: str = "ppo", *, timesteps: int | None = None, 
     return TrainResult(run_dir=run_dir, model_path=model_path,
                        num_timesteps=int(model.num_timesteps),
                        evaluations=validation.evaluations, seconds=seconds)
+
+
+def _warm_start(model: BaseAlgorithm, teacher: Any, settings: dict[str, Any], seed: int,
+                validation: ValidationCallback, run_dir: Path, meta: dict[str, Any]) -> None:
+    """Behaviour-clone the bound scripted ``teacher`` into the fresh ``model``
+    (:mod:`mozzie_train.warm_start`), record it in ``run.json`` and validate the clone as the
+    learning curve's first point (timestep 0)."""
+    meta["warm_start"] = warm_start.behaviour_clone(model, teacher, settings, seed)
+    validation.init_callback(model)
+    validation.fire()
+    write_run_json(run_dir, meta)
 
 
 # ------------------------------------------------------------------------------------- CLI

@@ -13,6 +13,9 @@
 #   checkpoint_freq  checkpoint every this many timesteps (0: only at the end)
 #   normalize_reward scale rewards by the running SD of the return (VecNormalize, observations
 #                    untouched; its statistics are checkpointed as vecnormalize.pkl)
+#   warm_start       behaviour cloning (DAgger) from a scripted teacher before PPO, e.g.
+#                    {teacher: VelocityAlignment, samples: 200000, dagger_rounds: 4,
+#                     critic_timesteps: 204800}; keys and defaults: mozzie_train.warm_start
 # learning_rate and clip_range may be `lin_<value>`: linear decay from <value> to 0.
 #
 # Timesteps count SB3 rows: one step of a guardian task with n_envs = 8 is 8 x 10 guardians =

@@ -1,0 +1,194 @@
+"""Warm start of an on-policy SB3 model from a scripted teacher: behaviour cloning with DAgger.
+
+The hyperparameter ``warm_start`` (a mapping; see ``train/hyperparams/ppo.yml``) makes
+:func:`mozzie_train.sb3.train` run :func:`behaviour_clone` on the fresh model before PPO starts:
+
+1. **Behaviour cloning with DAgger** (Ross et al. 2011). Round 0 plays the teacher in the
+   training environments; each later round plays the student (its deterministic action) and asks
+   the teacher what it would have done in the states the student reached. Every round's
+   (observation, teacher action) pairs are kept, and the policy's mean action is fitted to the
+   teacher's by least squares over all of them. The teacher is queried at the learner's decisions
+   (every ``task.action_repeat`` steps), the states the learner acts in: a teacher with memory
+   advances it once per decision.
+2. The policy's exploration noise is set to ``log_std`` (PPO fine-tuning starts from the
+   teacher with a chosen spread, not the untrained ``log_std_init``).
+3. **Critic warm-up** (:class:`FrozenActor`): for the first ``critic_timesteps`` of PPO only the
+   value network learns, so that the first policy updates use advantages of a critic that has
+   seen the cloned policy's returns rather than of a random one (which would undo the clone).
+
+The teacher is a scripted spec of the learning team (e.g. ``VelocityAlignment`` or a tuned spec
+from ``mozzie_envs/tuned_baselines.json``). Only PPO (a Gaussian policy with a ``log_std``) is
+supported.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Any
+
+import numpy as np
+import torch
+from stable_baselines3.common.callbacks import BaseCallback
+
+#: Keys of the ``warm_start`` hyperparameter and their defaults.
+WARM_START_DEFAULTS: dict[str, Any] = {
+    "teacher": None,            # scripted spec of the learning team (required)
+    "samples": 200_000,         # (observation, action) pairs collected per round
+    "dagger_rounds": 2,         # rounds after the teacher's own (0: plain behaviour cloning)
+    "epochs": 4,                # passes over the aggregated data after each round
+    "batch_size": 4096,
+    "learning_rate": 1.0e-3,
+    "log_std": -1.5,            # exploration noise of the cloned policy (None: leave it)
+    "critic_timesteps": 0,      # PPO timesteps during which only the critic learns
+}
+
+
+def check_warm_start(value: Any, algo: str) -> dict[str, Any] | None:
+    """The ``warm_start`` hyperparameter with its defaults filled in (None stays None);
+    ValueError names a key that is unknown, missing or out of range."""
+    if value is None:
+        return None
+    if not isinstance(value, dict):
+        raise ValueError(f"warm_start={value!r} must be a mapping with keys "
+                         f"{sorted(WARM_START_DEFAULTS)}")
+    if algo != "ppo":
+        raise ValueError(f"warm_start: behaviour cloning is implemented for PPO, not {algo!r}")
+    unknown = sorted(set(value) - set(WARM_START_DEFAULTS))
+    if unknown:
+        raise ValueError(f"warm_start keys {unknown} are not among {sorted(WARM_START_DEFAULTS)}")
+    out = {**WARM_START_DEFAULTS, **value}
+    if not isinstance(out["teacher"], str) or not out["teacher"]:
+        raise ValueError(f"warm_start.teacher={out['teacher']!r} must be a scripted policy spec")
+    for key, minimum in (("samples", 1), ("dagger_rounds", 0), ("epochs", 1),
+                         ("batch_size", 1), ("critic_timesteps", 0)):
+        v = out[key]
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not float(v).is_integer() \
+                or v < minimum:
+            raise ValueError(f"warm_start.{key}={v!r} must be an integer >= {minimum}")
+        out[key] = int(v)
+    rate = out["learning_rate"]
+    if isinstance(rate, bool) or not isinstance(rate, (int, float)) or not 0 < rate < math.inf:
+        raise ValueError(f"warm_start.learning_rate={rate!r} must be a finite number > 0")
+    log_std = out["log_std"]
+    if log_std is not None and (isinstance(log_std, bool) or not isinstance(log_std, (int, float))
+                                or not math.isfinite(log_std)):
+        raise ValueError(f"warm_start.log_std={log_std!r} must be a finite number or null")
+    return out
+
+
+def _collect(venv: Any, teacher: Any, student: Any | None, obs: np.ndarray, samples: int
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Play ``student`` (or the teacher where None) for ``samples`` rows; returns the
+    observations, the teacher's actions there, and the observation to continue from."""
+    seen, labels = [], []
+    rows = obs.shape[0]
+    for _ in range(max(1, math.ceil(samples / rows))):
+        target = np.asarray(teacher(obs), dtype=np.float32)
+        seen.append(obs.copy())
+        labels.append(target)
+        action = target if student is None else student(obs)
+        obs, _, _, _ = venv.step(action)
+    return np.concatenate(seen)[:samples], np.concatenate(labels)[:samples], obs
+
+
+def _fit(policy: Any, obs: np.ndarray, actions: np.ndarray, epochs: int, batch_size: int,
+         optimizer: torch.optim.Optimizer, rng: np.random.Generator) -> float:
+    """Least squares of the policy's mean action on the teacher's; returns the last epoch's
+    mean loss."""
+    obs_t = torch.as_tensor(obs, device=policy.device)
+    act_t = torch.as_tensor(actions, device=policy.device)
+    loss_sum = 0.0
+    for _ in range(epochs):
+        order = torch.as_tensor(rng.permutation(len(obs)), device=policy.device)
+        loss_sum, batches = 0.0, 0
+        for start in range(0, len(obs), batch_size):
+            idx = order[start:start + batch_size]
+            mean = policy.get_distribution(obs_t[idx]).mode()
+            loss = torch.mean((mean - act_t[idx]) ** 2)
+            optimizer.zero_grad()
+            loss.backward()
+            optimizer.step()
+            loss_sum, batches = loss_sum + loss.item(), batches + 1
+        loss_sum /= max(batches, 1)
+    return loss_sum
+
+
+def _student(policy: Any):
+    def act(obs: np.ndarray) -> np.ndarray:
+        with torch.no_grad():
+            mean = policy.get_distribution(torch.as_tensor(obs, device=policy.device)).mode()
+        return np.clip(mean.cpu().numpy(), -1.0, 1.0)
+    return act
+
+
+def behaviour_clone(model: Any, teacher: Any, settings: dict[str, Any], seed: int
+                    ) -> dict[str, Any]:
+    """Fit ``model.policy`` to ``teacher`` (a bound scripted batch policy) in ``model``'s
+    training environments by DAgger (module docstring); returns a report (settings, per-round
+    loss and teacher agreement, seconds) for ``run.json``."""
+    start = time.perf_counter()
+    venv, policy = model.get_env(), model.policy
+    rng = np.random.default_rng(seed)
+    torch.manual_seed(seed)
+    optimizer = torch.optim.Adam(policy.parameters(), lr=settings["learning_rate"])
+    teacher.reset(seed)
+    obs = venv.reset()
+    data_obs, data_act, rounds = [], [], []
+    for r in range(settings["dagger_rounds"] + 1):
+        student = None if r == 0 else _student(policy)
+        o, a, obs = _collect(venv, teacher, student, obs, settings["samples"])
+        if student is not None:  # how far the student is from the teacher where it goes
+            gap = float(np.mean((student(o) - a) ** 2))
+        data_obs.append(o)
+        data_act.append(a)
+        loss = _fit(policy, np.concatenate(data_obs), np.concatenate(data_act),
+                    settings["epochs"], settings["batch_size"], optimizer, rng)
+        rounds.append({"round": r, "pairs": int(sum(len(x) for x in data_obs)),
+                       "fit_mse": loss, "student_mse": None if student is None else gap})
+    if settings["log_std"] is not None and hasattr(policy, "log_std"):
+        with torch.no_grad():
+            policy.log_std.fill_(float(settings["log_std"]))
+    return {**settings, "rounds": rounds, "seconds": time.perf_counter() - start}
+
+
+def actor_parameters(policy: Any) -> list[torch.nn.Parameter]:
+    """The parameters that shape the action distribution: everything but the value head
+    and the value-only layers (with a shared features extractor, the extractor is the actor's)."""
+    value_only = {id(p) for module in (policy.value_net, policy.mlp_extractor.value_net)
+                  for p in module.parameters()}
+    if not getattr(policy, "share_features_extractor", True):
+        value_only |= {id(p) for p in policy.vf_features_extractor.parameters()}
+    return [p for p in policy.parameters() if id(p) not in value_only]
+
+
+class FrozenActor(BaseCallback):
+    """Keeps the actor's parameters fixed until ``num_timesteps`` reaches ``until`` (critic
+    warm-up): their gradients are off, so PPO's updates change only the value function."""
+
+    def __init__(self, until: int):
+        super().__init__()
+        self.until = int(until)
+        self._frozen: list[torch.nn.Parameter] = []
+
+    def _on_training_start(self) -> None:
+        if self.model.num_timesteps < self.until:
+            self._frozen = actor_parameters(self.model.policy)
+            for p in self._frozen:
+                p.requires_grad_(False)
+
+    def _on_rollout_end(self) -> None:
+        # A rollout ends just before an update: thaw when the next update is past the warm-up.
+        if self._frozen and self.model.num_timesteps >= self.until:
+            self._thaw()
+
+    def _on_step(self) -> bool:
+        return True
+
+    def _on_training_end(self) -> None:
+        self._thaw()
+
+    def _thaw(self) -> None:
+        for p in self._frozen:
+            p.requires_grad_(True)
+        self._frozen = []
