@@ -21,6 +21,7 @@ from mozzie_train.warm_start import (  # noqa: E402
     actor_parameters,
     behaviour_clone,
     check_warm_start,
+    teacher_spec,
 )
 from tests.test_train import quick, short  # noqa: E402
 
@@ -64,6 +65,14 @@ def test_settings_fill_their_defaults_and_refuse_bad_ones():
             check_warm_start(bad, "ppo")
     with pytest.raises(ValueError, match="PPO, not 'sac'"):
         check_warm_start({"teacher": "Orbiting"}, "sac")
+    both = check_warm_start({"teacher": {"guardians": "Circling", "intruders": "BreakAway"}},
+                            "ppo")
+    assert teacher_spec(both, "intruders") == "BreakAway"
+    assert teacher_spec(full, "guardians") == "Orbiting"
+    with pytest.raises(ValueError, match="no teacher for team 'pursuer'"):
+        teacher_spec(both, "pursuer")
+    with pytest.raises(ValueError, match="mapping of team names"):
+        check_warm_start({"teacher": {"guardians": 3}}, "ppo")
 
 
 # ------------------------------------------------------------------------ behaviour cloning
@@ -129,6 +138,29 @@ def test_a_warm_started_run_records_the_clone_and_validates_it_first(tmp_path):
     curve = json.loads((result.run_dir / "evaluations.json").read_text(encoding="utf-8"))
     assert [r["timesteps"] for r in curve["evaluations"]][:1] == [0]  # the clone, before PPO
     assert result.num_timesteps >= 256
+
+
+def test_a_pursuer_clones_a_pursuit_law(tmp_path):
+    hp = {"warm_start": {**SMALL, "teacher": "SlidingMode"}}
+    result = quick(short("pursuit-intercept"), run_dir=tmp_path / "run", hyperparams=hp)
+    meta = json.loads((result.run_dir / "run.json").read_text(encoding="utf-8"))
+    rounds = meta["warm_start"]["rounds"]
+    assert rounds[-1]["fit_mse"] < 0.1 and rounds[-1]["pairs"] == 1200
+
+
+@pytest.mark.filterwarnings("ignore:PolicyPool.*not balanced")
+def test_the_game_clones_each_team_from_its_own_teacher(tmp_path):
+    from mozzie_train.game import train_game
+    from tests.test_train_game import SHORT_GAME, TINY
+
+    teachers = {"guardians": "Circling", "intruders": "BreakAway"}
+    hp = {**TINY, "warm_start": {**SMALL, "teacher": teachers, "dagger_rounds": 0}}
+    train_game(SHORT_GAME, "ppo", rounds=1, timesteps=64, run_dir=tmp_path / "game",
+               hyperparams=hp, tensorboard=False, episodes=2)
+    for team in teachers:
+        meta = json.loads((tmp_path / "game" / f"round0_{team}" / "run.json").read_text(
+            encoding="utf-8"))
+        assert meta["warm_start"]["rounds"][0]["pairs"] == 600
 
 
 def test_a_warm_start_is_refused_for_off_policy_algorithms_and_unknown_teachers(tmp_path):

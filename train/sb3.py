@@ -107,6 +107,7 @@ from mozzie_envs.sb3 import SharedVecEnv
 from mozzie_envs.tasks import TASKS, VALIDATION_OFFSET, Task, get_task
 from mozzie_eval.io import remove_stale_temps, to_jsonable, write_text_atomic
 from mozzie_eval.policies import make_policy, policy_label, task_policy, warn_untrusted
+from mozzie_eval.sweep import prepare_policy
 from mozzie_train import extractors, warm_start
 from mozzie_train.callbacks import (
     CheckpointCallback,
@@ -486,7 +487,8 @@ def train(task: Task | str, algo: str = "ppo", *, timesteps: int | None = None, 
     settings = hp.get("warm_start")
     teacher = None  # made before the run directory, so that a bad spec leaves none behind
     if settings is not None and not resume:  # a resumed run is past its warm start
-        teacher = make_policy(settings["teacher"], team, task.config).bind(task.config)
+        spec = warm_start.teacher_spec(settings, team)
+        teacher = prepare_policy(make_policy(spec, team, task.config), task.config, seed)
     opponent, opponent_label = _resolve_opponent(task, team, opponent)
     venv = VecMonitor(SharedVecEnv(task.config, hp["n_envs"], team=team, opponent=opponent,
                                    seed=seed, action_repeat=task.action_repeat))

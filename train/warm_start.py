@@ -17,8 +17,10 @@ The hyperparameter ``warm_start`` (a mapping; see ``train/hyperparams/ppo.yml``)
    seen the cloned policy's returns rather than of a random one (which would undo the clone).
 
 The teacher is a scripted spec of the learning team (e.g. ``VelocityAlignment`` or a tuned spec
-from ``mozzie_envs/tuned_baselines.json``). Only PPO (a Gaussian policy with a ``log_std``) is
-supported.
+from ``mozzie_envs/tuned_baselines.json``); a game's phases (``mozzie-game``) share their
+hyperparameters, so there it may map each team to its teacher
+(``{guardians: Circling, intruders: BreakAway}``). Only PPO (a Gaussian policy with a
+``log_std``) is supported.
 """
 
 from __future__ import annotations
@@ -33,7 +35,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 #: Keys of the ``warm_start`` hyperparameter and their defaults.
 WARM_START_DEFAULTS: dict[str, Any] = {
-    "teacher": None,            # scripted spec of the learning team (required)
+    "teacher": None,            # scripted spec of the learning team, or {team: spec} (required)
     "samples": 200_000,         # (observation, action) pairs collected per round
     "dagger_rounds": 2,         # rounds after the teacher's own (0: plain behaviour cloning)
     "epochs": 4,                # passes over the aggregated data after each round
@@ -58,8 +60,10 @@ def check_warm_start(value: Any, algo: str) -> dict[str, Any] | None:
     if unknown:
         raise ValueError(f"warm_start keys {unknown} are not among {sorted(WARM_START_DEFAULTS)}")
     out = {**WARM_START_DEFAULTS, **value}
-    if not isinstance(out["teacher"], str) or not out["teacher"]:
-        raise ValueError(f"warm_start.teacher={out['teacher']!r} must be a scripted policy spec")
+    teachers = out["teacher"] if isinstance(out["teacher"], dict) else {None: out["teacher"]}
+    if not teachers or not all(isinstance(t, str) and t for t in teachers.values()):
+        raise ValueError(f"warm_start.teacher={out['teacher']!r} must be a scripted policy spec "
+                         "or a mapping of team names to specs (a game's two teams)")
     for key, minimum in (("samples", 1), ("dagger_rounds", 0), ("epochs", 1),
                          ("batch_size", 1), ("critic_timesteps", 0)):
         v = out[key]
@@ -75,6 +79,17 @@ def check_warm_start(value: Any, algo: str) -> dict[str, Any] | None:
                                 or not math.isfinite(log_std)):
         raise ValueError(f"warm_start.log_std={log_std!r} must be a finite number or null")
     return out
+
+
+def teacher_spec(settings: dict[str, Any], team: str) -> str:
+    """The teacher of ``team``: ``settings["teacher"]``, or its entry for ``team`` when it maps
+    teams to specs (ValueError when it has none)."""
+    teacher = settings["teacher"]
+    if not isinstance(teacher, dict):
+        return teacher
+    if team not in teacher:
+        raise ValueError(f"warm_start.teacher={teacher!r} names no teacher for team {team!r}")
+    return teacher[team]
 
 
 def _collect(venv: Any, teacher: Any, student: Any | None, obs: np.ndarray, samples: int
