@@ -18,6 +18,7 @@ from mozzie_eval.policies import make_policy  # noqa: E402
 from mozzie_train.warm_start import (  # noqa: E402
     WARM_START_DEFAULTS,
     FrozenActor,
+    Kickstart,
     actor_parameters,
     behaviour_clone,
     check_warm_start,
@@ -125,6 +126,34 @@ def test_the_actor_learns_again_after_the_warm_up():
     before = [p.detach().clone() for p in actor]
     model.learn(256, callback=FrozenActor(until=64))  # frozen for the first of 4 rollouts
     assert any(not torch.equal(a, b) for a, b in zip(actor, before, strict=True))
+
+
+# ---------------------------------------------------------------------------- kickstarting
+def test_the_kickstart_weight_fades_linearly_to_zero():
+    kick = Kickstart(None, check_warm_start({**SMALL, "kickstart_timesteps": 1000}, "ppo"), 0)
+    assert [kick.weight(t) for t in (0, 250, 1000, 5000)] == [1.0, 0.75, 0.0, 0.0]
+    off = Kickstart(None, check_warm_start(SMALL, "ppo"), 0)
+    assert off.weight(0) == 0.0
+
+
+def test_kickstarting_pulls_the_policy_to_the_teacher_between_ppo_updates():
+    """PPO itself barely moves (learning rate 1e-12): what brings the policy to the teacher is
+    the cloning loss on the rollouts; during the critic warm-up it waits."""
+    task = short(TASK)
+    obs = SharedVecEnv(task.config, 4, seed=123, action_repeat=task.action_repeat).reset()
+    settings = check_warm_start({**SMALL, "kickstart_timesteps": 10_000, "kickstart_epochs": 20},
+                                "ppo")
+    model = _model(task)
+    model.learning_rate = 1e-12
+    model._setup_lr_schedule()
+    before = _gap(model, _teacher(task), obs)
+    model.learn(256, callback=[FrozenActor(until=64), Kickstart(_teacher(task), settings, 0)])
+    after = _gap(model, _teacher(task), obs)
+    alone = _model(task)
+    alone.learning_rate = 1e-12
+    alone._setup_lr_schedule()
+    alone.learn(256)
+    assert after < 0.7 * before and _gap(alone, _teacher(task), obs) > 0.95 * before
 
 
 # ---------------------------------------------------------------------------- mozzie-train

@@ -486,7 +486,7 @@ def train(task: Task | str, algo: str = "ppo", *, timesteps: int | None = None, 
 
     settings = hp.get("warm_start")
     teacher = None  # made before the run directory, so that a bad spec leaves none behind
-    if settings is not None and not resume:  # a resumed run is past its warm start
+    if settings is not None:
         spec = warm_start.teacher_spec(settings, team)
         teacher = prepare_policy(make_policy(spec, team, task.config), task.config, seed)
     opponent, opponent_label = _resolve_opponent(task, team, opponent)
@@ -522,10 +522,12 @@ def train(task: Task | str, algo: str = "ppo", *, timesteps: int | None = None, 
                          resume_from=int(model.num_timesteps) if resume else None)
     model.set_logger(logger)
     callbacks = [validation, checkpoint]
-    if teacher is not None:
+    if teacher is not None and not resume:  # a resumed run is past its warm start
         _warm_start(model, teacher, settings, seed, validation, run_dir, meta)
     if settings is not None and settings["critic_timesteps"] > model.num_timesteps:
         callbacks.append(warm_start.FrozenActor(settings["critic_timesteps"]))
+    if settings is not None and settings["kickstart_timesteps"] > model.num_timesteps:
+        callbacks.append(warm_start.Kickstart(teacher, settings, seed))
     try:
         model.learn(max(hp["n_timesteps"] - model.num_timesteps, 0),
                     callback=CallbackList(callbacks),

@@ -15,6 +15,11 @@ The hyperparameter ``warm_start`` (a mapping; see ``train/hyperparams/ppo.yml``)
 3. **Critic warm-up** (:class:`FrozenActor`): for the first ``critic_timesteps`` of PPO only the
    value network learns, so that the first policy updates use advantages of a critic that has
    seen the cloned policy's returns rather than of a random one (which would undo the clone).
+4. **Kickstarting** (:class:`Kickstart`, after Schmitt et al. 2018), alternated with PPO: before
+   each PPO update the teacher labels the rollout's observations and the policy takes
+   ``kickstart_epochs`` passes of the cloning loss over them, at a learning rate that fades
+   linearly from the cloning's to 0 at ``kickstart_timesteps``. PPO alone drifts away from a
+   good clone within a few updates; the pull towards the teacher lets it improve on it slowly.
 
 The teacher is a scripted spec of the learning team (e.g. ``VelocityAlignment`` or a tuned spec
 from ``mozzie_envs/tuned_baselines.json``); a game's phases (``mozzie-game``) share their
@@ -43,6 +48,8 @@ WARM_START_DEFAULTS: dict[str, Any] = {
     "learning_rate": 1.0e-3,
     "log_std": -1.5,            # exploration noise of the cloned policy (None: leave it)
     "critic_timesteps": 0,      # PPO timesteps during which only the critic learns
+    "kickstart_timesteps": 0,   # PPO timesteps over which the cloning loss fades out (0: off)
+    "kickstart_epochs": 1,      # cloning passes over each rollout, at full weight
 }
 
 
@@ -65,7 +72,8 @@ def check_warm_start(value: Any, algo: str) -> dict[str, Any] | None:
         raise ValueError(f"warm_start.teacher={out['teacher']!r} must be a scripted policy spec "
                          "or a mapping of team names to specs (a game's two teams)")
     for key, minimum in (("samples", 1), ("dagger_rounds", 0), ("epochs", 1),
-                         ("batch_size", 1), ("critic_timesteps", 0)):
+                         ("batch_size", 1), ("critic_timesteps", 0), ("kickstart_timesteps", 0),
+                         ("kickstart_epochs", 1)):
         v = out[key]
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not float(v).is_integer() \
                 or v < minimum:
@@ -137,6 +145,12 @@ def _student(policy: Any):
     return act
 
 
+def _label(teacher: Any, observations: np.ndarray, seed: int) -> np.ndarray:
+    """The teacher's actions for a rollout's observations (n_steps, rows, D), in time order."""
+    teacher.reset(seed)
+    return np.stack([np.asarray(teacher(obs), dtype=np.float32) for obs in observations])
+
+
 def behaviour_clone(model: Any, teacher: Any, settings: dict[str, Any], seed: int
                     ) -> dict[str, Any]:
     """Fit ``model.policy`` to ``teacher`` (a bound scripted batch policy) in ``model``'s
@@ -146,7 +160,7 @@ def behaviour_clone(model: Any, teacher: Any, settings: dict[str, Any], seed: in
     venv, policy = model.get_env(), model.policy
     rng = np.random.default_rng(seed)
     torch.manual_seed(seed)
-    optimizer = torch.optim.Adam(policy.parameters(), lr=settings["learning_rate"])
+    optimizer = cloning_optimizer(policy, settings)
     teacher.reset(seed)
     obs = venv.reset()
     data_obs, data_act, rounds = [], [], []
@@ -165,6 +179,47 @@ def behaviour_clone(model: Any, teacher: Any, settings: dict[str, Any], seed: in
         with torch.no_grad():
             policy.log_std.fill_(float(settings["log_std"]))
     return {**settings, "rounds": rounds, "seconds": time.perf_counter() - start}
+
+
+def cloning_optimizer(policy: Any, settings: dict[str, Any]) -> torch.optim.Optimizer:
+    """Adam over the policy's parameters at the cloning learning rate."""
+    return torch.optim.Adam(policy.parameters(), lr=settings["learning_rate"])
+
+
+class Kickstart(BaseCallback):
+    """The cloning loss between PPO's updates, fading out (module docstring, step 4)."""
+
+    def __init__(self, teacher: Any, settings: dict[str, Any], seed: int):
+        super().__init__()
+        self.teacher, self.settings = teacher, settings
+        self.rng = np.random.default_rng(seed)
+        self.seed = seed
+        self._optimizer: torch.optim.Optimizer | None = None
+
+    def weight(self, timesteps: int) -> float:
+        """The fraction of the cloning learning rate used at ``timesteps``."""
+        until = self.settings["kickstart_timesteps"]
+        return max(0.0, 1.0 - timesteps / until) if until > 0 else 0.0
+
+    def _on_rollout_end(self) -> None:
+        weight = self.weight(self.model.num_timesteps)
+        policy = self.model.policy
+        if weight <= 0.0 or not policy.log_std.requires_grad:  # faded out, or critic warm-up
+            return
+        if self._optimizer is None:
+            self._optimizer = cloning_optimizer(policy, self.settings)
+        for group in self._optimizer.param_groups:
+            group["lr"] = weight * self.settings["learning_rate"]
+        observations = self.model.rollout_buffer.observations
+        labels = _label(self.teacher, observations, self.seed + self.model.num_timesteps)
+        dim = observations.shape[-1]
+        _fit(policy, observations.reshape(-1, dim), labels.reshape(-1, labels.shape[-1]),
+             self.settings["kickstart_epochs"], self.settings["batch_size"], self._optimizer,
+             self.rng)
+        self.logger.record("train/kickstart_weight", weight)
+
+    def _on_step(self) -> bool:
+        return True
 
 
 def actor_parameters(policy: Any) -> list[torch.nn.Parameter]:
