@@ -302,18 +302,30 @@ def task_at(task: Task, gamma: float | None = None) -> Task:
         config, intruder_speed=float(speed)))
 
 
+def _sweep_base(run: Run, sweep_task: Task) -> Task:
+    """The task a learned guardian run is swept on: the sweep task in the run's control track."""
+    control = get_task(run.task_name).config.control
+    if control == sweep_task.config.control:
+        return sweep_task
+    return dataclasses.replace(sweep_task, config=GuardiansConfig.from_kwargs(
+        sweep_task.config, control=control))
+
+
 def sweeps(runs: list[Run], evaluator: Evaluator, quick: bool) -> dict[str, Any]:
     """P_cap against K_r (random swarming) and against Γ (baselines and learned guardians)."""
     task = get_task(SWEEP_TASK)
     krs = QUICK_SWEEP_KR if quick else SWEEP_KR
     gammas = QUICK_SWEEP_GAMMA if quick else SWEEP_GAMMA
     kr = [evaluator(task, f"RandomSwarming:k_r={k}", "guardians") for k in krs]
-    policies = {spec: spec for spec in HEADLINE_BASELINES}
-    policies.update({f"{run.label} [{run.task}]": str(run.model) for run in runs
-                     if run.team == "guardians" and run.task_name in
+    # The scripted strategies score the same in both tracks (tests/test_strategy_control.py);
+    # a learned swarm is swept in its own task's track (a strategy-track model sets only the
+    # swarming force).
+    policies = {spec: (spec, task) for spec in HEADLINE_BASELINES}
+    policies.update({f"{run.label} [{run.task}]": (str(run.model), _sweep_base(run, task))
+                     for run in runs if run.team == "guardians" and run.task_name in
                      {t.name for t in TASKS.values() if t.family == "guardians"}})
-    by_gamma = {name: [evaluator(task_at(task, g), spec, "guardians") for g in gammas]
-                for name, spec in policies.items()}
+    by_gamma = {name: [evaluator(task_at(base, g), spec, "guardians") for g in gammas]
+                for name, (spec, base) in policies.items()}
     return {"k_r": list(krs), "k_r_results": kr, "gamma": list(gammas),
             "gamma_results": by_gamma, "task": task.id}
 

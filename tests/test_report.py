@@ -159,3 +159,16 @@ def test_learning_curves_draw_the_best_tuned_scripted_baseline():
         best = report.tuned_best(task.id, task.team)
         assert best["validation"]["estimate"] == expected
     assert report.tuned_best("guardians-gamma0.9-v0", "guardians") is None
+
+
+def test_a_learned_swarm_is_swept_in_its_own_track(tmp_path):
+    from pathlib import Path
+
+    sweep_task = get_task(report.SWEEP_TASK)
+    for task_id, control in (("guardians-strategy-gamma0.5-v1", "strategy"),
+                             ("guardians-gamma0.5-v1", "full")):
+        run = report.Run(task=task_id, team="guardians", algo="ppo", seed=0,
+                         model=Path("m.zip"), folder=tmp_path, timesteps=1)
+        base = report._sweep_base(run, sweep_task)
+        assert base.config.control == control
+        assert base.config.intruder_speed == sweep_task.config.intruder_speed

@@ -72,7 +72,17 @@ guardians-gamma0.9: &guardians
   checkpoint_freq: 1000000
 guardians-gamma0.5: *guardians
 guardians-latency: *guardians
-guardians-strategy-gamma0.9: *guardians
+# The strategy track at Γ = 0.9, warm-started from velocity alignment (mozzie_train.warm_start):
+# DAgger (the teacher's 200k decisions, then 4 rounds of the student's), a critic warm-up of 20
+# rollouts, then PPO at a third of the learning rate, with the slot encoder; ~11 min here.
+guardians-strategy-gamma0.9:
+  <<: *guardians
+  n_timesteps: 2000000
+  learning_rate: 1.0e-4
+  eval_freq: 250000
+  policy_kwargs: {features_extractor_class: SlotSet}
+  warm_start: {teacher: VelocityAlignment, samples: 200000, dagger_rounds: 4,
+               critic_timesteps: 204800}
 guardians-strategy-gamma0.5: *guardians
 guardians-strategy-latency: *guardians
 
