@@ -125,13 +125,18 @@ class Run:
 
 
 def find_runs(folders: Sequence[Path]) -> list[Run]:
-    """Every ``model.zip`` with a ``run.json`` beside it under ``folders``, sorted by path."""
+    """Every ``model.zip`` with a ``run.json`` beside it under ``folders``, sorted by path.
+
+    The model evaluated is the run's ``best_model.zip`` where it has one (the checkpoint with the
+    best validation score: model selection on the validation episodes, which the test episodes
+    never meet), else its final ``model.zip``."""
     runs = []
     for folder in folders:
         for meta in sorted(Path(folder).glob("**/run.json")):
-            model = meta.parent / "model.zip"
-            if not model.is_file():
+            if not (meta.parent / "model.zip").is_file():
                 continue
+            best = meta.parent / "best_model.zip"
+            model = best if best.is_file() else meta.parent / "model.zip"
             info = read_json(meta)
             task = info.get("task", {})
             task_id = task.get("id") if isinstance(task, dict) else str(task)

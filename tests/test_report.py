@@ -121,7 +121,7 @@ def test_report_lists_the_models_before_loading_them(tiny_report, capsys):
     out, argv, _ = tiny_report
     report.main(argv)
     printed = capsys.readouterr().out
-    model = str(next((out / "runs").glob("**/model.zip")))
+    model = str(next((out / "runs").glob("**/best_model.zip")))  # the validation's choice
     assert "loading 1 trained model(s)" in printed and model in printed
     assert printed.index(model) < printed.index("evaluating")
 
