@@ -36,7 +36,8 @@ torch.set_num_threads(1)  # more threads are much slower on a shared machine
 
 _NET = {"policy_kwargs": {"net_arch": [16]}, "n_envs": 2, "eval_episodes": 2}
 TINY = {
-    "ppo": {**_NET, "n_steps": 32, "batch_size": 32, "n_epochs": 1},
+    # warm_start None: the tasks' warm-started recipes (ppo.yml) clone for minutes.
+    "ppo": {**_NET, "n_steps": 32, "batch_size": 32, "n_epochs": 1, "warm_start": None},
     "sac": {**_NET, "batch_size": 32, "buffer_size": 2000, "learning_starts": 64},
     "td3": {**_NET, "batch_size": 32, "buffer_size": 2000, "learning_starts": 64},
 }
@@ -62,13 +63,17 @@ def quick(task, algo="ppo", run_dir=None, timesteps=256, **kwargs):
 # ------------------------------------------------------------------------- hyperparameters
 def test_hyperparams_merge_task_entry_over_default():
     pursuit = load_hyperparams("ppo", "pursuit-intercept")
-    guardians = load_hyperparams("ppo", "guardians-gamma0.9-v1")  # a versioned id works too
+    guardians = load_hyperparams("ppo", "guardians-gamma0.5-v1")  # a versioned id works too
     assert pursuit["n_timesteps"] == 300_000 and pursuit["gamma"] == 0.995
     assert guardians["n_timesteps"] == 20_000_000 and guardians["gamma"] == 0.99
     assert guardians["policy_kwargs"] == {"net_arch": [64, 64], "activation_fn": "tanh",
                                           "log_std_init": -1.0}
     assert guardians["normalize_reward"] is True
     assert load_hyperparams("ppo", "guardians-vs-intruders")["eval_episodes"] == 30
+    warm = load_hyperparams("ppo", "guardians-gamma0.9")  # the warm-started recipe
+    assert warm["warm_start"]["teacher"] == "VelocityAlignment" and warm["gamma"] == 0.99
+    assert warm["policy_kwargs"]["features_extractor_class"] == "SlotSet"
+    assert warm["policy_kwargs"]["net_arch"] == [64, 64]  # merged key by key over the default
     assert "noise_std" in load_hyperparams("td3", "pursuit-noisy")
 
 
@@ -76,7 +81,8 @@ def test_hyperparams_merge_task_entry_over_default():
 def test_every_task_has_valid_hyperparams(algo):
     for name in TASKS:
         hp = check_hyperparams(load_hyperparams(algo, name), algo)
-        assert isinstance(hp["learning_rate"], float)  # not the string "3e-4" of YAML 1.1
+        rate = hp["learning_rate"]  # not the string "3e-4" of YAML 1.1; or a schedule
+        assert isinstance(rate, float) or (rate.startswith("lin_") and float(rate[4:]) > 0)
 
 
 def test_yaml_values_and_dotted_assignments():

@@ -60,7 +60,7 @@ pursuit-tracking:
 # policy, deciding every 5 steps (the tasks' action_repeat: one SB3 step is 0.1 s), so
 # gamma 0.99 is a 10 s horizon. 20M timesteps are 250k decisions of 8 envs, ~10k episodes
 # (about 25 min on one core).
-guardians-gamma0.9: &guardians
+guardians-gamma0.5: &guardians
   n_timesteps: 20000000
   n_envs: 8                 # 8 envs x 10 guardians = 80 rows
   n_steps: 128              # 10240 timesteps per rollout, ~2000 updates in 20M
@@ -70,19 +70,24 @@ guardians-gamma0.9: &guardians
   eval_freq: 1000000
   eval_episodes: 100        # the guardian tasks' quick_episodes
   checkpoint_freq: 1000000
-guardians-gamma0.5: *guardians
 guardians-latency: *guardians
-# The strategy track at Γ = 0.9, warm-started from velocity alignment (mozzie_train.warm_start):
-# DAgger (the teacher's 200k decisions, then 4 rounds of the student's), a critic warm-up of 20
-# rollouts, then PPO at a third of the learning rate, with the slot encoder; ~11 min here.
-guardians-strategy-gamma0.9:
+# Γ = 0.9, warm-started from velocity alignment (mozzie_train.warm_start): DAgger (the teacher's
+# 200k decisions, then 4 rounds of the student's), a critic warm-up of 20 rollouts, then PPO at
+# a lower learning rate (linear decay from 5e-5), with the slot encoder; ~12 min here. The
+# validation peaks within 1M timesteps and falls later: the report plays best_model.zip.
+guardians-gamma0.9: &warm_guardians
   <<: *guardians
   n_timesteps: 2000000
-  learning_rate: 1.0e-4
+  learning_rate: lin_5.0e-5
   eval_freq: 250000
   policy_kwargs: {features_extractor_class: SlotSet}
   warm_start: {teacher: VelocityAlignment, samples: 200000, dagger_rounds: 4,
                critic_timesteps: 204800}
+# The same in the strategy track, where the pursuit is the environment's: the clone starts
+# higher (0.95 against 0.27) and a constant 1e-4 holds it; ~11 min here.
+guardians-strategy-gamma0.9:
+  <<: *warm_guardians
+  learning_rate: 1.0e-4
 guardians-strategy-gamma0.5: *guardians
 guardians-strategy-latency: *guardians
 
