@@ -72,6 +72,7 @@ from mozzie_eval.io import (
     write_text_atomic,
 )
 from mozzie_eval.policies import is_model_path, task_policy
+from mozzie_eval.swarm_behaviour import summary as swarm_summary
 from mozzie_eval.sweep import default_workers
 
 QUICK_TRAIN_TIMESTEPS = 250_000
@@ -82,6 +83,8 @@ SWEEP_GAMMA = (0.5, 0.7, 0.9, 1.1)
 QUICK_SWEEP_KR = (0.0, 0.2, 0.5, 0.9)
 QUICK_SWEEP_GAMMA = (0.5, 0.9)
 SWEEP_TASK = "guardians-gamma0.9"
+#: The Γ = 0.9 tasks whose learned swarms :func:`swarm_behaviour` measures.
+SWARM_BEHAVIOUR_TASKS = ("guardians-gamma0.9", "guardians-strategy-gamma0.9")
 #: The headline: learned guardians against these two at Γ = 0.9 and 0.5.
 HEADLINE_TASKS = ("guardians-gamma0.9", "guardians-gamma0.5")
 HEADLINE_BASELINES = ("VelocityAlignment", "RandomSwarming:k_r=0.2")
@@ -465,6 +468,53 @@ def guardian_paths(task: Task, spec: Any, max_steps: int | None = None) -> dict[
     return {"guardians": pos[:, :n], "intruders": intruders}
 
 
+def swarm_behaviour(runs: list[Run], quick: bool) -> dict[str, dict[str, Any]]:
+    """:func:`mozzie_eval.swarm_behaviour.encounter_statistics` at Γ = 0.9 for the headline
+    baselines (guardians-gamma0.9) and each learned guardian run of a Γ = 0.9 task (on its own
+    task), over the protocol's first 100 episodes (10 with ``quick``)."""
+    from mozzie_eval.swarm_behaviour import encounter_statistics
+
+    episodes = 10 if quick else 100
+    task = get_task(SWEEP_TASK)
+    policies = {spec: (spec, task) for spec in HEADLINE_BASELINES}
+    policies.update({run.label: (str(run.model), get_task(run.task_name)) for run in runs
+                     if run.team == "guardians" and not run.stale
+                     and run.task_name in SWARM_BEHAVIOUR_TASKS})
+    return {name: encounter_statistics(on, spec, episodes) for name, (spec, on) in
+            policies.items()}
+
+
+def swarm_behaviour_table(data: dict[str, dict[str, Any]]) -> list[str]:
+    """The Markdown table of :func:`swarm_behaviour` (medians, fractions)."""
+    lines = ["| policy | median guardian speed (m/s) | median encounter speed (m/s) | "
+             "encounters within v0 | P_align |", "|---|---|---|---|---|"]
+    for name, stats in data.items():
+        s = swarm_summary(stats)
+        lines.append(f"| {name} | {s['median_speed']:.2f} | {s['median_encounter_speed']:.2f} | "
+                     f"{s['encounters_within_v0']:.2f} | {s['p_align']:.2f} |")
+    return lines
+
+
+def plot_swarm_behaviour(data: dict[str, dict[str, Any]], path: Path) -> Path:
+    """Histograms of the guardians' speeds and of the encounter speeds, with v0 (5.6)."""
+    fig = new_figure(figsize=(11, 4), layout="constrained")
+    speed_ax, enc_ax = fig.subplots(1, 2)
+    for name, stats in data.items():
+        speed_ax.hist(stats["speed"], bins=40, range=(0, 3), density=True, histtype="step",
+                      label=name)
+        enc_ax.hist(stats["encounter_speed"], bins=30, range=(0, 6), density=True,
+                    histtype="step", label=name)
+    v0 = next(iter(data.values()))["v0"] if data else float("nan")
+    enc_ax.axvline(v0, color="k", ls=":", label=f"v0 (5.6) = {v0:.2f} m/s")
+    speed_ax.set_xlabel("guardian speed after the warm-up (m/s)")
+    enc_ax.set_xlabel("relative speed at the first close encounter (m/s)")
+    for ax in (speed_ax, enc_ax):
+        ax.set_ylabel("density")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    return save_figure_atomic(fig, path, dpi=120)
+
+
 def plot_guardian_paths(runs: list[Run], path: Path) -> Path:
     """Episode 0 of guardians-gamma0.9: the paths of the guardians (colour) and of the
     intruder (black) under the headline baselines and each learned guardian policy."""
@@ -696,6 +746,18 @@ def build_report(args: argparse.Namespace, argv: Sequence[str] = ()) -> dict[str
         if any(t.name == SWEEP_TASK for t in tasks):
             plots.append(("Guardians, episode 0",
                           plot_guardian_paths(runs, out / "guardian_paths.png").name))
+            print("measuring the swarms' speeds …", flush=True)
+            behaviour = swarm_behaviour(runs, args.quick)
+            report["swarm_behaviour"] = {name: swarm_summary(stats)
+                                         for name, stats in behaviour.items()}
+            body += ["## What the swarms do at Γ = 0.9", "",
+                     "Guardian speeds after the warm-up and the relative speed of each "
+                     "intruder's first close encounter (< ρ_p), against the capture ball v0 of "
+                     "(5.6); P_align: an intruder met aligned (‖v_T/P‖ ≤ v0) by some guardian "
+                     "(§5.3.1). Learned runs on their own task (strategy or full control).", "",
+                     *swarm_behaviour_table(behaviour), ""]
+            plots.append(("Guardian and encounter speeds at Γ = 0.9", plot_swarm_behaviour(
+                behaviour, out / "swarm_speeds.png").name))
         if any(t.name == "pursuit-intercept" for t in tasks):
             plots.append(("Pursuit, episode 0",
                           plot_pursuit_paths(runs, out / "pursuit_paths.png").name))

@@ -135,7 +135,7 @@ def chunk_policy_seed(seed: int, chunk_index: int) -> int:
 
 
 def play_chunk(config: GuardiansConfig, policy: Any, seed: int, chunk: int, index: int,
-               size: int, intruder_policy: Any = None
+               size: int, intruder_policy: Any = None, observe: Any = None
                ) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray]:
     """Play episodes ``index·chunk … index·chunk + size − 1`` of ``config`` in one batch.
 
@@ -147,7 +147,9 @@ def play_chunk(config: GuardiansConfig, policy: Any, seed: int, chunk: int, inde
     the step where it is first done; the batch keeps stepping the others until all are done. (The
     environment stops booking an intruder once it is captured or gone, so the records would not
     change later either; freezing them makes the result independent of that.) Returns the
-    records, the steps and whether each episode was truncated.
+    records, the steps and whether each episode was truncated. ``observe(batch, playing)``, if
+    given, is called after every step with the mask of the episodes that were still being played
+    (e.g. to sample the state, as :mod:`mozzie_eval.swarm_behaviour` does).
     """
     if (intruder_policy is None) != (config.intruders != "agents"):
         raise ValueError(f"intruder_policy={intruder_policy!r}: needed exactly when "
@@ -165,6 +167,8 @@ def play_chunk(config: GuardiansConfig, policy: Any, seed: int, chunk: int, inde
         res = batch.step(pol(obs), None if intruders is None
                          else intruders(batch.intruder_observations()))
         obs = res.obs
+        if observe is not None:
+            observe(batch, ~done)
         newly = (res.terminated | res.truncated) & ~done
         if newly.any():
             metrics = batch.metrics()

@@ -290,3 +290,33 @@ def test_throughput_missing_peers_skip_with_a_reason(monkeypatch, capsys):
                                             for b in ppo["backends"].values())
     out = capsys.readouterr().out
     assert "MPE simple_tag peer skipped" in out
+
+
+# ---------------------------------------------------------------------------- swarm behaviour
+def test_a_swarm_at_rest_meets_every_intruder_at_its_speed():
+    """Static guardians hold their station: speed 0 after the warm-up, and each intruder met is
+    met at v_T, outside the capture ball v0 < v_T (5.6), so none aligned."""
+    from mozzie_envs.tasks import get_task
+    from mozzie_eval.swarm_behaviour import encounter_statistics, summary
+
+    task = get_task("guardians-gamma0.9").with_config(**SHORT)
+    stats = encounter_statistics(task, "Static:k_p=4,k_d=4", episodes=6)
+    out = summary(stats)
+    assert out["median_speed"] < 1e-3 and stats["speed"].size > 0
+    assert out["intruders_met"] >= 1
+    np.testing.assert_allclose(stats["encounter_speed"], task.config.intruder_speed, rtol=0.02)
+    assert out["encounters_within_v0"] == 0.0 and out["p_align"] == 0.0
+    assert stats["v0"] == pytest.approx(analysis.v0(0.9, task.config.alpha,
+                                                    task.config.intruder_speed))
+
+
+def test_the_observer_of_a_chunk_sees_each_step_with_the_episodes_still_played():
+    from mozzie_eval.sweep import play_chunk
+
+    seen = []
+    config = tiny_config()
+    _, steps, _ = play_chunk(config, Static(), 0, 3, 0, 3,
+                             observe=lambda batch, playing: seen.append(playing.copy()))
+    assert len(seen) == steps.max()
+    assert [int(mask.sum()) for mask in seen] == [int((steps >= k).sum())
+                                                  for k in range(1, steps.max() + 1)]
