@@ -299,3 +299,26 @@ def test_resume_with_damaged_or_missing_files(killed_run):
     (run_dir / "vecnormalize.pkl").unlink()
     with pytest.warns(UserWarning, match="vecnormalize.pkl is missing.*fresh reward"):
         quick(task, "ppo", run_dir, timesteps=256, eval_freq=0, resume=True)
+
+
+def test_train_config_changes_only_the_training_environments(tmp_path, monkeypatch):
+    from mozzie_train import sb3 as sb3_mod
+
+    made = []
+    real = sb3_mod.SharedVecEnv
+
+    def spy(config, *args, **kwargs):
+        made.append(config)
+        return real(config, *args, **kwargs)
+
+    monkeypatch.setattr(sb3_mod, "SharedVecEnv", spy)
+    task = short("guardians-gamma0.5")
+    result = quick(task, run_dir=tmp_path / "run",
+                   hyperparams={"train_config": {"certificate_shaping": 0.0}})
+    assert made[0].certificate_shaping == 0.0 and task.config.certificate_shaping == 1.0
+    meta = json.loads((result.run_dir / "run.json").read_text(encoding="utf-8"))
+    assert meta["task"]["config"]["certificate_shaping"] == 1.0  # the task, as validated
+    with pytest.raises(ValueError, match="shaping_weight"):
+        quick(task, run_dir=tmp_path / "bad", hyperparams={"train_config": {"shaping_weight": 1}})
+    with pytest.raises(ValueError, match="train_config=3"):
+        quick(task, run_dir=tmp_path / "bad2", hyperparams={"train_config": 3})

@@ -135,7 +135,8 @@ ALGORITHMS: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "sac": SAC, "td3": TD3
 HYPERPARAMS_DIR = Path(__file__).resolve().parent / "hyperparams"
 #: Hyperparameters train() consumes itself; all others are the algorithm's keyword arguments.
 TRAIN_KEYS = ("n_timesteps", "n_envs", "policy", "policy_kwargs", "eval_freq", "eval_episodes",
-              "checkpoint_freq", "noise_std", "normalize_reward", "warm_start")
+              "checkpoint_freq", "noise_std", "normalize_reward", "warm_start",
+              "train_config")
 #: What may change when a run is resumed (the rest is fixed by the checkpoint).
 RESUMABLE_KEYS = ("n_timesteps", "eval_freq", "eval_episodes", "checkpoint_freq")
 #: Hyperparameters that may be given as ``lin_<value>`` (linear decay to 0).
@@ -316,6 +317,9 @@ def check_hyperparams(hp: dict[str, Any], algo: str) -> dict[str, Any]:
     hp["policy_kwargs"] = kwargs
     if hp.get("warm_start") is not None:
         hp["warm_start"] = warm_start.check_warm_start(hp["warm_start"], algo)
+    if hp.get("train_config") is not None and not isinstance(hp["train_config"], dict):
+        raise ValueError(f"train_config={hp['train_config']!r} must be a mapping of "
+                         "configuration fields to values")
     if "noise_std" in hp:
         if algo == "ppo":
             raise ValueError("noise_std: PPO explores with its stochastic policy and takes no "
@@ -490,7 +494,10 @@ def train(task: Task | str, algo: str = "ppo", *, timesteps: int | None = None, 
         spec = warm_start.teacher_spec(settings, team)
         teacher = prepare_policy(make_policy(spec, team, task.config), task.config, seed)
     opponent, opponent_label = _resolve_opponent(task, team, opponent)
-    venv = VecMonitor(SharedVecEnv(task.config, hp["n_envs"], team=team, opponent=opponent,
+    # train_config changes the training environments only (e.g. their reward terms); the
+    # validation and the test episodes are the task's.
+    trained_on = task.with_config(**hp["train_config"]) if hp.get("train_config") else task
+    venv = VecMonitor(SharedVecEnv(trained_on.config, hp["n_envs"], team=team, opponent=opponent,
                                    seed=seed, action_repeat=task.action_repeat))
     if hp.get("normalize_reward"):
         venv = normalized_rewards(venv, hp.get("gamma", 0.99),

@@ -16,6 +16,8 @@
 #   warm_start       behaviour cloning (DAgger) from a scripted teacher before PPO, e.g.
 #                    {teacher: VelocityAlignment, samples: 200000, dagger_rounds: 4,
 #                     critic_timesteps: 204800}; keys and defaults: mozzie_train.warm_start
+#   train_config     configuration fields changed in the training environments only, e.g.
+#                    {certificate_shaping: 0.0} (validation and tests play the task)
 # learning_rate and clip_range may be `lin_<value>`: linear decay from <value> to 0.
 #
 # Timesteps count SB3 rows: one step of a guardian task with n_envs = 8 is 8 x 10 guardians =
