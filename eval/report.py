@@ -83,8 +83,9 @@ SWEEP_GAMMA = (0.5, 0.7, 0.9, 1.1)
 QUICK_SWEEP_KR = (0.0, 0.2, 0.5, 0.9)
 QUICK_SWEEP_GAMMA = (0.5, 0.9)
 SWEEP_TASK = "guardians-gamma0.9"
-#: The Γ = 0.9 tasks whose learned swarms :func:`swarm_behaviour` measures.
-SWARM_BEHAVIOUR_TASKS = ("guardians-gamma0.9", "guardians-strategy-gamma0.9")
+#: The Γ = 0.9 tasks (one per track) whose learned swarms are swept over Γ (:func:`sweeps`) and
+#: measured (:func:`swarm_behaviour`); a learned run of another task is evaluated on its own.
+GAMMA_0_9_TASKS = ("guardians-gamma0.9", "guardians-strategy-gamma0.9")
 #: The headline: learned guardians against these two at Γ = 0.9 and 0.5.
 HEADLINE_TASKS = ("guardians-gamma0.9", "guardians-gamma0.5")
 HEADLINE_BASELINES = ("VelocityAlignment", "RandomSwarming:k_r=0.2")
@@ -320,7 +321,8 @@ def _sweep_base(run: Run, sweep_task: Task) -> Task:
 
 
 def sweeps(runs: list[Run], evaluator: Evaluator, quick: bool) -> dict[str, Any]:
-    """P_cap against K_r (random swarming) and against Γ (baselines and learned guardians)."""
+    """P_cap against K_r (random swarming) and against Γ (the headline baselines and the learned
+    guardians of the Γ = 0.9 tasks, each in its own track)."""
     task = get_task(SWEEP_TASK)
     krs = QUICK_SWEEP_KR if quick else SWEEP_KR
     gammas = QUICK_SWEEP_GAMMA if quick else SWEEP_GAMMA
@@ -330,8 +332,8 @@ def sweeps(runs: list[Run], evaluator: Evaluator, quick: bool) -> dict[str, Any]
     # swarming force).
     policies = {spec: (spec, task) for spec in HEADLINE_BASELINES}
     policies.update({f"{run.label} [{run.task}]": (str(run.model), _sweep_base(run, task))
-                     for run in runs if run.team == "guardians" and run.task_name in
-                     {t.name for t in TASKS.values() if t.family == "guardians"}})
+                     for run in runs if run.team == "guardians"
+                     and run.task_name in GAMMA_0_9_TASKS})
     by_gamma = {name: [evaluator(task_at(base, g), spec, "guardians") for g in gammas]
                 for name, (spec, base) in policies.items()}
     return {"k_r": list(krs), "k_r_results": kr, "gamma": list(gammas),
@@ -479,7 +481,7 @@ def swarm_behaviour(runs: list[Run], quick: bool) -> dict[str, dict[str, Any]]:
     policies = {spec: (spec, task) for spec in HEADLINE_BASELINES}
     policies.update({run.label: (str(run.model), get_task(run.task_name)) for run in runs
                      if run.team == "guardians" and not run.stale
-                     and run.task_name in SWARM_BEHAVIOUR_TASKS})
+                     and run.task_name in GAMMA_0_9_TASKS})
     return {name: encounter_statistics(on, spec, episodes) for name, (spec, on) in
             policies.items()}
 
