@@ -479,8 +479,8 @@ def swarm_behaviour(runs: list[Run], quick: bool) -> dict[str, dict[str, Any]]:
     episodes = 10 if quick else 100
     task = get_task(SWEEP_TASK)
     policies = {spec: (spec, task) for spec in HEADLINE_BASELINES}
-    policies.update({run.label: (str(run.model), get_task(run.task_name)) for run in runs
-                     if run.team == "guardians" and not run.stale
+    policies.update({f"{run.label} [{run.task}]": (str(run.model), get_task(run.task_name))
+                     for run in runs if run.team == "guardians" and not run.stale
                      and run.task_name in GAMMA_0_9_TASKS})
     return {name: encounter_statistics(on, spec, episodes) for name, (spec, on) in
             policies.items()}
