@@ -320,6 +320,19 @@ def _sweep_base(run: Run, sweep_task: Task) -> Task:
         sweep_task.config, control=control))
 
 
+def gamma_0_9_policies(runs: list[Run]) -> dict[str, tuple[Any, Task]]:
+    """The guardian policies compared at Γ = 0.9, each with the task it plays: the headline
+    baselines on the sweep task, and the learned runs of the Γ = 0.9 tasks on the sweep task in
+    their own track (:func:`_sweep_base`). The scripted strategies score the same in both tracks
+    (tests/test_strategy_control.py); a strategy-track model sets only the swarming force."""
+    task = get_task(SWEEP_TASK)
+    policies: dict[str, tuple[Any, Task]] = {spec: (spec, task) for spec in HEADLINE_BASELINES}
+    policies.update({f"{run.label} [{run.task}]": (str(run.model), _sweep_base(run, task))
+                     for run in runs if run.team == "guardians"
+                     and run.task_name in GAMMA_0_9_TASKS})
+    return policies
+
+
 def sweeps(runs: list[Run], evaluator: Evaluator, quick: bool) -> dict[str, Any]:
     """P_cap against K_r (random swarming) and against Γ (the headline baselines and the learned
     guardians of the Γ = 0.9 tasks, each in its own track)."""
@@ -327,15 +340,8 @@ def sweeps(runs: list[Run], evaluator: Evaluator, quick: bool) -> dict[str, Any]
     krs = QUICK_SWEEP_KR if quick else SWEEP_KR
     gammas = QUICK_SWEEP_GAMMA if quick else SWEEP_GAMMA
     kr = [evaluator(task, f"RandomSwarming:k_r={k}", "guardians") for k in krs]
-    # The scripted strategies score the same in both tracks (tests/test_strategy_control.py);
-    # a learned swarm is swept in its own task's track (a strategy-track model sets only the
-    # swarming force).
-    policies = {spec: (spec, task) for spec in HEADLINE_BASELINES}
-    policies.update({f"{run.label} [{run.task}]": (str(run.model), _sweep_base(run, task))
-                     for run in runs if run.team == "guardians"
-                     and run.task_name in GAMMA_0_9_TASKS})
     by_gamma = {name: [evaluator(task_at(base, g), spec, "guardians") for g in gammas]
-                for name, (spec, base) in policies.items()}
+                for name, (spec, base) in gamma_0_9_policies(runs).items()}
     return {"k_r": list(krs), "k_r_results": kr, "gamma": list(gammas),
             "gamma_results": by_gamma, "task": task.id}
 
@@ -471,19 +477,13 @@ def guardian_paths(task: Task, spec: Any, max_steps: int | None = None) -> dict[
 
 
 def swarm_behaviour(runs: list[Run], quick: bool) -> dict[str, dict[str, Any]]:
-    """:func:`mozzie_eval.swarm_behaviour.encounter_statistics` at Γ = 0.9 for the headline
-    baselines (guardians-gamma0.9) and each learned guardian run of a Γ = 0.9 task (on its own
-    task), over the protocol's first 100 episodes (10 with ``quick``)."""
+    """:func:`mozzie_eval.swarm_behaviour.encounter_statistics` of :func:`gamma_0_9_policies`
+    over the protocol's first 100 episodes (10 with ``quick``)."""
     from mozzie_eval.swarm_behaviour import encounter_statistics
 
     episodes = 10 if quick else 100
-    task = get_task(SWEEP_TASK)
-    policies = {spec: (spec, task) for spec in HEADLINE_BASELINES}
-    policies.update({f"{run.label} [{run.task}]": (str(run.model), get_task(run.task_name))
-                     for run in runs if run.team == "guardians" and not run.stale
-                     and run.task_name in GAMMA_0_9_TASKS})
     return {name: encounter_statistics(on, spec, episodes) for name, (spec, on) in
-            policies.items()}
+            gamma_0_9_policies(runs).items()}
 
 
 def swarm_behaviour_table(data: dict[str, dict[str, Any]]) -> list[str]:

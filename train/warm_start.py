@@ -38,6 +38,8 @@ import numpy as np
 import torch
 from stable_baselines3.common.callbacks import BaseCallback
 
+from mozzie_envs.core.validation import require_bounded, require_positive
+
 #: Keys of the ``warm_start`` hyperparameter and their defaults.
 WARM_START_DEFAULTS: dict[str, Any] = {
     "teacher": None,            # scripted spec of the learning team, or {team: spec} (required)
@@ -79,13 +81,9 @@ def check_warm_start(value: Any, algo: str) -> dict[str, Any] | None:
                 or v < minimum:
             raise ValueError(f"warm_start.{key}={v!r} must be an integer >= {minimum}")
         out[key] = int(v)
-    rate = out["learning_rate"]
-    if isinstance(rate, bool) or not isinstance(rate, (int, float)) or not 0 < rate < math.inf:
-        raise ValueError(f"warm_start.learning_rate={rate!r} must be a finite number > 0")
-    log_std = out["log_std"]
-    if log_std is not None and (isinstance(log_std, bool) or not isinstance(log_std, (int, float))
-                                or not math.isfinite(log_std)):
-        raise ValueError(f"warm_start.log_std={log_std!r} must be a finite number or null")
+    out["learning_rate"] = require_positive("warm_start.learning_rate", out["learning_rate"])
+    if out["log_std"] is not None:
+        out["log_std"] = require_bounded("warm_start.log_std", out["log_std"])
     return out
 
 
@@ -100,6 +98,11 @@ def teacher_spec(settings: dict[str, Any], team: str) -> str:
     return teacher[team]
 
 
+def _teacher_actions(teacher: Any, obs: np.ndarray) -> np.ndarray:
+    """The teacher's actions for observations (rows, D), as the float32 cloning targets."""
+    return np.asarray(teacher(obs), dtype=np.float32)
+
+
 def _collect(venv: Any, teacher: Any, student: Any | None, obs: np.ndarray, samples: int
              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Play ``student`` (or the teacher where None) for ``samples`` rows; returns the
@@ -107,7 +110,7 @@ def _collect(venv: Any, teacher: Any, student: Any | None, obs: np.ndarray, samp
     seen, labels = [], []
     rows = obs.shape[0]
     for _ in range(max(1, math.ceil(samples / rows))):
-        target = np.asarray(teacher(obs), dtype=np.float32)
+        target = _teacher_actions(teacher, obs)
         seen.append(obs.copy())
         labels.append(target)
         action = target if student is None else student(obs)
@@ -138,17 +141,14 @@ def _fit(policy: Any, obs: np.ndarray, actions: np.ndarray, epochs: int, batch_s
 
 
 def _student(policy: Any):
-    def act(obs: np.ndarray) -> np.ndarray:
-        with torch.no_grad():
-            mean = policy.get_distribution(torch.as_tensor(obs, device=policy.device)).mode()
-        return np.clip(mean.cpu().numpy(), -1.0, 1.0)
-    return act
+    """The policy's deterministic action (its mean, clipped to the action space)."""
+    return lambda obs: policy.predict(obs, deterministic=True)[0]
 
 
 def _label(teacher: Any, observations: np.ndarray, seed: int) -> np.ndarray:
     """The teacher's actions for a rollout's observations (n_steps, rows, D), in time order."""
     teacher.reset(seed)
-    return np.stack([np.asarray(teacher(obs), dtype=np.float32) for obs in observations])
+    return np.stack([_teacher_actions(teacher, obs) for obs in observations])
 
 
 def behaviour_clone(model: Any, teacher: Any, settings: dict[str, Any], seed: int
