@@ -29,6 +29,7 @@ COMMANDS = {
     "mozzie-fidelity": "mozzie_eval.fidelity",
     "mozzie-tune": "mozzie_eval.tune",
     "mozzie-cell-speed": "mozzie_eval.cell_speed",
+    "mozzie-train-speed": "mozzie_eval.train_speed",
 }
 
 
@@ -67,3 +68,4 @@ throughput = _command(COMMANDS["mozzie-throughput"])
 fidelity = _command(COMMANDS["mozzie-fidelity"])
 tune = _command(COMMANDS["mozzie-tune"])
 cell_speed = _command(COMMANDS["mozzie-cell-speed"])
+train_speed = _command(COMMANDS["mozzie-train-speed"])

@@ -176,7 +176,13 @@ def test_run_directory_contents(tmp_path):
         rows = list(csv.DictReader(f))
     assert [int(r["timesteps"]) for r in rows] == [128, 256] and "p_cap" in rows[0]
     with open(run_dir / "progress.csv") as f:
-        assert "eval/return" in next(csv.reader(f))
+        rows = list(csv.DictReader(f))
+    assert "eval/return" in rows[0]
+    # PhaseTimer: cumulative seconds of rollouts and of updates, growing, both spent.
+    for key in ("time/rollout_s", "time/update_s"):
+        logged = [float(r[key]) for r in rows if r.get(key)]
+        assert logged == sorted(logged) and logged[-1] > 0, key
+    assert meta["torch_threads"] == 1
 
 
 @pytest.mark.parametrize("algo", ["ppo", "sac"])
@@ -232,6 +238,10 @@ def test_bad_input(tmp_path):
         quick(task, "ppo", tmp_path / "x", hyperparams={"noise_std": 0.1})
     with pytest.raises(ValueError, match="must be None"):
         quick(task, "ppo", tmp_path / "x", opponent="BioInspired")
+    for threads in (0, 1.5, True):
+        with pytest.raises(ValueError, match="torch_threads=.* must be an integer >= 1"):
+            quick(task, "ppo", tmp_path / "x", torch_threads=threads)
+    assert not (tmp_path / "x").exists()
     with pytest.raises(ValueError, match="no checkpoint.zip"):
         quick(task, "ppo", tmp_path / "fresh", resume=True)
     quick(task, "ppo", tmp_path / "done", timesteps=64)

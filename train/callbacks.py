@@ -107,6 +107,43 @@ class _Periodic(BaseCallback):
         raise NotImplementedError
 
 
+class PhaseTimer(BaseCallback):
+    """Logs where a run's time goes: ``time/rollout_s`` (collecting rollouts, with any validation
+    that fires during one) and ``time/update_s`` (the algorithm's updates between rollouts),
+    cumulative seconds since the callback started, at the end of each rollout and of training
+    (on-policy algorithms; off-policy ones update inside their rollouts)."""
+
+    def __init__(self):
+        super().__init__()
+        self.rollout_s = self.update_s = 0.0
+        self._mark: float | None = None
+
+    def _on_rollout_start(self) -> None:
+        now_s = time.perf_counter()
+        if self._mark is not None:  # the time since the last rollout ended went to the update
+            self.update_s += now_s - self._mark
+        self._mark = now_s
+
+    def _on_rollout_end(self) -> None:
+        now_s = time.perf_counter()
+        self.rollout_s += now_s - self._mark
+        self._mark = now_s
+        self._record()
+
+    def _on_training_end(self) -> None:
+        if self._mark is not None:  # the last update, after the last rollout
+            self.update_s += time.perf_counter() - self._mark
+            self._mark = None
+        self._record()
+
+    def _record(self) -> None:
+        self.logger.record("time/rollout_s", self.rollout_s)
+        self.logger.record("time/update_s", self.update_s)
+
+    def _on_step(self) -> bool:
+        return True
+
+
 class CheckpointCallback(_Periodic):
     """Save :func:`save_checkpoint` every ``freq`` timesteps and at the end of training."""
 

@@ -50,9 +50,11 @@ episodes of ``mozzie-evaluate`` are ``task.seed + t`` for t below the task's
 training environments are seeded ``seed + b`` and stay clear of both for seeds below 10⁶.
 
 Reproducibility: SB3 is seeded with ``--seed`` (Python, NumPy, PyTorch, the action space and
-the environments) and PyTorch runs on one thread (small MLPs gain nothing from more, and the
-result then does not depend on the machine's core count), so the same seed, code and machine
-give bit-identical parameters.
+the environments) and PyTorch runs on ``--torch-threads`` threads (default 1: the result then
+does not depend on the machine's core count, and small MLPs gain nothing from more), so the same
+seed, code, machine and thread count give bit-identical parameters. Two threads speed up the
+slot encoder's PPO updates on an otherwise idle 2-core machine (``python -m eval.train_speed``
+measures it); beside another job they make it slower.
 
 Resume: ``--resume`` loads ``checkpoint.zip`` (and the replay buffer) from the run directory,
 checks that ``run.json`` has the same task, configuration, algorithm, team and seed, and trains
@@ -111,6 +113,7 @@ from mozzie_eval.sweep import prepare_policy
 from mozzie_train import extractors, warm_start
 from mozzie_train.callbacks import (
     CheckpointCallback,
+    PhaseTimer,
     ValidationCallback,
     read_evaluations,
     save_checkpoint,
@@ -454,18 +457,22 @@ def train(task: Task | str, algo: str = "ppo", *, timesteps: int | None = None, 
           resume: bool = False, hyperparams: dict | None = None, progress_bar: bool = False,
           tensorboard: bool = True, eval_freq: int | None = None,
           eval_episodes: int | None = None, checkpoint_freq: int | None = None,
-          device: str = "cpu", verbose: int = 0) -> TrainResult:
+          device: str = "cpu", verbose: int = 0, torch_threads: int = 1) -> TrainResult:
     """Train ``algo`` for ``team`` on ``task`` into ``run_dir`` (see the module docstring).
 
     ``timesteps``/``eval_freq``/``eval_episodes``/``checkpoint_freq`` override the
     hyperparameters' ``n_timesteps`` etc.; ``hyperparams`` is merged over the YAML entry (over
     the run's recorded ones with ``resume``). ``opponent``: the other team of a game (a policy
-    object, a spec or a model path; None: the side's default). Sets PyTorch to one thread.
-    Raises ValueError for an unknown algo/task/team, bad hyperparameters, a run directory with a
-    checkpoint without ``resume``, or ``resume`` without one.
+    object, a spec or a model path; None: the side's default). Sets PyTorch to
+    ``torch_threads`` intra-op threads (default 1; see the module docstring). Raises ValueError
+    for an unknown algo/task/team, bad hyperparameters, bad ``torch_threads``, a run directory
+    with a checkpoint without ``resume``, or ``resume`` without one.
     """
     start = time.perf_counter()
-    torch.set_num_threads(1)
+    if not isinstance(torch_threads, (int, np.integer)) or isinstance(torch_threads, bool) \
+            or torch_threads < 1:
+        raise ValueError(f"torch_threads={torch_threads!r} must be an integer >= 1")
+    torch.set_num_threads(int(torch_threads))
     task = get_task(task) if isinstance(task, str) else task
     algo, cls = _algorithm(algo)
     team = task.side(team).team
@@ -528,7 +535,8 @@ def train(task: Task | str, algo: str = "ppo", *, timesteps: int | None = None, 
     logger = make_logger(run_dir, tensorboard, verbose,
                          resume_from=int(model.num_timesteps) if resume else None)
     model.set_logger(logger)
-    callbacks = [validation, checkpoint]
+    timer = PhaseTimer()  # first, so that the validation at the end is not counted
+    callbacks = [timer, validation, checkpoint]
     if teacher is not None and not resume:  # a resumed run is past its warm start
         _warm_start(model, teacher, settings, seed, validation, run_dir, meta)
     if settings is not None and settings["critic_timesteps"] > model.num_timesteps:
@@ -592,6 +600,10 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     parser.add_argument("--no-tensorboard", action="store_true", help="no tb/ logs")
     parser.add_argument("--verbose", action="store_true", help="SB3's logs on stdout")
     parser.add_argument("--device", default="cpu")
+    parser.add_argument("--torch-threads", type=int, default=1,
+                        help="PyTorch intra-op threads (default 1; 2 speeds up the slot encoder's "
+                        "updates by ~1.4x on an otherwise idle 2-core machine, and slows "
+                        "everything down when other jobs hold the cores)")
     return parser.parse_args(argv)
 
 
@@ -606,7 +618,8 @@ def main(argv: Sequence[str] | None = None) -> TrainResult:
                    resume=args.resume, hyperparams=overrides, progress_bar=not args.no_progress,
                    tensorboard=not args.no_tensorboard, eval_freq=args.eval_freq,
                    eval_episodes=args.eval_episodes, checkpoint_freq=args.checkpoint_freq,
-                   device=args.device, verbose=int(args.verbose))
+                   device=args.device, verbose=int(args.verbose),
+                   torch_threads=args.torch_threads)
     print(f"run dir: {result.run_dir}")
     if result.evaluations:
         last = result.evaluations[-1]
