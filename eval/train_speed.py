@@ -1,4 +1,4 @@
-"""PPO training speed of a task's recipe: samples/s, and where the time goes (``mozzie-train-speed``).
+"""PPO training speed of a recipe: samples/s and where the time goes (``mozzie-train-speed``).
 
 Usage::
 
@@ -94,7 +94,7 @@ def measure(task_name: str, settings: Sequence[str], timesteps: int, repeats: in
         for setting in settings:
             runs[setting].append(time_setting(task_name, setting, timesteps))
     rows = []
-    for setting, results in runs.items():
+    for results in runs.values():
         row = {k: v for k, v in results[0].items() if k not in ("samples_per_s", "rollout_s",
                                                                  "update_s")}
         for key in ("samples_per_s", "rollout_s", "update_s"):
