@@ -30,6 +30,7 @@ COMMANDS = {
     "mozzie-tune": "mozzie_eval.tune",
     "mozzie-cell-speed": "mozzie_eval.cell_speed",
     "mozzie-train-speed": "mozzie_eval.train_speed",
+    "mozzie-mosquito-swarms": "mozzie_eval.mosquito_swarms",
 }
 
 
@@ -69,3 +70,4 @@ fidelity = _command(COMMANDS["mozzie-fidelity"])
 tune = _command(COMMANDS["mozzie-tune"])
 cell_speed = _command(COMMANDS["mozzie-cell-speed"])
 train_speed = _command(COMMANDS["mozzie-train-speed"])
+mosquito_swarms = _command(COMMANDS["mozzie-mosquito-swarms"])
