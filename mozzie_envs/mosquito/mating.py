@@ -1,0 +1,274 @@
+"""The Chapter 3 swarm with females: swarming, velocity alignment and pursuit (§3.4), batched.
+
+N males and M females per swarm, B swarms, in D = 2 or 3 dimensions, unit masses. A male i
+obeys (3.5) a_i = F^(space) + F^(align) + F^(ext) with
+
+* (3.6) F^(space) = c Σ_{j∈Q_s} (1 − x_0/‖r_j/i‖) r_j/i over the males within ρ_s, plus the
+  swarm marker (a fixed virtual particle at O, §3.4.1);
+* (3.7) F^(align) = b Σ_{j∈Q_a} v_j/i over the males within ρ_s whose relative speed is ≤ ν_a;
+* (3.8) F^(ext) = −d v_i + w_i;
+
+and switches its constants with its state (§3.4.3, Table 3.1, Fig. 3.12): *swarming* (Q_a empty:
+c_s, x_s), *alignment* (Q_a non-empty: c_s, x_a, b_a) and *pursuit* of a female f (started when
+f comes within ρ_p, kept while f is within ρ_s; every other interaction ignored: c_p, x_0 = 0,
+b_p on f alone). A female obeys (3.9): F^(space) = c_f r_G/f towards the centroid r_G of the males
+she perceives within ρ_f, F^(ext) = −d v_f + w_f, no alignment.
+
+Definition 3.1 is booked for every pursuit: it starts at the close encounter (‖r_f/i‖ ≤ ρ_p, the
+first frame within) and ends when f leaves ρ_s; it is *successful* once its duration exceeds
+T_dur, and the male then couples with the female (both leave the swarm: they stop being
+perceived and stop moving).
+
+Readings where §3.4–3.5 leave the model open (each repeated at the field or the code):
+
+* the males' Q_s and Q_a hold males only: in the swarming phase the males "do not appear to
+  respond to the presence of the female" (§3.1), who acts through pursuit alone;
+* the marker is in every non-pursuing male's spacing sum whatever the distance (the swarm is
+  held above it) and in no alignment sum (it does not move);
+* a female who perceives no male is drawn towards O, and ‖r_G/f‖ is capped at ρ_f in every case,
+  so that ‖F_f^(space)‖ ≤ c_f ρ_f as the proofs of Props. 3.1–3.2 use;
+* w is uniform in the ball of radius ``noise`` (bounded, as the propositions assume), drawn
+  each step;
+* the parameters (the text gives none): see :class:`MatingModelConfig`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from mozzie_envs.core.dynamics import integrate_zoh
+from mozzie_envs.core.validation import require, require_int, require_nonnegative, require_positive
+
+__all__ = ["MatingModelConfig", "MatingSwarm", "SWARMING", "ALIGNMENT", "PURSUIT"]
+
+#: Male states (§3.4.3).
+SWARMING, ALIGNMENT, PURSUIT = 0, 1, 2
+
+
+@dataclass(frozen=True)
+class MatingModelConfig:
+    """Parameters of the §3.4 model (our choices: the text gives no values; metres, seconds,
+    unit masses). ValueError names a bad one, including Table 3.1's orderings."""
+
+    n_males: int = 10
+    n_females: int = 1
+    dims: int = 3
+    rho_s: float = 1.0
+    """ρ_s, perceptual range (m)."""
+    rho_p: float = 0.3
+    """ρ_p ≤ ρ_s, close-encounter range that starts a pursuit (m)."""
+    nu_a: float = 0.3
+    """ν_a, interaction range in velocity space (m/s); 0 turns alignment off (Fig. 3.13-a)."""
+    c_s: float = 0.5
+    """Spacing spring, swarming and alignment (1/s²)."""
+    x_s: float = 0.6
+    """Rest length, swarming (m)."""
+    x_a: float = 0.3
+    """Rest length, alignment, ≤ x_s (m) (Fig. 2.5-a: interacting pairs fly closer)."""
+    b_a: float = 1.0
+    """Alignment damping (1/s)."""
+    c_p: float = 2.0
+    """Pursuit spring, ≥ c_s (1/s²) (Fig. 3.9: gains rise at the close encounter)."""
+    b_p: float = 4.0
+    """Pursuit damping, ≥ b_a (1/s)."""
+    d: float = 0.5
+    """Drag (1/s), males and females (3.8)–(3.9)."""
+    noise: float = 5.0
+    """w: bound of the random force (m/s²), uniform in the ball; 5 keeps the swarming males
+    oscillating at about 0.5 m/s, intermittently aligned (about 30 % of male-steps)."""
+    c_f: float = 1.0
+    """Female spring towards the perceived centroid (1/s²) (3.9)."""
+    rho_f: float = 2.0
+    """ρ_f, the female's perceptual range (m)."""
+    t_dur: float = 2.0
+    """T_dur, the duration of a successful pursuit (s), Definition 3.1."""
+    dt: float = 0.02
+    """Integration step (s), exact zero-order hold."""
+    swarm_radius: float = 0.6
+    """Males start uniformly in a ball of this radius about O at rest (m)."""
+    female_distance: float = 3.0
+    """Females start this far from O (m), random direction ..."""
+    female_speed: float = 1.0
+    """... flying at O at this speed (m/s) (§3.1: the female is faster than the males)."""
+
+    def __post_init__(self) -> None:
+        require_int("n_males", self.n_males, 1)
+        require_int("n_females", self.n_females, 0)
+        require(self.dims in (2, 3), "dims", self.dims, "be 2 or 3")
+        for name in ("rho_s", "rho_p", "dt", "t_dur", "rho_f", "swarm_radius",
+                     "female_distance"):
+            require_positive(name, getattr(self, name))
+        for name in ("nu_a", "c_s", "x_s", "x_a", "b_a", "c_p", "b_p", "d", "noise", "c_f",
+                     "female_speed"):
+            require_nonnegative(name, getattr(self, name))
+        require(self.rho_p <= self.rho_s, "rho_p", self.rho_p, f"be <= rho_s={self.rho_s}")
+        require(self.x_a <= self.x_s, "x_a", self.x_a, f"be <= x_s={self.x_s} (Table 3.1)")
+        require(self.c_s <= self.c_p, "c_p", self.c_p, f"be >= c_s={self.c_s} (Table 3.1)")
+        require(self.b_a <= self.b_p, "b_p", self.b_p, f"be >= b_a={self.b_a} (Table 3.1)")
+
+    @property
+    def v_dur(self) -> float:
+        """Prop. 3.1's v_dur = (ρ_s − ρ_p) / T_dur."""
+        return (self.rho_s - self.rho_p) / self.t_dur
+
+    def prop_3_1_gain_condition(self) -> bool:
+        """(3.11): (b_p + d) v_dur > c_f ρ_f + 2w."""
+        return (self.b_p + self.d) * self.v_dur > self.c_f * self.rho_f + 2 * self.noise
+
+
+def _ball(rng: np.random.Generator, shape: tuple[int, ...], dims: int, radius: float
+          ) -> np.ndarray:
+    """Uniform samples in the ball of ``radius`` (shape + (dims,))."""
+    direction = rng.normal(size=(*shape, dims))
+    direction /= np.linalg.norm(direction, axis=-1, keepdims=True)
+    return direction * radius * rng.random((*shape, 1)) ** (1.0 / dims)
+
+
+class MatingSwarm:
+    """B swarms of the §3.4 model. State (B, ·, D): ``male_pos``, ``male_vel``, ``female_pos``,
+    ``female_vel``; ``state`` (B, N) of SWARMING / ALIGNMENT / PURSUIT, ``target`` (B, N) the
+    pursued female (−1: none), ``pursuit_time`` (B, N) the running pursuit's duration (s);
+    ``coupled_male`` (B, M) the male a female coupled with (−1: none). :meth:`step` returns the
+    events of the step (see there)."""
+
+    def __init__(self, config: MatingModelConfig = MatingModelConfig(), num_swarms: int = 1,
+                 seed: int | None = None):
+        require_int("num_swarms", num_swarms, 1)
+        self.config, self.num_swarms = config, num_swarms
+        self.rng = np.random.default_rng(seed)
+        self.reset()
+
+    def reset(self) -> None:
+        """Males at rest in the swarm ball; each female at ``female_distance`` from O in a random
+        direction, flying at O at ``female_speed``; nobody pursuing or coupled."""
+        cfg, b = self.config, self.num_swarms
+        self.male_pos = _ball(self.rng, (b, cfg.n_males), cfg.dims, cfg.swarm_radius)
+        self.male_vel = np.zeros_like(self.male_pos)
+        direction = self.rng.normal(size=(b, cfg.n_females, cfg.dims))
+        direction /= np.linalg.norm(direction, axis=-1, keepdims=True)
+        self.female_pos = cfg.female_distance * direction
+        self.female_vel = -cfg.female_speed * direction
+        self.state = np.zeros((b, cfg.n_males), int)
+        self.target = np.full((b, cfg.n_males), -1)
+        self.pursuit_time = np.zeros((b, cfg.n_males))
+        self.coupled_male = np.full((b, cfg.n_females), -1)
+        self.time = 0.0
+
+    @property
+    def male_coupled(self) -> np.ndarray:
+        """(B, N) bool: the male has coupled (left the swarm)."""
+        out = np.zeros(self.state.shape, bool)
+        swarm, female = np.nonzero(self.coupled_male >= 0)
+        out[swarm, self.coupled_male[swarm, female]] = True
+        return out
+
+    def _male_forces(self, pursuing: np.ndarray) -> np.ndarray:
+        """(3.5)–(3.8) for every male in its state (coupled males are masked by the caller)."""
+        cfg = self.config
+        active = ~self.male_coupled
+        rel = self.male_pos[:, None, :, :] - self.male_pos[:, :, None, :]  # [b,i,j] r_j/i
+        rel_v = self.male_vel[:, None, :, :] - self.male_vel[:, :, None, :]
+        dist = np.linalg.norm(rel, axis=-1)
+        n = cfg.n_males
+        q_s = (dist <= cfg.rho_s) & ~np.eye(n, dtype=bool) & active[:, None, :]
+        q_a = q_s & (np.linalg.norm(rel_v, axis=-1) <= cfg.nu_a)
+        aligning = q_a.any(axis=2)
+        rest = np.where(aligning, cfg.x_a, cfg.x_s)[..., None]  # Table 3.1
+        with np.errstate(invalid="ignore", divide="ignore"):
+            pull = np.where(q_s[..., None], 1.0 - rest[:, :, None] / dist[..., None], 0.0)
+            marker = 1.0 - rest / np.linalg.norm(self.male_pos, axis=-1, keepdims=True)
+        pull = np.nan_to_num(pull)  # coincident males: no direction, no force
+        space = cfg.c_s * (np.sum(pull * rel, axis=2)
+                           + np.nan_to_num(marker) * -self.male_pos)  # (3.6), marker at O
+        align = cfg.b_a * np.sum(q_a[..., None] * rel_v, axis=2)  # (3.7)
+        self.state = np.where(aligning, ALIGNMENT, SWARMING)
+        if not cfg.n_females:
+            return space + align - cfg.d * self.male_vel + _ball(
+                self.rng, self.male_pos.shape[:2], cfg.dims, cfg.noise)
+        # Pursuit replaces every other interaction by the female (§3.4.2): c_p, x_0 = 0, b_p.
+        f = np.clip(self.target, 0, None)
+        to_f = np.take_along_axis(self.female_pos, f[..., None], axis=1) - self.male_pos
+        v_f = np.take_along_axis(self.female_vel, f[..., None], axis=1) - self.male_vel
+        chase = cfg.c_p * to_f + cfg.b_p * v_f
+        interaction = np.where(pursuing[..., None], chase, space + align)
+        self.state = np.where(pursuing, PURSUIT, self.state)
+        noise = _ball(self.rng, self.male_pos.shape[:2], cfg.dims, cfg.noise)
+        return interaction - cfg.d * self.male_vel + noise  # (3.8)
+
+    def _female_forces(self) -> np.ndarray:
+        """(3.9): towards the centroid of the males within ρ_f (O if none), capped at ρ_f."""
+        cfg = self.config
+        visible = ~self.male_coupled[:, None, :] & (np.linalg.norm(
+            self.male_pos[:, None, :, :] - self.female_pos[:, :, None, :], axis=-1) <= cfg.rho_f)
+        count = visible.sum(axis=2, keepdims=True)
+        centroid = np.einsum("bfn,bnd->bfd", visible, self.male_pos) / np.maximum(count, 1)
+        to_g = np.where(count > 0, centroid, 0.0) - self.female_pos
+        length = np.linalg.norm(to_g, axis=-1, keepdims=True)
+        to_g = to_g * np.minimum(1.0, cfg.rho_f / np.maximum(length, 1e-12))
+        noise = _ball(self.rng, self.female_pos.shape[:2], cfg.dims, cfg.noise)
+        return cfg.c_f * to_g - cfg.d * self.female_vel + noise
+
+    def _distances_to_females(self) -> np.ndarray:
+        """(B, N, M) male–female distances; coupled females are infinitely far."""
+        dist = np.linalg.norm(self.male_pos[:, :, None, :] - self.female_pos[:, None, :, :],
+                              axis=-1)
+        return np.where((self.coupled_male >= 0)[:, None, :], np.inf, dist)
+
+    def step(self) -> dict[str, np.ndarray]:
+        """Advance every swarm by dt. Returns the step's events, (B, N) arrays: ``started``
+        (pursuits begun: close encounters), ``ended`` (pursuits lost: the female left ρ_s) with
+        ``ended_duration`` (their δt, s), and ``success`` (males that coupled this step: their
+        pursuit passed T_dur). A male still pursuing a female whom another male couples with
+        drops the pursuit without an ``ended`` event."""
+        cfg = self.config
+        coupled_before = self.male_coupled
+        active = ~coupled_before
+        dist = self._distances_to_females()
+        # Pursuit bookkeeping (Definition 3.1) from the state at the start of the step.
+        target = np.clip(self.target, 0, None)
+        pursuing = (self.target >= 0) & active
+        if cfg.n_females:
+            kept = np.take_along_axis(dist, target[..., None], axis=2)[..., 0]
+            ended = pursuing & (kept > cfg.rho_s)
+        else:
+            ended = np.zeros_like(pursuing)
+        ended_duration = np.where(ended, self.pursuit_time, 0.0)
+        self.target = np.where(ended, -1, self.target)
+        if cfg.n_females:
+            close = np.min(dist, axis=2) <= cfg.rho_p
+            started = active & (self.target < 0) & close
+            self.target = np.where(started, np.argmin(dist, axis=2), self.target)
+        else:
+            started = np.zeros_like(ended)
+        pursuing = (self.target >= 0) & active
+        self.pursuit_time = np.where(pursuing & ~started, self.pursuit_time, 0.0)
+
+        frozen_males = coupled_before[..., None]
+        frozen_females = (self.coupled_male >= 0)[..., None]
+        male_acc = np.where(frozen_males, 0.0, self._male_forces(pursuing))
+        female_acc = np.where(frozen_females, 0.0, self._female_forces())
+        self.male_vel = np.where(frozen_males, 0.0, self.male_vel)
+        self.female_vel = np.where(frozen_females, 0.0, self.female_vel)
+        integrate_zoh(self.male_pos, self.male_vel, male_acc, cfg.dt)
+        integrate_zoh(self.female_pos, self.female_vel, female_acc, cfg.dt)
+        self.time += cfg.dt
+        self.pursuit_time = np.where(pursuing, self.pursuit_time + cfg.dt, 0.0)
+
+        # Definition 3.1: success once δt > T_dur; the first such male of a female couples
+        # with her (ties in one step: the lowest index).
+        for b, i in zip(*np.nonzero(pursuing & (self.pursuit_time > cfg.t_dur)), strict=True):
+            f = self.target[b, i]  # rare events, not the hot path
+            if self.coupled_male[b, f] < 0:
+                self.coupled_male[b, f] = i
+        success = self.male_coupled & ~coupled_before
+        if not cfg.n_females:
+            return {"started": started, "ended": ended, "ended_duration": ended_duration,
+                    "success": success}
+        lost = (self.target >= 0) & ~self.male_coupled & np.take_along_axis(
+            self.coupled_male >= 0, np.clip(self.target, 0, None), axis=1)
+        self.target = np.where(lost, -1, self.target)
+        self.pursuit_time = np.where(lost, 0.0, self.pursuit_time)
+        return {"started": started, "ended": ended, "ended_duration": ended_duration,
+                "success": success}
