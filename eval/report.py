@@ -60,6 +60,7 @@ import numpy as np
 
 from mozzie_envs import analysis
 from mozzie_envs.guardians.config import GuardiansConfig
+from mozzie_envs.swarm_analysis import R_STAR
 from mozzie_envs.tasks import TASKS, Task, get_task, tuned_entries
 from mozzie_eval.evaluate import evaluate, format_interval
 from mozzie_eval.io import (
@@ -517,6 +518,48 @@ def plot_swarm_behaviour(data: dict[str, dict[str, Any]], path: Path) -> Path:
     return save_figure_atomic(fig, path, dpi=120)
 
 
+def mosquito_alignment(runs: list[Run], quick: bool) -> dict[str, dict[str, Any]]:
+    """Chapter 2's correlation analysis (:func:`mozzie_eval.swarm_behaviour.alignment_statistics`)
+    of the guardian swarms of :func:`gamma_0_9_policies` in the swarming phase (50 episodes, 5
+    with ``quick``), beside the §2.3 mosquito models (8 swarms, 2 with ``quick``)."""
+    from mozzie_eval.mosquito_swarms import MODELS
+    from mozzie_eval.swarm_behaviour import alignment_statistics, swarm_trajectories
+
+    episodes, swarms = (5, 2) if quick else (50, 8)
+    data = {name: alignment_statistics(swarm_trajectories(on, spec, episodes))
+            for name, (spec, on) in gamma_0_9_policies(runs).items()}
+    for label, make in MODELS.items():
+        if label != "random walk":
+            data[f"mosquito model {label}"] = alignment_statistics(
+                [make(10, 2000, s) for s in range(swarms)])
+    return data
+
+
+def mosquito_alignment_table(data: dict[str, dict[str, Any]]) -> list[str]:
+    """The Markdown table of :func:`mosquito_alignment`."""
+    lines = ["| swarm | pairs above r* = 0.75 | mean subgroup size (≥ 2) | swarms |",
+             "|---|---|---|---|"]
+    for name, stats in data.items():
+        share, size = stats["above_r_star"], stats["mean_subgroup_size"]
+        lines.append(f"| {name} | {format_interval(share)} | {size['estimate']:.2f} | "
+                     f"{stats['swarms']} |")
+    return lines
+
+
+def plot_mosquito_alignment(data: dict[str, dict[str, Any]], path: Path) -> Path:
+    """Densities of the pair correlation C_ij (2.3) of each swarm, r* dashed."""
+    fig = new_figure(figsize=(7, 4.2), layout="constrained")
+    ax = fig.subplots()
+    for name, stats in data.items():
+        ax.hist(stats["values"], bins=40, range=(-1, 1), density=True, histtype="step",
+                label=name)
+    ax.axvline(R_STAR, color="k", ls="--", lw=1, label="r* = 0.75")
+    ax.set(xlabel="pair correlation C_ij (2.3)", ylabel="density")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=6)
+    return save_figure_atomic(fig, path, dpi=120)
+
+
 def plot_guardian_paths(runs: list[Run], path: Path) -> Path:
     """Episode 0 of guardians-gamma0.9: the paths of the guardians (colour) and of the
     intruder (black) under the headline baselines and each learned guardian policy."""
@@ -760,6 +803,22 @@ def build_report(args: argparse.Namespace, argv: Sequence[str] = ()) -> dict[str
                      *swarm_behaviour_table(behaviour), ""]
             plots.append(("Guardian and encounter speeds at Γ = 0.9", plot_swarm_behaviour(
                 behaviour, out / "swarm_speeds.png").name))
+            print("correlating the swarms (Chapter 2) …", flush=True)
+            aligned = mosquito_alignment(runs, args.quick)
+            report["mosquito_alignment"] = {
+                name: {k: stats[k] for k in ("above_r_star", "mean_subgroup_size", "swarms")}
+                for name, stats in aligned.items()}
+            body += ["## Do the guardian swarms align like mosquitoes?", "",
+                     "Chapter 2's analysis (`mozzie_envs.swarm_analysis`) of the guardians in "
+                     "the last 5 s of the warm-up (the formed swarm, before any intruder), "
+                     "sampled every 0.04 s like the tracking data: the share of pair "
+                     "correlations C_ij (2.3) above r* = 0.75 (one sample per episode or swarm) "
+                     "and the mean size of the subgroups of two or more, beside the §2.3 "
+                     "mosquito models (3-D; the guardians fly in 2-D, where two random "
+                     "directions are more often close to parallel or antiparallel).", "",
+                     *mosquito_alignment_table(aligned), ""]
+            plots.append(("Pair correlations of the swarms (Chapter 2)", plot_mosquito_alignment(
+                aligned, out / "swarm_correlation.png").name))
         if any(t.name == "pursuit-intercept" for t in tasks):
             plots.append(("Pursuit, episode 0",
                           plot_pursuit_paths(runs, out / "pursuit_paths.png").name))

@@ -1,10 +1,16 @@
-"""What a guardian swarm does: how fast its guardians fly, and the relative speed at which it
-meets the intruder, against the capture ball v0 of (5.6).
+"""What a guardian swarm does: how fast its guardians fly, the relative speed at which it
+meets the intruder, against the capture ball v0 of (5.6), and whether its guardians align with
+each other the way mosquitoes do (Chapter 2's correlation analysis).
 
 Prop. 5.1 rules out a static defence below Γ = 1, and §5.3.1 calls a guardian's close encounter
 (within ρ_p) *aligned* when the intruder's velocity relative to it is within v0 =
 v_T √(Γ(1 − α)/2) (5.6), the ball of Prop. 5.2. These statistics show how a (learned) swarm
 compares with the scripted ones: a swarm at rest meets every intruder at v_T.
+
+:func:`swarm_trajectories` and :func:`alignment_statistics` put a guardian swarm through the
+toolkit of :mod:`mozzie_envs.swarm_analysis`: the pair correlation C_ij (2.3) of its guardians
+in the swarming phase, the share of pairs above r* = 0.75 (interacting, §2.2.1) and the size of
+the subgroups they form, beside the mosquito models of §2.3.
 """
 
 from __future__ import annotations
@@ -13,9 +19,23 @@ from typing import Any
 
 import numpy as np
 
+from mozzie_envs.swarm_analysis import (
+    R_STAR,
+    Trajectories,
+    correlation_matrix,
+    interaction_graph,
+    subgroup_sizes,
+    subgroups,
+)
 from mozzie_envs.tasks import Task
+from mozzie_eval.evaluate import mean
 from mozzie_eval.policies import task_policy
 from mozzie_eval.sweep import play_chunk
+
+#: Frame interval of the tracking data (§2.1, s): guardian states are sampled at it.
+FRAME_INTERVAL = 0.04
+#: Seconds of the swarming phase recorded: the end of the warm-up, before any intruder.
+SWARMING_WINDOW = 5.0
 
 
 def encounter_statistics(task: Task, spec: Any, episodes: int = 100,
@@ -57,3 +77,50 @@ def summary(stats: dict[str, Any]) -> dict[str, float]:
             "encounters_within_v0": float(np.mean(enc <= stats["v0"])) if enc.size
             else float("nan"),
             "p_align": float(np.mean(stats["aligned"])), "intruders_met": int(enc.size)}
+
+
+def swarm_trajectories(task: Task, spec: Any, episodes: int = 50, seed: int | None = None
+                       ) -> list[Trajectories]:
+    """The guardians' positions and velocities in the last :data:`SWARMING_WINDOW` seconds of the
+    warm-up (the formed swarm, before any intruder appears), every 0.04 s (the tracking data's
+    frame interval, so that §2.1's T_w and m_max mean the same times), for the first
+    ``episodes`` episodes of the protocol; one :class:`Trajectories` (N_P, T, 2) per episode."""
+    cfg = task.config
+    seed = task.seed if seed is None else int(seed)
+    n = cfg.n_guardians
+    every = max(int(round(FRAME_INTERVAL / cfg.dt)), 1)
+    start = cfg.warmup - SWARMING_WINDOW
+    frames: list[tuple[np.ndarray, np.ndarray]] = []
+    step = [0]
+
+    def sample(batch: Any, playing: np.ndarray) -> None:
+        step[0] += 1
+        time = float(batch.time[0])
+        if start <= time < cfg.warmup and step[0] % every == 0:
+            frames.append((batch.pos[:, :n].copy(), batch.vel[:, :n].copy()))
+
+    play_chunk(cfg, task_policy(spec, "guardians", task), seed, episodes, 0, episodes,
+               observe=sample)
+    pos = np.stack([f[0] for f in frames], axis=2)  # (B, N, T, 2)
+    vel = np.stack([f[1] for f in frames], axis=2)
+    return [Trajectories(pos[b], vel[b], cfg.dt * every) for b in range(episodes)]
+
+
+def alignment_statistics(swarms: list[Trajectories]) -> dict[str, Any]:
+    """Chapter 2's statistics of each swarm (one sample per swarm): the share of pair
+    correlations C_ij(t) above r* (mean with a 95 % interval), the mean size of the subgroups of
+    two or more that an agent belongs to, and every C_ij(t) (for the density)."""
+    shares, group_sizes, values = [], [], []
+    for swarm in swarms:
+        corr, lag = correlation_matrix(swarm)
+        i, j = np.triu_indices(swarm.n_agents, 1)
+        pair = corr[i, j].ravel()
+        pair = pair[np.isfinite(pair)]
+        values.append(pair)
+        shares.append(float((pair > R_STAR).mean()) if pair.size else float("nan"))
+        sizes = subgroup_sizes(subgroups(interaction_graph(corr, lag)))
+        grouped = sizes[sizes >= 2]
+        group_sizes.append(float(grouped.mean()) if grouped.size else 1.0)
+    return {"above_r_star": mean(np.array(shares)), "mean_subgroup_size":
+            mean(np.array(group_sizes)), "values": np.concatenate(values) if values
+            else np.array([]), "swarms": len(swarms)}

@@ -320,3 +320,23 @@ def test_the_observer_of_a_chunk_sees_each_step_with_the_episodes_still_played()
     assert len(seen) == steps.max()
     assert [int(mask.sum()) for mask in seen] == [int((steps >= k).sum())
                                                   for k in range(1, steps.max() + 1)]
+
+
+def test_swarm_trajectories_are_the_formed_swarm_at_the_tracking_frame_rate():
+    """The last 5 s of the warm-up every 0.04 s; a static ring never moves, so every pair
+    correlation is undefined (no direction of motion) and nothing interacts, while random
+    swarming's pairs have correlations."""
+    from mozzie_envs.tasks import get_task
+    from mozzie_eval.swarm_behaviour import alignment_statistics, swarm_trajectories
+
+    task = get_task("guardians-gamma0.9")
+    swarms = swarm_trajectories(task, "RandomSwarming:k_r=0.2", episodes=2)
+    assert len(swarms) == 2 and swarms[0].dt == pytest.approx(0.04)
+    assert swarms[0].positions.shape == (task.config.n_guardians, 125, 2)
+    assert not np.allclose(swarms[0].positions, swarms[1].positions)  # two episodes
+    stats = alignment_statistics(swarms)
+    assert stats["swarms"] == 2 and stats["values"].size > 0
+    assert 0.0 <= stats["above_r_star"]["estimate"] <= 1.0
+    assert stats["mean_subgroup_size"]["estimate"] >= 1.0
+    still = alignment_statistics(swarm_trajectories(task, "Static:k_p=4,k_d=4", episodes=1))
+    assert still["values"].size == 0 or np.all(np.abs(still["values"]) <= 1.0)

@@ -60,13 +60,12 @@ pursuit-tracking:
 
 # Guardians: dt = 0.02 s, episodes of ~1270 steps (~25 s), 10 guardians per env sharing one
 # policy, deciding every 5 steps (the tasks' action_repeat: one SB3 step is 0.1 s), so
-# gamma 0.99 is a 10 s horizon. 20M timesteps are ~10k episodes (about 15 min on one core).
-# 64 envs x 16 steps rather than 8 x 128: the same rollout and the same updates, in 1.3x
-# less time (the policy and the core serve 640 rows a call; `mozzie-train-speed`).
+# gamma 0.99 is a 10 s horizon. 20M timesteps are 250k decisions of 8 envs, ~10k episodes
+# (about 25 min on one core).
 guardians-gamma0.5: &guardians
   n_timesteps: 20000000
-  n_envs: 64                # 64 envs x 10 guardians = 640 rows
-  n_steps: 16               # 10240 timesteps per rollout, ~2000 updates in 20M
+  n_envs: 8                 # 8 envs x 10 guardians = 80 rows
+  n_steps: 128              # 10240 timesteps per rollout, ~2000 updates in 20M
   batch_size: 1024
   n_epochs: 10
   gamma: 0.99
@@ -80,8 +79,6 @@ guardians-latency: *guardians
 # validation peaks within 1M timesteps and falls later: the report plays best_model.zip.
 guardians-gamma0.9: &warm_guardians
   <<: *guardians
-  n_envs: 8                 # the published runs' shape: 8 envs x 128 steps
-  n_steps: 128
   n_timesteps: 2000000
   learning_rate: lin_5.0e-5
   eval_freq: 250000
