@@ -14,7 +14,7 @@ interleaved, so that a change in the machine's load hits them alike) is reported
 speed-up over the first setting. The settings (:data:`SETTINGS`):
 
 * ``recipe``: the recipe as ``mozzie-train`` runs it (1 PyTorch thread);
-* ``recipe-2threads``: the same with ``--torch-threads 2``;
+* ``recipe-2threads``: the same with 2 PyTorch threads (as `mozzie-train --torch-threads 2`);
 * ``wide``: the same rollout (n_envs × agents × n_steps = 10,240 rows for the guardians) from 8×
   more environments and 8× fewer steps each (:func:`widen`), so that each policy call and each
   step of the batched core serves 8× more rows;

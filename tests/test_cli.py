@@ -149,7 +149,7 @@ def test_help_documents_only_accepted_flags(command, monkeypatch):
     another script's name (``as mozzie-train --set``) must be one that script accepts."""
     monkeypatch.setenv("COLUMNS", "1000")  # no wrapping (argparse breaks lines at hyphens)
     help_text = parser_of(command, monkeypatch).format_help()
-    names = "|".join(map(re.escape, COMMANDS))
+    names = "|".join(map(re.escape, sorted(COMMANDS, key=len, reverse=True)))  # longest first
     wrong = []
     # A reference to another script ends with its parenthesis, quote, clause or paragraph.
     for segment in re.split(r"[()`;]|\n\s*\n", help_text):

@@ -39,7 +39,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from mozzie_envs.core.dynamics import integrate_zoh
-from mozzie_envs.core.validation import require, require_int, require_nonnegative, require_positive
+from mozzie_envs.core.validation import (
+    real_array,
+    require,
+    require_int,
+    require_nonnegative,
+    require_positive,
+)
+from mozzie_envs.swarm_analysis.coupling import pursuit_metrics
 
 __all__ = ["MatingModelConfig", "MatingSwarm", "SWARMING", "ALIGNMENT", "PURSUIT"]
 
@@ -92,6 +99,16 @@ class MatingModelConfig:
     """Females start this far from O (m), random direction ..."""
     female_speed: float = 1.0
     """... flying at O at this speed (m/s) (§3.1: the female is faster than the males)."""
+    n_learners: int = 0
+    """Males 0 … n_learners − 1 are flown by actions (:meth:`MatingSwarm.step`); the others
+    follow the model."""
+    accel_limit: float = 5.0
+    """A learner's command: the action in [−1, 1]^D times this (m/s²), in place of the
+    interaction forces (3.6)–(3.7) and the pursuit; drag and noise (3.8) still act."""
+    k_neighbors: int = 5
+    """Male slots of a learner's observation (nearest first, within ρ_s)."""
+    max_time: float = 30.0
+    """Episode length (s) of the environment face."""
 
     def __post_init__(self) -> None:
         require_int("n_males", self.n_males, 1)
@@ -107,6 +124,18 @@ class MatingModelConfig:
         require(self.x_a <= self.x_s, "x_a", self.x_a, f"be <= x_s={self.x_s} (Table 3.1)")
         require(self.c_s <= self.c_p, "c_p", self.c_p, f"be >= c_s={self.c_s} (Table 3.1)")
         require(self.b_a <= self.b_p, "b_p", self.b_p, f"be >= b_a={self.b_a} (Table 3.1)")
+        require_int("n_learners", self.n_learners, 0, self.n_males)
+        require_positive("accel_limit", self.accel_limit)
+        require_int("k_neighbors", self.k_neighbors, 0)
+        require_positive("max_time", self.max_time)
+
+    @property
+    def obs_size(self) -> int:
+        """A learner's observation: own position and velocity (2D), K male slots and one female
+        slot of 2D + 1 (relative position, relative velocity, mask), pursuing flag and the
+        running pursuit's duration over T_dur (2)."""
+        slot = 2 * self.dims + 1
+        return 2 * self.dims + slot * (self.k_neighbors + 1) + 2
 
     @property
     def v_dur(self) -> float:
@@ -155,6 +184,11 @@ class MatingSwarm:
         self.pursuit_time = np.zeros((b, cfg.n_males))
         self.coupled_male = np.full((b, cfg.n_females), -1)
         self.time = 0.0
+        # Episode records (:meth:`metrics`).
+        self.success_time = np.full(b, np.nan)
+        self.pursuits = np.zeros((b, cfg.n_males), int)
+        self.longest_pursuit = np.zeros((b, cfg.n_males))
+        self._camouflage = np.zeros((2, b))  # Σ Λ_MC at the close encounters, and their count
 
     @property
     def male_coupled(self) -> np.ndarray:
@@ -185,8 +219,9 @@ class MatingSwarm:
         align = cfg.b_a * np.sum(q_a[..., None] * rel_v, axis=2)  # (3.7)
         self.state = np.where(aligning, ALIGNMENT, SWARMING)
         if not cfg.n_females:
-            return space + align - cfg.d * self.male_vel + _ball(
-                self.rng, self.male_pos.shape[:2], cfg.dims, cfg.noise)
+            noise = self._last_noise = _ball(self.rng, self.male_pos.shape[:2], cfg.dims,
+                                             cfg.noise)
+            return space + align - cfg.d * self.male_vel + noise
         # Pursuit replaces every other interaction by the female (§3.4.2): c_p, x_0 = 0, b_p.
         f = np.clip(self.target, 0, None)
         to_f = np.take_along_axis(self.female_pos, f[..., None], axis=1) - self.male_pos
@@ -194,7 +229,7 @@ class MatingSwarm:
         chase = cfg.c_p * to_f + cfg.b_p * v_f
         interaction = np.where(pursuing[..., None], chase, space + align)
         self.state = np.where(pursuing, PURSUIT, self.state)
-        noise = _ball(self.rng, self.male_pos.shape[:2], cfg.dims, cfg.noise)
+        noise = self._last_noise = _ball(self.rng, self.male_pos.shape[:2], cfg.dims, cfg.noise)
         return interaction - cfg.d * self.male_vel + noise  # (3.8)
 
     def _female_forces(self) -> np.ndarray:
@@ -216,13 +251,79 @@ class MatingSwarm:
                               axis=-1)
         return np.where((self.coupled_male >= 0)[:, None, :], np.inf, dist)
 
-    def step(self) -> dict[str, np.ndarray]:
-        """Advance every swarm by dt. Returns the step's events, (B, N) arrays: ``started``
+    def metrics(self) -> dict[str, np.ndarray]:
+        """Per swarm: ``coupled`` (females coupled), ``success`` (any), ``success_time`` (s of
+        the first coupling, NaN: none), ``pursuits`` (close encounters, all males),
+        ``longest_pursuit`` (s, the longest δt so far of any male), ``motion_camouflage``
+        (mean Λ_MC (3.1) at the close encounters, NaN: none)."""
+        count = self._camouflage[1]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            camouflage = np.where(count > 0, self._camouflage[0] / count, np.nan)
+        longest = np.maximum(self.longest_pursuit, self.pursuit_time).max(axis=1)
+        coupled = (self.coupled_male >= 0).sum(axis=1)
+        return {"coupled": coupled, "success": coupled > 0,
+                "success_time": self.success_time.copy(),
+                "pursuits": self.pursuits.sum(axis=1), "longest_pursuit": longest,
+                "motion_camouflage": camouflage}
+
+    def observations(self) -> np.ndarray:
+        """(B, n_learners, obs_size) float32: see :attr:`MatingModelConfig.obs_size`. Slots of
+        males and the female within ρ_s hold positions and velocities relative to the learner
+        (nearest first; empty slots are 0 with mask 0); coupled agents are not perceived."""
+        cfg, n_l = self.config, self.config.n_learners
+        b, d, k = self.num_swarms, cfg.dims, cfg.k_neighbors
+        out = np.zeros((b, n_l, cfg.obs_size), np.float32)
+        if n_l == 0:
+            return out
+        own_p, own_v = self.male_pos[:, :n_l], self.male_vel[:, :n_l]
+        out[..., :d], out[..., d:2 * d] = own_p, own_v
+        slot = 2 * d + 1
+        rel = self.male_pos[:, None, :, :] - own_p[:, :, None, :]  # (B, L, N, D)
+        rel_v = self.male_vel[:, None, :, :] - own_v[:, :, None, :]
+        dist = np.linalg.norm(rel, axis=-1)
+        hidden = (np.eye(n_l, cfg.n_males, dtype=bool)[None] | self.male_coupled[:, None, :]
+                  | (dist > cfg.rho_s))
+        dist = np.where(hidden, np.inf, dist)
+        if k:
+            order = np.argsort(dist, axis=2, kind="stable")[..., :k]
+            taken = np.take_along_axis(dist, order, axis=2)
+            filled = np.isfinite(taken)[..., None]
+            pick = order[..., None]
+            slots = np.concatenate([np.take_along_axis(rel, pick, axis=2),
+                                    np.take_along_axis(rel_v, pick, axis=2),
+                                    np.ones_like(taken)[..., None]], axis=-1) * filled
+            kk = slots.shape[2]
+            out[..., 2 * d:2 * d + slot * kk] = slots.reshape(b, n_l, -1)
+        start = 2 * d + slot * k
+        if cfg.n_females:
+            f_rel = self.female_pos[:, None, :, :] - own_p[:, :, None, :]  # (B, L, M, D)
+            f_rel_v = self.female_vel[:, None, :, :] - own_v[:, :, None, :]
+            f_dist = np.where(self._female_hidden()[:, None, :], np.inf,
+                              np.linalg.norm(f_rel, axis=-1))
+            nearest = np.argmin(f_dist, axis=2)[..., None, None]
+            seen = (np.take_along_axis(f_dist, nearest[..., 0], axis=2) <= cfg.rho_s)
+            out[..., start:start + d] = np.take_along_axis(f_rel, nearest, axis=2)[:, :, 0] * seen
+            out[..., start + d:start + 2 * d] = np.take_along_axis(
+                f_rel_v, nearest, axis=2)[:, :, 0] * seen
+            out[..., start + 2 * d] = seen[..., 0]
+        out[..., -2] = self.target[:, :n_l] >= 0
+        out[..., -1] = self.pursuit_time[:, :n_l] / cfg.t_dur
+        return out
+
+    def _female_hidden(self) -> np.ndarray:
+        """(B, M): coupled females are not perceived."""
+        return self.coupled_male >= 0
+
+    def step(self, actions: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        """Advance every swarm by dt; ``actions`` (B, n_learners, D) fly the learners (clipped
+        to [−1, 1], times ``accel_limit``; ValueError for another shape or NaN/inf). Returns
+        the step's events, (B, N) arrays: ``started``
         (pursuits begun: close encounters), ``ended`` (pursuits lost: the female left ρ_s) with
         ``ended_duration`` (their δt, s), and ``success`` (males that coupled this step: their
         pursuit passed T_dur). A male still pursuing a female whom another male couples with
         drops the pursuit without an ``ended`` event."""
         cfg = self.config
+        command = self._command(actions)
         coupled_before = self.male_coupled
         active = ~coupled_before
         dist = self._distances_to_females()
@@ -235,6 +336,7 @@ class MatingSwarm:
         else:
             ended = np.zeros_like(pursuing)
         ended_duration = np.where(ended, self.pursuit_time, 0.0)
+        self.longest_pursuit = np.maximum(self.longest_pursuit, ended_duration)
         self.target = np.where(ended, -1, self.target)
         if cfg.n_females:
             close = np.min(dist, axis=2) <= cfg.rho_p
@@ -244,10 +346,16 @@ class MatingSwarm:
             started = np.zeros_like(ended)
         pursuing = (self.target >= 0) & active
         self.pursuit_time = np.where(pursuing & ~started, self.pursuit_time, 0.0)
+        self._book_encounters(started)
 
         frozen_males = coupled_before[..., None]
         frozen_females = (self.coupled_male >= 0)[..., None]
-        male_acc = np.where(frozen_males, 0.0, self._male_forces(pursuing))
+        male_acc = self._male_forces(pursuing)
+        if command is not None:  # a learner's command replaces (3.6)-(3.7) and the pursuit
+            n_l = cfg.n_learners
+            male_acc[:, :n_l] = (command - cfg.d * self.male_vel[:, :n_l]
+                                 + self._last_noise[:, :n_l])
+        male_acc = np.where(frozen_males, 0.0, male_acc)
         female_acc = np.where(frozen_females, 0.0, self._female_forces())
         self.male_vel = np.where(frozen_males, 0.0, self.male_vel)
         self.female_vel = np.where(frozen_females, 0.0, self.female_vel)
@@ -263,6 +371,10 @@ class MatingSwarm:
             if self.coupled_male[b, f] < 0:
                 self.coupled_male[b, f] = i
         success = self.male_coupled & ~coupled_before
+        self.longest_pursuit = np.maximum(self.longest_pursuit,
+                                          np.where(success, self.pursuit_time, 0.0))
+        first = success.any(axis=1) & np.isnan(self.success_time)
+        self.success_time = np.where(first, self.time, self.success_time)
         if not cfg.n_females:
             return {"started": started, "ended": ended, "ended_duration": ended_duration,
                     "success": success}
@@ -272,3 +384,35 @@ class MatingSwarm:
         self.pursuit_time = np.where(lost, 0.0, self.pursuit_time)
         return {"started": started, "ended": ended, "ended_duration": ended_duration,
                 "success": success}
+
+    def _command(self, actions: np.ndarray | None) -> np.ndarray | None:
+        """The learners' accelerations from ``actions`` (see :meth:`step`)."""
+        cfg = self.config
+        if cfg.n_learners == 0:
+            if actions is not None:
+                raise ValueError("actions given, but the config has n_learners=0")
+            return None
+        shape = (self.num_swarms, cfg.n_learners, cfg.dims)
+        if actions is None:
+            raise ValueError(f"actions of shape {shape} are needed: n_learners="
+                             f"{cfg.n_learners}")
+        arr = real_array(actions, "actions")
+        if arr.shape != shape:
+            raise ValueError(f"actions have shape {arr.shape}, but should have shape {shape}")
+        if not np.isfinite(arr).all():
+            raise ValueError("actions contain NaN or inf")
+        return np.clip(arr, -1.0, 1.0) * cfg.accel_limit
+
+    def _book_encounters(self, started: np.ndarray) -> None:
+        """Count the close encounters and their Λ_MC (3.1), male vs the female he pursues."""
+        if not started.any():
+            return
+        swarm, male = np.nonzero(started)
+        female = self.target[swarm, male]
+        camouflage = pursuit_metrics(self.male_pos[swarm, male], self.male_vel[swarm, male],
+                                     self.female_pos[swarm, female],
+                                     self.female_vel[swarm, female]).motion_camouflage
+        self.pursuits += started
+        finite = np.isfinite(camouflage)
+        np.add.at(self._camouflage[0], swarm[finite], camouflage[finite])
+        np.add.at(self._camouflage[1], swarm[finite], 1.0)
