@@ -21,6 +21,8 @@ PETTINGZOO_IDS = {
                             "mozzie_envs.guardians_v1:parallel_env"),
     "mozzie/guardians_vs_intruders-v1": ("mozzie_envs.guardians_vs_intruders_v1:env",
                                          "mozzie_envs.guardians_vs_intruders_v1:parallel_env"),
+    "mozzie/mating_swarm-v0": ("mozzie_envs.mating_swarm_v0:env",
+                               "mozzie_envs.mating_swarm_v0:parallel_env"),
 }
 #: Superseded PettingZoo ids: they stay registered, and making one raises DeprecatedEnv
 #: (PettingZoo's stale-version error) naming the current id.

@@ -1,0 +1,202 @@
+"""Mating swarm, version 0: males of a mosquito swarm compete to couple with a female (Ch. 3).
+
+Description
+    The swarm of §3.4 (:mod:`mozzie_envs.mosquito.mating`): N males held above a marker at O by
+    their spacing springs (3.6), aligning their velocities with neighbours within ρ_s whose
+    relative speed is ≤ ν_a (3.7), under drag and bounded noise (3.8); M females enter from
+    ``female_distance`` and are drawn to the centroid of the males they perceive (3.9), crossing
+    the swarm. A male comes within ρ_p of a female (the close encounter) and pursues her while
+    she stays within ρ_s; a pursuit that lasts longer than T_dur is successful (Definition 3.1)
+    and the male couples: the pair leaves the swarm. The first ``n_learners`` males are the
+    agents; the rest fly the Chapter 3 model (swarming, alignment and pursuit switching, Table
+    3.1).
+
+Agents
+    ``male_0 … male_{n_learners−1}``, acting simultaneously. A male that couples leaves
+    ``agents`` with ``terminated=True`` on that step. The episode terminates when every female has
+    coupled (never without females) and is truncated at ``max_time``.
+
+Observation space — ``Box(-inf, inf, (4D + 2 + (2D + 1)(K + 1),), float32)``, D = ``dims``
+    own position relative to O (D, m), own velocity (D, m/s); K male slots (nearest first, males
+    within ρ_s, not coupled): relative position (D), relative velocity (D), mask; one female slot
+    (the nearest female within ρ_s, not coupled), the same layout; the pursuing flag (0/1) and
+    the running pursuit's duration over T_dur. Default D = 3, K = 5: 50 entries.
+
+Action space — ``Box(-1, 1, (D,), float32)``
+    The male's commanded acceleration over ``accel_limit`` (default 5 m/s²): clipped to [−1, 1]
+    per component, times ``accel_limit``. It replaces the model's interaction forces
+    (3.6)–(3.7) and its pursuit; drag −d v and the noise w (3.8) still act on the male.
+    A wrongly shaped or NaN/inf action raises ValueError naming the agent.
+
+Rewards (competitive)
+    +1 to the male that couples, on the step he couples; 0 otherwise. Males compete: one
+    female, one winner (with scripted males in the swarm, they may win her too).
+
+Infos
+    Per agent, every step, all finite: ``time``; ``state`` (0 swarming, 1 alignment, 2 pursuit);
+    ``pursuing``; the episode's records so far (:meth:`MatingSwarm.metrics`): ``coupled``,
+    ``success``, ``success_time`` (−1 before a success), ``pursuits``, ``longest_pursuit``,
+    ``motion_camouflage`` (mean Λ_MC (3.1) at the close encounters, −1 before one).
+
+Arguments
+    ``parallel_env(config=None, render_mode=None, **kwargs)``: a
+    :class:`~mozzie_envs.mosquito.MatingModelConfig` or its fields as keywords (``n_learners``
+    defaults to 1 here; unknown keywords raise ValueError). No renderer: ``render_mode`` must be
+    None.
+
+Version History
+    v0: first version.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from pettingzoo import ParallelEnv
+
+from mozzie_envs.core.validation import (
+    check_known_keys,
+    check_seed,
+    require_action_dict,
+    stack_actions,
+)
+from mozzie_envs.faces import aec_factories, finite, parallel_metadata
+from mozzie_envs.mosquito.mating import MatingModelConfig, MatingSwarm
+
+__all__ = ["MatingSwarmParallelEnv", "parallel_env", "env", "raw_env"]
+
+
+class MatingSwarmParallelEnv(ParallelEnv):
+    """The learning males of the Chapter 3 mating swarm (see the module docstring)."""
+
+    metadata = parallel_metadata("mozzie_mating_swarm_v0")
+    metadata["render_modes"] = []
+
+    def __init__(self, config: MatingModelConfig | None = None, render_mode: str | None = None,
+                 **kwargs: Any):
+        if render_mode is not None:
+            raise ValueError(f"render_mode={render_mode!r}: the mating swarm has no renderer "
+                             "(pass None)")
+        fields = [f.name for f in dataclasses.fields(MatingModelConfig)]
+        check_known_keys(kwargs, fields, "mating_swarm_v0.parallel_env")
+        base = config if config is not None else MatingModelConfig(n_learners=1)
+        self.config = cfg = dataclasses.replace(base, **kwargs) if kwargs else base
+        if cfg.n_learners < 1:
+            raise ValueError(f"n_learners={cfg.n_learners} must be >= 1 for the environment "
+                             "(the scripted model alone is mozzie_envs.mosquito.MatingSwarm)")
+        self.render_mode = None
+        self.possible_agents = [f"male_{i}" for i in range(cfg.n_learners)]
+        self.agents: list[str] = []
+        self._index = {a: i for i, a in enumerate(self.possible_agents)}
+        obs = spaces.Box(-np.inf, np.inf, (cfg.obs_size,), np.float32)
+        act = spaces.Box(-1.0, 1.0, (cfg.dims,), np.float32)
+        self.observation_spaces = dict.fromkeys(self.possible_agents, obs)
+        self.action_spaces = dict.fromkeys(self.possible_agents, act)
+        self._steps = max(int(round(cfg.max_time / cfg.dt)), 1)
+        self._swarm: MatingSwarm | None = None
+        self._step_count = 0
+
+    def observation_space(self, agent: str):
+        """Box(obs_size,) (see the module docstring)."""
+        return self.observation_spaces[agent]
+
+    def action_space(self, agent: str):
+        """Box(-1, 1, (dims,))."""
+        return self.action_spaces[agent]
+
+    def reset(self, seed: int | None = None, options: dict | None = None):
+        """Start an episode; returns (observations, infos) keyed by agent."""
+        seed = check_seed(seed)
+        if self._swarm is None or seed is not None:
+            self._swarm = MatingSwarm(self.config, 1, seed)
+        else:
+            self._swarm.reset()
+        self._step_count = 0
+        self.agents = list(self.possible_agents)
+        return self._observations(self.agents), self._infos(self.agents)
+
+    def step(self, actions: dict[str, Any]):
+        """Apply one action per live agent; returns the five PettingZoo dictionaries."""
+        if not self.agents:
+            raise RuntimeError("step() called before reset() or after the episode ended; "
+                               "call reset() first")
+        require_action_dict(actions)
+        unknown = set(actions) - set(self.possible_agents)
+        if unknown:
+            raise ValueError(f"actions given for unknown agents {sorted(unknown)}; the agents "
+                             f"are male_0 … male_{len(self.possible_agents) - 1}")
+        missing = [a for a in self.agents if a not in actions]
+        if missing:
+            raise ValueError(f"no action given for agent {missing[0]!r}")
+        cfg, swarm = self.config, self._swarm
+        command = np.zeros((1, cfg.n_learners, cfg.dims))
+        live = [self._index[a] for a in self.agents]
+        command[0, live] = stack_actions(actions, self.agents, (cfg.dims,))
+        events = swarm.step(command)
+        self._step_count += 1
+        agents = self.agents
+        success = events["success"][0]
+        rewards = {a: float(success[self._index[a]]) for a in agents}
+        coupled = swarm.male_coupled[0]
+        all_coupled = cfg.n_females > 0 and bool((swarm.coupled_male[0] >= 0).all())
+        timeout = self._step_count >= self._steps
+        terminated = {a: bool(coupled[self._index[a]]) or all_coupled for a in agents}
+        truncated = {a: timeout and not terminated[a] for a in agents}
+        obs, infos = self._observations(agents), self._infos(agents)
+        self.agents = [] if (all_coupled or timeout) else [a for a in agents
+                                                           if not terminated[a]]
+        return obs, rewards, terminated, truncated, infos
+
+    def _observations(self, agents: list[str]) -> dict[str, np.ndarray]:
+        obs = self._swarm.observations()[0]
+        return {a: obs[self._index[a]] for a in agents}
+
+    def _infos(self, agents: list[str]) -> dict[str, dict[str, Any]]:
+        swarm = self._swarm
+        records = {k: (float(finite(np.asarray(v[0], float))) if np.asarray(v).dtype.kind == "f"
+                       else (bool(v[0]) if np.asarray(v).dtype == bool else int(v[0])))
+                   for k, v in swarm.metrics().items()}
+        shared = {"time": float(swarm.time), **records}
+        infos = {}
+        for a in agents:
+            i = self._index[a]
+            infos[a] = {**shared, "state": int(swarm.state[0, i]),
+                        "pursuing": bool(swarm.target[0, i] >= 0)}
+        return infos
+
+    def state(self) -> np.ndarray:
+        """Global state: male positions, male velocities, female positions, female velocities."""
+        s = self._swarm
+        return np.concatenate([s.male_pos[0].ravel(), s.male_vel[0].ravel(),
+                               s.female_pos[0].ravel(), s.female_vel[0].ravel()]
+                              ).astype(np.float32)
+
+    @property
+    def state_space(self) -> spaces.Box:
+        """Box for :meth:`state`: 2D entries per particle."""
+        cfg = self.config
+        size = 2 * cfg.dims * (cfg.n_males + cfg.n_females)
+        return spaces.Box(-np.inf, np.inf, (size,), np.float32)
+
+    def episode_metrics(self) -> dict[str, Any]:
+        """The current (or just ended) episode's records (:meth:`MatingSwarm.metrics`)."""
+        return {k: v[0] for k, v in self._swarm.metrics().items()}
+
+    def render(self) -> None:
+        """No renderer for this environment."""
+        return None
+
+    def close(self) -> None:
+        """Nothing to release."""
+
+
+def parallel_env(config: MatingModelConfig | None = None, render_mode: str | None = None,
+                 **kwargs: Any) -> MatingSwarmParallelEnv:
+    """The parallel face (see the module docstring)."""
+    return MatingSwarmParallelEnv(config, render_mode, **kwargs)
+
+
+raw_env, env = aec_factories(parallel_env)

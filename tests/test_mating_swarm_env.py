@@ -1,0 +1,93 @@
+"""mozzie/mating_swarm-v0: PettingZoo conformance, rewards and termination, bad input."""
+
+import numpy as np
+import pettingzoo
+import pytest
+from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test, seed_test
+
+import mozzie_envs  # noqa: F401  (registers the ids)
+from mozzie_envs import mating_swarm_v0
+from mozzie_envs.mosquito import MatingModelConfig
+
+SMALL = {"n_males": 5, "n_learners": 2, "max_time": 3.0}
+
+
+def test_pettingzoo_conformance():
+    parallel_api_test(mating_swarm_v0.parallel_env(**SMALL), num_cycles=200)
+    api_test(mating_swarm_v0.env(**SMALL), num_cycles=100)
+    parallel_seed_test(lambda: mating_swarm_v0.parallel_env(**SMALL))
+    seed_test(lambda: mating_swarm_v0.env(**SMALL))
+
+
+def test_registered_and_spaces():
+    env = pettingzoo.make("parallel", "mozzie/mating_swarm-v0", n_learners=3)
+    obs, infos = env.reset(seed=0)
+    assert env.agents == ["male_0", "male_1", "male_2"]
+    cfg = env.config
+    assert obs["male_0"].shape == (cfg.obs_size,) == env.observation_space("male_0").shape
+    assert env.action_space("male_0").shape == (3,)
+    assert env.state().shape == env.state_space.shape
+    assert infos["male_0"]["success_time"] == -1.0 and infos["male_0"]["pursuits"] == 0
+
+
+def coupling_env():
+    """One learner and no scripted male, placed on a slow female: it couples after T_dur."""
+    env = mating_swarm_v0.parallel_env(n_males=1, n_learners=1, noise=0.0, c_f=0.0, t_dur=0.5,
+                                       max_time=5.0)
+    env.reset(seed=0)
+    swarm = env._swarm
+    swarm.male_pos[0, 0] = 0.0
+    swarm.male_vel[0, 0] = 0.0
+    swarm.female_pos[0, 0] = [0.1, 0.0, 0.0]
+    swarm.female_vel[0, 0] = 0.0
+    return env
+
+
+def test_the_male_that_couples_gets_the_reward_and_the_episode_ends():
+    env = coupling_env()
+    total, steps = 0.0, 0
+    while env.agents:
+        _, rewards, terminated, truncated, infos = env.step({"male_0": np.zeros(3)})
+        total += rewards["male_0"]
+        steps += 1
+    assert total == 1.0 and terminated["male_0"] and not truncated["male_0"]
+    assert infos["male_0"]["success"] and infos["male_0"]["success_time"] > 0.5
+    assert steps == pytest.approx(0.5 / env.config.dt, abs=2)
+    assert env.episode_metrics()["longest_pursuit"] > 0.5
+
+
+def test_truncation_at_max_time_without_a_female():
+    env = mating_swarm_v0.parallel_env(n_females=0, n_learners=1, max_time=0.2)
+    env.reset(seed=1)
+    for _ in range(10):
+        _, _, terminated, truncated, _ = env.step({"male_0": np.ones(3)})
+    assert truncated["male_0"] and not terminated["male_0"] and env.agents == []
+
+
+def test_actions_are_clipped_and_bad_actions_name_the_agent():
+    env = mating_swarm_v0.parallel_env(n_males=2, n_learners=2, noise=0.0, n_females=0,
+                                       c_s=0.0, d=0.0)
+    env.reset(seed=0)
+    before = env._swarm.male_vel[0, 0].copy()
+    env.step({"male_0": np.array([9.0, 0.0, 0.0]), "male_1": np.zeros(3)})
+    gained = env._swarm.male_vel[0, 0] - before
+    assert gained[0] == pytest.approx(env.config.accel_limit * env.config.dt)  # clipped to 1
+    with pytest.raises(ValueError, match="male_1"):
+        env.step({"male_0": np.zeros(3), "male_1": np.array([np.nan, 0, 0])})
+    with pytest.raises(ValueError, match="male_0"):
+        env.step({"male_0": np.zeros(2), "male_1": np.zeros(3)})
+    with pytest.raises(ValueError, match="no action given for agent 'male_1'"):
+        env.step({"male_0": np.zeros(3)})
+    with pytest.raises(ValueError, match="unknown agents"):
+        env.step({"male_0": np.zeros(3), "male_1": np.zeros(3), "female_0": np.zeros(3)})
+
+
+def test_bad_configuration():
+    with pytest.raises(ValueError, match="unknown parameter"):
+        mating_swarm_v0.parallel_env(n_malez=3)
+    with pytest.raises(ValueError, match="n_learners=0 must be >= 1"):
+        mating_swarm_v0.parallel_env(n_learners=0)
+    with pytest.raises(ValueError, match="n_learners"):
+        MatingModelConfig(n_males=2, n_learners=3)
+    with pytest.raises(ValueError, match="render_mode"):
+        mating_swarm_v0.parallel_env(render_mode="human")
