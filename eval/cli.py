@@ -31,6 +31,7 @@ COMMANDS = {
     "mozzie-cell-speed": "mozzie_eval.cell_speed",
     "mozzie-train-speed": "mozzie_eval.train_speed",
     "mozzie-mosquito-swarms": "mozzie_eval.mosquito_swarms",
+    "mozzie-mating-success": "mozzie_eval.mating_success",
 }
 
 
@@ -71,3 +72,4 @@ tune = _command(COMMANDS["mozzie-tune"])
 cell_speed = _command(COMMANDS["mozzie-cell-speed"])
 train_speed = _command(COMMANDS["mozzie-train-speed"])
 mosquito_swarms = _command(COMMANDS["mozzie-mosquito-swarms"])
+mating_success = _command(COMMANDS["mozzie-mating-success"])

@@ -3,9 +3,10 @@
 N males and M females per swarm, B swarms, in D = 2 or 3 dimensions, unit masses. A male i
 obeys (3.5) a_i = F^(space) + F^(align) + F^(ext) with
 
-* (3.6) F^(space) = c Σ_{j∈Q_s} (1 − x_0/‖r_j/i‖) r_j/i over the males within ρ_s, plus the
-  swarm marker (a fixed virtual particle at O, §3.4.1);
-* (3.7) F^(align) = b Σ_{j∈Q_a} v_j/i over the males within ρ_s whose relative speed is ≤ ν_a;
+* (3.6) F^(space) = c Σ_{j∈Q_s} (1 − x_0/‖r_j/i‖) r_j/i over the particles within ρ_s, plus
+  the swarm marker (a fixed virtual particle at O, §3.4.1);
+* (3.7) F^(align) = b Σ_{j∈Q_a} v_j/i over the particles within ρ_s whose relative speed is
+  ≤ ν_a;
 * (3.8) F^(ext) = −d v_i + w_i;
 
 and switches its constants with its state (§3.4.3, Table 3.1, Fig. 3.12): *swarming* (Q_a empty:
@@ -21,8 +22,9 @@ perceived and stop moving).
 
 Readings where §3.4–3.5 leave the model open (each repeated at the field or the code):
 
-* the males' Q_s and Q_a hold males only: in the swarming phase the males "do not appear to
-  respond to the presence of the female" (§3.1), who acts through pursuit alone;
+* the males' Q_s and Q_a hold every particle within range, females included (§3.4.1 defines
+  them over "particles", and §3.5 has a male align with a female "without knowing that it is a
+  female"); the female is singled out only by the pursuit;
 * the marker is in every non-pursuing male's spacing sum whatever the distance (the swarm is
   held above it) and in no alignment sum (it does not move);
 * a female who perceives no male is drawn towards O, and ‖r_G/f‖ is capped at ρ_f in every case,
@@ -76,9 +78,11 @@ class MatingModelConfig:
     """Rest length, alignment, ≤ x_s (m) (Fig. 2.5-a: interacting pairs fly closer)."""
     b_a: float = 1.0
     """Alignment damping (1/s)."""
-    c_p: float = 2.0
-    """Pursuit spring, ≥ c_s (1/s²) (Fig. 3.9: gains rise at the close encounter)."""
-    b_p: float = 4.0
+    c_p: float = 1.0
+    """Pursuit spring, ≥ c_s (1/s²) (Fig. 3.9: gains rise at the close encounter); with
+    b_p = 1 about three pursuits in four that end do so by success (stronger gains never
+    lose the female, and then success says nothing about the approach)."""
+    b_p: float = 1.0
     """Pursuit damping, ≥ b_a (1/s)."""
     d: float = 0.5
     """Drag (1/s), males and females (3.8)–(3.9)."""
@@ -201,12 +205,16 @@ class MatingSwarm:
     def _male_forces(self, pursuing: np.ndarray) -> np.ndarray:
         """(3.5)–(3.8) for every male in its state (coupled males are masked by the caller)."""
         cfg = self.config
-        active = ~self.male_coupled
-        rel = self.male_pos[:, None, :, :] - self.male_pos[:, :, None, :]  # [b,i,j] r_j/i
-        rel_v = self.male_vel[:, None, :, :] - self.male_vel[:, :, None, :]
+        # Q_s and Q_a range over every particle, females included: a male aligns with a female
+        # "without knowing that it is a female" (§3.5, after Prop. 3.2).
+        pos = np.concatenate([self.male_pos, self.female_pos], axis=1)
+        vel = np.concatenate([self.male_vel, self.female_vel], axis=1)
+        active = np.concatenate([~self.male_coupled, self.coupled_male < 0], axis=1)
+        rel = pos[:, None, :, :] - self.male_pos[:, :, None, :]  # [b, i, j] r_j/i
+        rel_v = vel[:, None, :, :] - self.male_vel[:, :, None, :]
         dist = np.linalg.norm(rel, axis=-1)
         n = cfg.n_males
-        q_s = (dist <= cfg.rho_s) & ~np.eye(n, dtype=bool) & active[:, None, :]
+        q_s = (dist <= cfg.rho_s) & ~np.eye(n, pos.shape[1], dtype=bool) & active[:, None, :]
         q_a = q_s & (np.linalg.norm(rel_v, axis=-1) <= cfg.nu_a)
         aligning = q_a.any(axis=2)
         rest = np.where(aligning, cfg.x_a, cfg.x_s)[..., None]  # Table 3.1
