@@ -50,7 +50,8 @@ from mozzie_envs.core.validation import (
 )
 from mozzie_envs.swarm_analysis.coupling import pursuit_metrics
 
-__all__ = ["MatingModelConfig", "MatingSwarm", "SWARMING", "ALIGNMENT", "PURSUIT"]
+__all__ = ["MatingModelConfig", "MatingSwarm", "SWARMING", "ALIGNMENT", "PURSUIT",
+           "swarming_force", "pursuit_force"]
 
 #: Male states (§3.4.3).
 SWARMING, ALIGNMENT, PURSUIT = 0, 1, 2
@@ -151,6 +152,36 @@ class MatingModelConfig:
         return (self.b_p + self.d) * self.v_dur > self.c_f * self.rho_f + 2 * self.noise
 
 
+def swarming_force(own_pos: np.ndarray, rel: np.ndarray, rel_v: np.ndarray,
+                   perceived: np.ndarray, config: MatingModelConfig
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """A non-pursuing male's interaction force (3.6) + (3.7) and whether he is aligning.
+
+    ``own_pos`` (..., D) relative to O; ``rel``, ``rel_v`` (..., J, D) the positions and
+    velocities of J particles relative to him, ``perceived`` (..., J) the ones in Q_s. Q_a is
+    the perceived ones within ν_a in velocity; with Q_a non-empty the rest length is x_a, else
+    x_s (Table 3.1); the marker at O pulls like a perceived particle (§3.4.1)."""
+    cfg = config
+    dist = np.linalg.norm(rel, axis=-1)
+    q_a = perceived & (np.linalg.norm(rel_v, axis=-1) <= cfg.nu_a)
+    aligning = q_a.any(axis=-1)
+    rest = np.where(aligning, cfg.x_a, cfg.x_s)[..., None]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        pull = np.where(perceived[..., None], 1.0 - rest[..., None, :] / dist[..., None], 0.0)
+        marker = 1.0 - rest / np.linalg.norm(own_pos, axis=-1, keepdims=True)
+    pull = np.nan_to_num(pull)  # coincident particles: no direction, no force
+    space = cfg.c_s * (np.sum(pull * rel, axis=-2) - np.nan_to_num(marker) * own_pos)  # (3.6)
+    align = cfg.b_a * np.sum(q_a[..., None] * rel_v, axis=-2)  # (3.7)
+    return space + align, aligning
+
+
+def pursuit_force(to_female: np.ndarray, female_rel_v: np.ndarray, config: MatingModelConfig
+                  ) -> np.ndarray:
+    """A pursuing male's interaction force: (3.6)–(3.7) on the female alone with c_p, x_0 = 0
+    and b_p (§3.4.2, Table 3.1): c_p r_f/i + b_p v_f/i."""
+    return config.c_p * to_female + config.b_p * female_rel_v
+
+
 def _ball(rng: np.random.Generator, shape: tuple[int, ...], dims: int, radius: float
           ) -> np.ndarray:
     """Uniform samples in the ball of ``radius`` (shape + (dims,))."""
@@ -212,30 +243,19 @@ class MatingSwarm:
         active = np.concatenate([~self.male_coupled, self.coupled_male < 0], axis=1)
         rel = pos[:, None, :, :] - self.male_pos[:, :, None, :]  # [b, i, j] r_j/i
         rel_v = vel[:, None, :, :] - self.male_vel[:, :, None, :]
-        dist = np.linalg.norm(rel, axis=-1)
         n = cfg.n_males
-        q_s = (dist <= cfg.rho_s) & ~np.eye(n, pos.shape[1], dtype=bool) & active[:, None, :]
-        q_a = q_s & (np.linalg.norm(rel_v, axis=-1) <= cfg.nu_a)
-        aligning = q_a.any(axis=2)
-        rest = np.where(aligning, cfg.x_a, cfg.x_s)[..., None]  # Table 3.1
-        with np.errstate(invalid="ignore", divide="ignore"):
-            pull = np.where(q_s[..., None], 1.0 - rest[:, :, None] / dist[..., None], 0.0)
-            marker = 1.0 - rest / np.linalg.norm(self.male_pos, axis=-1, keepdims=True)
-        pull = np.nan_to_num(pull)  # coincident males: no direction, no force
-        space = cfg.c_s * (np.sum(pull * rel, axis=2)
-                           + np.nan_to_num(marker) * -self.male_pos)  # (3.6), marker at O
-        align = cfg.b_a * np.sum(q_a[..., None] * rel_v, axis=2)  # (3.7)
+        perceived = ((np.linalg.norm(rel, axis=-1) <= cfg.rho_s)
+                     & ~np.eye(n, pos.shape[1], dtype=bool) & active[:, None, :])
+        force, aligning = swarming_force(self.male_pos, rel, rel_v, perceived, cfg)
         self.state = np.where(aligning, ALIGNMENT, SWARMING)
         if not cfg.n_females:
             noise = self._last_noise = _ball(self.rng, self.male_pos.shape[:2], cfg.dims,
                                              cfg.noise)
-            return space + align - cfg.d * self.male_vel + noise
-        # Pursuit replaces every other interaction by the female (§3.4.2): c_p, x_0 = 0, b_p.
+            return force - cfg.d * self.male_vel + noise
         f = np.clip(self.target, 0, None)
         to_f = np.take_along_axis(self.female_pos, f[..., None], axis=1) - self.male_pos
         v_f = np.take_along_axis(self.female_vel, f[..., None], axis=1) - self.male_vel
-        chase = cfg.c_p * to_f + cfg.b_p * v_f
-        interaction = np.where(pursuing[..., None], chase, space + align)
+        interaction = np.where(pursuing[..., None], pursuit_force(to_f, v_f, cfg), force)
         self.state = np.where(pursuing, PURSUIT, self.state)
         noise = self._last_noise = _ball(self.rng, self.male_pos.shape[:2], cfg.dims, cfg.noise)
         return interaction - cfg.d * self.male_vel + noise  # (3.8)
