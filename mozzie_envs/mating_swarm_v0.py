@@ -36,7 +36,9 @@ Infos
     Per agent, every step, all finite: ``time``; ``state`` (0 swarming, 1 alignment, 2 pursuit);
     ``pursuing``; the episode's records so far (:meth:`MatingSwarm.metrics`): ``coupled``,
     ``success``, ``success_time`` (−1 before a success), ``pursuits``, ``longest_pursuit``,
-    ``motion_camouflage`` (mean Λ_MC (3.1) at the close encounters, −1 before one).
+    and the means of Λ_MP, Λ_FP, Λ_MC (3.1) at the close encounters (``male_pursuit``,
+    ``female_pursuit``, ``motion_camouflage``; −1 while ``pursuits`` is 0: read them with it,
+    since −1 is also a value they can take).
 
 Arguments
     ``parallel_env(config=None, render_mode=None, **kwargs)``: a

@@ -91,3 +91,17 @@ def test_bad_configuration():
         MatingModelConfig(n_males=2, n_learners=3)
     with pytest.raises(ValueError, match="render_mode"):
         mating_swarm_v0.parallel_env(render_mode="human")
+
+
+def test_pursuit_metrics_at_the_close_encounter():
+    """A male 0.1 m behind a female, both flying along +x, she faster: he flies at her
+    (Λ_MP = 1), she flies away from him (Λ_FP = −1), and their distance grows (Λ_MC = +1)."""
+    env = coupling_env()
+    env._swarm.female_vel[0, 0] = [0.2, 0.0, 0.0]
+    env._swarm.male_vel[0, 0] = [0.05, 0.0, 0.0]
+    _, _, _, _, infos = env.step({"male_0": np.zeros(3)})
+    info = infos["male_0"]
+    assert info["pursuits"] == 1
+    assert info["male_pursuit"] == pytest.approx(1.0)
+    assert info["female_pursuit"] == pytest.approx(-1.0)
+    assert info["motion_camouflage"] == pytest.approx(1.0)  # the distance grows: Λ_MC > 0

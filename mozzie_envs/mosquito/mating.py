@@ -223,7 +223,8 @@ class MatingSwarm:
         self.success_time = np.full(b, np.nan)
         self.pursuits = np.zeros((b, cfg.n_males), int)
         self.longest_pursuit = np.zeros((b, cfg.n_males))
-        self._camouflage = np.zeros((2, b))  # Σ Λ_MC at the close encounters, and their count
+        # Σ Λ_MP, Λ_FP, Λ_MC (3.1) at the close encounters, and their count.
+        self._lambdas = np.zeros((4, b))
 
     @property
     def male_coupled(self) -> np.ndarray:
@@ -282,17 +283,20 @@ class MatingSwarm:
     def metrics(self) -> dict[str, np.ndarray]:
         """Per swarm: ``coupled`` (females coupled), ``success`` (any), ``success_time`` (s of
         the first coupling, NaN: none), ``pursuits`` (close encounters, all males),
-        ``longest_pursuit`` (s, the longest δt so far of any male), ``motion_camouflage``
-        (mean Λ_MC (3.1) at the close encounters, NaN: none)."""
-        count = self._camouflage[1]
+        ``longest_pursuit`` (s, the longest δt so far of any male), and the means of the
+        pursuit metrics (3.1) at the close encounters, pursuer against pursued female:
+        ``male_pursuit`` (Λ_MP), ``female_pursuit`` (Λ_FP), ``motion_camouflage`` (Λ_MC);
+        NaN before any."""
+        count = self._lambdas[3]
         with np.errstate(invalid="ignore", divide="ignore"):
-            camouflage = np.where(count > 0, self._camouflage[0] / count, np.nan)
+            lambdas = np.where(count > 0, self._lambdas[:3] / count, np.nan)
         longest = np.maximum(self.longest_pursuit, self.pursuit_time).max(axis=1)
         coupled = (self.coupled_male >= 0).sum(axis=1)
         return {"coupled": coupled, "success": coupled > 0,
                 "success_time": self.success_time.copy(),
                 "pursuits": self.pursuits.sum(axis=1), "longest_pursuit": longest,
-                "motion_camouflage": camouflage}
+                "male_pursuit": lambdas[0], "female_pursuit": lambdas[1],
+                "motion_camouflage": lambdas[2]}
 
     def observations(self) -> np.ndarray:
         """(B, n_learners, obs_size) float32: see :attr:`MatingModelConfig.obs_size`. Slots of
@@ -432,15 +436,18 @@ class MatingSwarm:
         return np.clip(arr, -1.0, 1.0) * cfg.accel_limit
 
     def _book_encounters(self, started: np.ndarray) -> None:
-        """Count the close encounters and their Λ_MC (3.1), male vs the female he pursues."""
+        """Count the close encounters and their Λ_MP, Λ_FP, Λ_MC (3.1), male against the
+        female he pursues (an encounter where one is undefined, e.g. a male at rest, is left
+        out of the means)."""
         if not started.any():
             return
         swarm, male = np.nonzero(started)
         female = self.target[swarm, male]
-        camouflage = pursuit_metrics(self.male_pos[swarm, male], self.male_vel[swarm, male],
-                                     self.female_pos[swarm, female],
-                                     self.female_vel[swarm, female]).motion_camouflage
+        m = pursuit_metrics(self.male_pos[swarm, male], self.male_vel[swarm, male],
+                            self.female_pos[swarm, female], self.female_vel[swarm, female])
+        values = np.stack([m.male_pursuit, m.female_pursuit, m.motion_camouflage])
         self.pursuits += started
-        finite = np.isfinite(camouflage)
-        np.add.at(self._camouflage[0], swarm[finite], camouflage[finite])
-        np.add.at(self._camouflage[1], swarm[finite], 1.0)
+        finite = np.isfinite(values).all(axis=0)
+        for row in range(3):
+            np.add.at(self._lambdas[row], swarm[finite], values[row, finite])
+        np.add.at(self._lambdas[3], swarm[finite], 1.0)
