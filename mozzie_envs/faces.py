@@ -10,6 +10,8 @@ from gymnasium import logger
 from pettingzoo.utils.conversions import parallel_to_aec_wrapper
 from pettingzoo.utils.wrappers import OrderEnforcingWrapper
 
+from mozzie_envs.core.validation import require_action_dict
+
 Factory = Callable[..., Any]
 
 #: Frames per second of the "human" render mode of every face.
@@ -24,6 +26,25 @@ NOT_YET = -1.0
 def finite(values: np.ndarray) -> np.ndarray:
     """``values`` with NaN (the cores' "not yet") replaced by :data:`NOT_YET`."""
     return np.where(np.isnan(values), NOT_YET, values)
+
+
+def check_step_actions(agents: list[str], possible_agents: list[str], actions: Any,
+                       agent_names: str) -> None:
+    """What a parallel face's ``step`` checks first: an episode under way (RuntimeError), a
+    mapping of actions (TypeError), no name outside ``possible_agents`` (ValueError, listing
+    ``agent_names``) and an action for every live agent (ValueError naming the first without).
+    Actions of agents that have left are ignored, as in PettingZoo's reference environments."""
+    if not agents:
+        raise RuntimeError("step() called before reset() or after the episode ended; "
+                           "call reset() first")
+    require_action_dict(actions)
+    unknown = set(actions) - set(possible_agents)
+    if unknown:
+        raise ValueError(f"actions given for unknown agents {sorted(unknown)}; "
+                         f"the agents are {agent_names}")
+    missing = [a for a in agents if a not in actions]
+    if missing:
+        raise ValueError(f"no action given for agent {missing[0]!r}")
 
 
 def parallel_metadata(name: str) -> dict[str, Any]:

@@ -59,13 +59,8 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
-from mozzie_envs.core.validation import (
-    check_known_keys,
-    check_seed,
-    require_action_dict,
-    stack_actions,
-)
-from mozzie_envs.faces import aec_factories, finite, parallel_metadata
+from mozzie_envs.core.validation import check_known_keys, check_seed, stack_actions
+from mozzie_envs.faces import aec_factories, check_step_actions, finite, parallel_metadata
 from mozzie_envs.mosquito.mating import MatingModelConfig, MatingSwarm
 
 __all__ = ["MatingSwarmParallelEnv", "parallel_env", "env", "raw_env"]
@@ -122,17 +117,8 @@ class MatingSwarmParallelEnv(ParallelEnv):
 
     def step(self, actions: dict[str, Any]):
         """Apply one action per live agent; returns the five PettingZoo dictionaries."""
-        if not self.agents:
-            raise RuntimeError("step() called before reset() or after the episode ended; "
-                               "call reset() first")
-        require_action_dict(actions)
-        unknown = set(actions) - set(self.possible_agents)
-        if unknown:
-            raise ValueError(f"actions given for unknown agents {sorted(unknown)}; the agents "
-                             f"are male_0 … male_{len(self.possible_agents) - 1}")
-        missing = [a for a in self.agents if a not in actions]
-        if missing:
-            raise ValueError(f"no action given for agent {missing[0]!r}")
+        check_step_actions(self.agents, self.possible_agents, actions,
+                           f"male_0 … male_{len(self.possible_agents) - 1}")
         cfg, swarm = self.config, self._swarm
         command = np.zeros((1, cfg.n_learners, cfg.dims))
         live = [self._index[a] for a in self.agents]

@@ -11,8 +11,14 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
-from mozzie_envs.core.validation import check_seed, require_action_dict, stack_actions
-from mozzie_envs.faces import RENDER_FPS, StatefulFace, finite, parallel_metadata
+from mozzie_envs.core.validation import check_seed, stack_actions
+from mozzie_envs.faces import (
+    RENDER_FPS,
+    StatefulFace,
+    check_step_actions,
+    finite,
+    parallel_metadata,
+)
 from mozzie_envs.guardians import layout
 from mozzie_envs.guardians.batch import GuardiansBatch
 from mozzie_envs.guardians.config import GuardiansConfig
@@ -52,7 +58,6 @@ class GuardiansParallelEnv(StatefulFace, ParallelEnv):
         self.action_spaces.update({a: intruder_act for a in self.intruders})
         self.state_space = spaces.Box(-np.inf, np.inf, (4 * cfg.n_agents,), np.float32)
         self._guardian_set = frozenset(self.guardians)
-        self._possible = frozenset(self.possible_agents)
         self._index = {a: i for i, a in enumerate(self.guardians)}
         self._index.update({a: j for j, a in enumerate(self.intruders)})
         self.render_mode = render_mode
@@ -82,20 +87,11 @@ class GuardiansParallelEnv(StatefulFace, ParallelEnv):
         Actions for agents that have left the game are ignored (as in PettingZoo's reference
         environments); a name never in ``possible_agents`` raises ValueError.
         """
-        if not self.agents:
-            raise RuntimeError("step() called before reset() or after the episode ended; "
-                               "call reset() first")
-        require_action_dict(actions)
-        unknown = set(actions) - self._possible
-        if unknown:
-            raise ValueError(f"actions given for unknown agents {sorted(unknown)}; "
-                             f"the agents are guardian_0 … guardian_{len(self.guardians) - 1}"
-                             + (f" and intruder_0 … intruder_{len(self.intruders) - 1}"
-                                if self.intruders else ""))
+        check_step_actions(self.agents, self.possible_agents, actions,
+                           f"guardian_0 … guardian_{len(self.guardians) - 1}"
+                           + (f" and intruder_0 … intruder_{len(self.intruders) - 1}"
+                              if self.intruders else ""))
         b = self._batch
-        missing = [a for a in self.agents if a not in actions]
-        if missing:
-            raise ValueError(f"no action given for agent {missing[0]!r}")
         live_guardians, guardian_index, live_intruders, intruder_index = self._roster()
         guardian_actions = np.zeros((1, b.n_guardians, b.act_size))
         guardian_actions[0, guardian_index] = stack_actions(actions, live_guardians,

@@ -10,8 +10,14 @@ from typing import Any
 import numpy as np
 from pettingzoo import ParallelEnv
 
-from mozzie_envs.core.validation import check_action, check_seed, require_action_dict
-from mozzie_envs.faces import NOT_YET, RENDER_FPS, StatefulFace, parallel_metadata
+from mozzie_envs.core.validation import check_action, check_seed
+from mozzie_envs.faces import (
+    NOT_YET,
+    RENDER_FPS,
+    StatefulFace,
+    check_step_actions,
+    parallel_metadata,
+)
 from mozzie_envs.pursuit import spaces
 from mozzie_envs.pursuit.batch import ACT_DIM, PURSUER, TARGET, PursuitBatch
 from mozzie_envs.pursuit.config import PursuitConfig
@@ -70,17 +76,8 @@ class PursuitParallelEnv(StatefulFace, ParallelEnv):
         Actions for agents that have left are ignored; an agent never in ``possible_agents``
         raises ValueError.
         """
-        if not self.agents:
-            raise RuntimeError("step() called before reset() or after the episode ended; "
-                               "call reset() first")
-        require_action_dict(actions)
-        unknown = set(actions) - set(self.possible_agents)
-        if unknown:
-            raise ValueError(f"actions given for unknown agents {sorted(unknown)}; "
-                             f"the agents are {self.possible_agents}")
-        for agent in self.agents:
-            if agent not in actions:
-                raise ValueError(f"no action given for agent {agent!r}")
+        check_step_actions(self.agents, self.possible_agents, actions,
+                           str(self.possible_agents))
         pursuer = check_action(actions["pursuer"], (ACT_DIM,), "pursuer")[None]
         target = (check_action(actions["target"], (ACT_DIM,), "target")[None]
                   if "target" in self.agents else None)
