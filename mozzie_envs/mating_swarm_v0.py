@@ -107,10 +107,10 @@ class MatingSwarmParallelEnv(ParallelEnv):
     def reset(self, seed: int | None = None, options: dict | None = None):
         """Start an episode; returns (observations, infos) keyed by agent."""
         seed = check_seed(seed)
-        if self._swarm is None or seed is not None:
+        if self._swarm is None:
             self._swarm = MatingSwarm(self.config, 1, seed)
         else:
-            self._swarm.reset()
+            self._swarm.reset(seed)
         self._step_count = 0
         self.agents = list(self.possible_agents)
         return self._observations(self.agents), self._infos(self.agents)
@@ -147,7 +147,7 @@ class MatingSwarmParallelEnv(ParallelEnv):
         records = {k: (float(finite(np.asarray(v[0], float))) if np.asarray(v).dtype.kind == "f"
                        else (bool(v[0]) if np.asarray(v).dtype == bool else int(v[0])))
                    for k, v in swarm.metrics().items()}
-        shared = {"time": float(swarm.time), **records}
+        shared = {"time": float(swarm.time[0]), **records}
         infos = {}
         for a in agents:
             i = self._index[a]

@@ -127,3 +127,22 @@ def test_swarm_runs_and_repeats_under_a_seed():
 def test_bad_configuration_names_the_field(field, value, rule):
     with pytest.raises(ValueError, match=rule):
         MatingModelConfig(**{field: value})
+
+
+def test_a_batch_equals_single_swarms_seeded_alike_and_resets_one_swarm():
+    cfg = MatingModelConfig(n_males=4)
+    batch = MatingSwarm(cfg, 3, seed=10)
+    singles = [MatingSwarm(cfg, 1, seed=10 + b) for b in range(3)]
+    for _ in range(60):
+        batch.step()
+        for single in singles:
+            single.step()
+    for b, single in enumerate(singles):
+        np.testing.assert_array_equal(batch.male_pos[b], single.male_pos[0])
+        np.testing.assert_array_equal(batch.female_vel[b], single.female_vel[0])
+    # Resetting swarm 1 alone (seed 11 again) restarts it and leaves the others as they were.
+    kept = batch.male_pos[[0, 2]].copy()
+    batch.reset([None, 11, None], swarms=[1])
+    np.testing.assert_array_equal(batch.male_pos[[0, 2]], kept)
+    assert batch.time[1] == 0.0 and batch.time[0] > 0.0
+    np.testing.assert_array_equal(batch.male_pos[1], MatingSwarm(cfg, 1, seed=11).male_pos[0])

@@ -36,11 +36,13 @@ Readings where §3.4–3.5 leave the model open (each repeated at the field or t
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from mozzie_envs.core.dynamics import integrate_zoh
+from mozzie_envs.core.streams import ChunkedStream, env_generators
 from mozzie_envs.core.validation import (
     real_array,
     require,
@@ -182,49 +184,94 @@ def pursuit_force(to_female: np.ndarray, female_rel_v: np.ndarray, config: Matin
     return config.c_p * to_female + config.b_p * female_rel_v
 
 
-def _ball(rng: np.random.Generator, shape: tuple[int, ...], dims: int, radius: float
-          ) -> np.ndarray:
-    """Uniform samples in the ball of ``radius`` (shape + (dims,))."""
-    direction = rng.normal(size=(*shape, dims))
-    direction /= np.linalg.norm(direction, axis=-1, keepdims=True)
-    return direction * radius * rng.random((*shape, 1)) ** (1.0 / dims)
+def _in_ball(normal: np.ndarray, uniform: np.ndarray, radius: float) -> np.ndarray:
+    """Uniform points in the ball of ``radius`` from standard-normal (..., D) and uniform (...)
+    draws: the normal's direction, the radius scaled by u^(1/D)."""
+    direction = normal / np.linalg.norm(normal, axis=-1, keepdims=True)
+    return direction * radius * uniform[..., None] ** (1.0 / normal.shape[-1])
 
 
 class MatingSwarm:
     """B swarms of the §3.4 model. State (B, ·, D): ``male_pos``, ``male_vel``, ``female_pos``,
     ``female_vel``; ``state`` (B, N) of SWARMING / ALIGNMENT / PURSUIT, ``target`` (B, N) the
     pursued female (−1: none), ``pursuit_time`` (B, N) the running pursuit's duration (s);
-    ``coupled_male`` (B, M) the male a female coupled with (−1: none). :meth:`step` returns the
-    events of the step (see there)."""
+    ``coupled_male`` (B, M) the male a female coupled with (−1: none); ``time`` (B,) (s).
+    :meth:`step` returns the events of the step (see there).
+
+    Each swarm draws its randomness from its own streams (:mod:`mozzie_envs.core.streams`),
+    seeded ``seed + b`` by an integer seed: a batch of B swarms equals B single swarms seeded
+    the same way, step for step."""
 
     def __init__(self, config: MatingModelConfig = MatingModelConfig(), num_swarms: int = 1,
-                 seed: int | None = None):
+                 seed: int | Sequence[int | None] | None = None):
         require_int("num_swarms", num_swarms, 1)
         self.config, self.num_swarms = config, num_swarms
-        self.rng = np.random.default_rng(seed)
-        self.reset()
-
-    def reset(self) -> None:
-        """Males at rest in the swarm ball; each female at ``female_distance`` from O in a random
-        direction, flying at O at ``female_speed``; nobody pursuing or coupled."""
-        cfg, b = self.config, self.num_swarms
-        self.male_pos = _ball(self.rng, (b, cfg.n_males), cfg.dims, cfg.swarm_radius)
-        self.male_vel = np.zeros_like(self.male_pos)
-        direction = self.rng.normal(size=(b, cfg.n_females, cfg.dims))
-        direction /= np.linalg.norm(direction, axis=-1, keepdims=True)
-        self.female_pos = cfg.female_distance * direction
-        self.female_vel = -cfg.female_speed * direction
-        self.state = np.zeros((b, cfg.n_males), int)
-        self.target = np.full((b, cfg.n_males), -1)
-        self.pursuit_time = np.zeros((b, cfg.n_males))
-        self.coupled_male = np.full((b, cfg.n_females), -1)
-        self.time = 0.0
+        particles = config.n_males + config.n_females
+        # One normal (direction) and one uniform (radius) draw per particle and step: the noise
+        # w, and at a reset the start of the males and the females' directions.
+        self._normal = ChunkedStream(num_swarms, (particles, config.dims), "normal")
+        self._uniform = ChunkedStream(num_swarms, (particles,), "uniform")
+        self._seeded = np.zeros(num_swarms, bool)
+        b, n, m, d = num_swarms, config.n_males, config.n_females, config.dims
+        self.male_pos, self.male_vel = np.zeros((b, n, d)), np.zeros((b, n, d))
+        self.female_pos, self.female_vel = np.zeros((b, m, d)), np.zeros((b, m, d))
+        self.state = np.zeros((b, n), int)
+        self.target = np.full((b, n), -1)
+        self.pursuit_time = np.zeros((b, n))
+        self.coupled_male = np.full((b, m), -1)
+        self.time = np.zeros(b)
         # Episode records (:meth:`metrics`).
         self.success_time = np.full(b, np.nan)
-        self.pursuits = np.zeros((b, cfg.n_males), int)
-        self.longest_pursuit = np.zeros((b, cfg.n_males))
+        self.pursuits = np.zeros((b, n), int)
+        self.longest_pursuit = np.zeros((b, n))
         # Σ Λ_MP, Λ_FP, Λ_MC (3.1) at the close encounters, and their count.
         self._lambdas = np.zeros((4, b))
+        self._last_noise = np.zeros((b, n, d))
+        self.reset(seed)
+
+    def reset(self, seed: int | Sequence[int | None] | None = None,
+              swarms: np.ndarray | None = None) -> None:
+        """Restart ``swarms`` (indices or a (B,) mask; default all): males at rest in the swarm
+        ball, each female at ``female_distance`` from O in a random direction flying at O at
+        ``female_speed``, nobody pursuing or coupled. ``seed``: an integer gives swarm b the
+        seed ``seed + b``; a sequence one seed per swarm (None: keep its streams); None keeps
+        the streams (fresh entropy for a swarm never seeded)."""
+        cfg, b = self.config, self.num_swarms
+        if swarms is None:
+            idx = np.arange(b)
+        else:
+            swarms = np.asarray(swarms)
+            idx = np.flatnonzero(swarms) if swarms.dtype == bool else swarms.astype(int)
+        todo, (normal, uniform) = env_generators(seed, idx, b, self._seeded, 2)
+        if todo.size:
+            self._normal.seed(normal, todo)
+            self._uniform.seed(uniform, todo)
+            self._seeded[todo] = True
+        active = np.zeros(b, bool)
+        active[idx] = True
+        draw_n, draw_u = self._normal.draw(active)[idx], self._uniform.draw(active)[idx]
+        n = cfg.n_males
+        self.male_pos[idx] = _in_ball(draw_n[:, :n], draw_u[:, :n], cfg.swarm_radius)
+        self.male_vel[idx] = 0.0
+        direction = draw_n[:, n:]
+        direction = direction / np.linalg.norm(direction, axis=-1, keepdims=True)
+        self.female_pos[idx] = cfg.female_distance * direction
+        self.female_vel[idx] = -cfg.female_speed * direction
+        self.state[idx] = SWARMING
+        self.target[idx] = -1
+        self.pursuit_time[idx] = 0.0
+        self.coupled_male[idx] = -1
+        self.time[idx] = 0.0
+        self.success_time[idx] = np.nan
+        self.pursuits[idx] = 0
+        self.longest_pursuit[idx] = 0.0
+        self._lambdas[:, idx] = 0.0
+
+    def _draw_noise(self) -> None:
+        """This step's w (3.8)–(3.9) for every particle, uniform in the ball of ``noise``."""
+        w = _in_ball(self._normal.draw(), self._uniform.draw(), self.config.noise)
+        n = self.config.n_males
+        self._last_noise, self._female_noise = w[:, :n], w[:, n:]
 
     @property
     def male_coupled(self) -> np.ndarray:
@@ -250,16 +297,13 @@ class MatingSwarm:
         force, aligning = swarming_force(self.male_pos, rel, rel_v, perceived, cfg)
         self.state = np.where(aligning, ALIGNMENT, SWARMING)
         if not cfg.n_females:
-            noise = self._last_noise = _ball(self.rng, self.male_pos.shape[:2], cfg.dims,
-                                             cfg.noise)
-            return force - cfg.d * self.male_vel + noise
+            return force - cfg.d * self.male_vel + self._last_noise
         f = np.clip(self.target, 0, None)
         to_f = np.take_along_axis(self.female_pos, f[..., None], axis=1) - self.male_pos
         v_f = np.take_along_axis(self.female_vel, f[..., None], axis=1) - self.male_vel
         interaction = np.where(pursuing[..., None], pursuit_force(to_f, v_f, cfg), force)
         self.state = np.where(pursuing, PURSUIT, self.state)
-        noise = self._last_noise = _ball(self.rng, self.male_pos.shape[:2], cfg.dims, cfg.noise)
-        return interaction - cfg.d * self.male_vel + noise  # (3.8)
+        return interaction - cfg.d * self.male_vel + self._last_noise  # (3.8)
 
     def _female_forces(self) -> np.ndarray:
         """(3.9): towards the centroid of the males within ρ_f (O if none), capped at ρ_f."""
@@ -271,8 +315,7 @@ class MatingSwarm:
         to_g = np.where(count > 0, centroid, 0.0) - self.female_pos
         length = np.linalg.norm(to_g, axis=-1, keepdims=True)
         to_g = to_g * np.minimum(1.0, cfg.rho_f / np.maximum(length, 1e-12))
-        noise = _ball(self.rng, self.female_pos.shape[:2], cfg.dims, cfg.noise)
-        return cfg.c_f * to_g - cfg.d * self.female_vel + noise
+        return cfg.c_f * to_g - cfg.d * self.female_vel + self._female_noise
 
     def _distances_to_females(self) -> np.ndarray:
         """(B, N, M) male–female distances; coupled females are infinitely far."""
@@ -382,6 +425,7 @@ class MatingSwarm:
 
         frozen_males = coupled_before[..., None]
         frozen_females = (self.coupled_male >= 0)[..., None]
+        self._draw_noise()
         male_acc = self._male_forces(pursuing)
         if command is not None:  # a learner's command replaces (3.6)-(3.7) and the pursuit
             n_l = cfg.n_learners
