@@ -15,6 +15,10 @@ Teams (``team=``):
   team reward; needs ``intruders="agents"``).
 * :class:`~mozzie_envs.pursuit.config.PursuitConfig`: ``"pursuer"`` (default) or ``"target"``
   (needs ``target="agent"``); N = 1.
+* :class:`~mozzie_envs.mosquito.MatingModelConfig`: ``"males"``, the ``n_learners`` learning
+  males of :class:`~mozzie_envs.mosquito.MatingSwarm` (N = n_learners ≥ 1); each row's reward
+  is its own (+1 when it couples, as in ``mating_swarm_v0``); an environment terminates when
+  every female has coupled and is truncated at ``max_time``; a male that couples leaves.
 
 ``opponent`` plays the other team when that team is learnable (``intruders="agents"``,
 ``target="agent"``, or always for ``team="intruders"``/``"target"``): any callable from the
@@ -33,7 +37,8 @@ SB3 contract (as :class:`~stable_baselines3.common.vec_env.DummyVecEnv`):
 * ``step`` autoresets every environment that ended, in the same call; each done row's info has
   ``"terminal_observation"`` (its real last observation) and ``"TimeLimit.truncated"``
   (truncated and not terminated); every info has ``"TimeLimit.truncated"`` and ``"alive"``.
-* rewards are float32, the row's team reward of that step; dones are bool.
+* rewards are float32, the row's team reward of that step (the mating males: its own); dones
+  are bool.
 
 Agents that leave mid-episode (a guardian that captured is ``retired``; a learning intruder
 that is ``resolved``, i.e. captured or gone) follow one rule, since SB3 needs a fixed number of
@@ -94,6 +99,7 @@ from mozzie_envs.guardians import layout
 from mozzie_envs.guardians.batch import GuardiansBatch
 from mozzie_envs.guardians.config import GuardiansConfig
 from mozzie_envs.guardians.parallel import episode_summary
+from mozzie_envs.mosquito.mating import MatingModelConfig, MatingSwarm
 from mozzie_envs.pursuit.batch import ACT_DIM, OBS_DIM, PURSUER, TARGET, PursuitBatch
 from mozzie_envs.pursuit.config import PursuitConfig
 from mozzie_envs.pursuit.parallel import episode_metrics
@@ -262,6 +268,50 @@ class _PursuitCore:
         return {int(b): episode_metrics(self.batch, int(b)) for b in envs}
 
 
+class _MatingCore:
+    """The mating swarm's learning males (``n_learners`` rows per environment): each row's own
+    reward (+1 when it couples), the episode ending when every female has coupled (terminated)
+    or at ``max_time`` (truncated)."""
+
+    def __init__(self, config: MatingModelConfig, num_envs: int, team: str):
+        if config.n_learners < 1:
+            raise ValueError(f"n_learners={config.n_learners} must be >= 1 to train males")
+        self.batch = MatingSwarm(config, num_envs)
+        self.team = team
+        self.opponent_learnable = False
+        self.n_agents, self.obs_size, self.act_size = config.n_learners, config.obs_size, \
+            config.dims
+        self.opponent_shape = None
+        self._steps = np.zeros(num_envs, np.int64)
+        self._max_steps = max(int(round(config.max_time / config.dt)), 1)
+
+    def reset(self, seed: Any, envs: np.ndarray | None = None) -> None:
+        self.batch.reset(seed, swarms=envs)
+        self._steps[slice(None) if envs is None else envs] = 0
+
+    def step(self, actions: np.ndarray, opponent: np.ndarray | None):
+        cfg = self.batch.config
+        events = self.batch.step(actions)
+        self._steps += 1
+        reward = events["success"][:, :cfg.n_learners].astype(float)
+        terminated = ((self.batch.coupled_male >= 0).all(axis=1) if cfg.n_females
+                      else np.zeros(len(reward), bool))
+        return reward, terminated, self._steps >= self._max_steps
+
+    def observations(self) -> np.ndarray:
+        return self.batch.observations()
+
+    def opponent_observations(self) -> np.ndarray:
+        raise ValueError("the mating swarm has no opponent team")
+
+    def alive(self) -> np.ndarray:
+        return ~self.batch.male_coupled[:, :self.n_agents]
+
+    def summaries(self, envs: np.ndarray) -> dict[int, dict[str, Any]]:
+        records = self.batch.metrics()
+        return {int(b): {k: float(v[b]) for k, v in records.items()} for b in envs}
+
+
 # --------------------------------------------------------------------------------- the VecEnv
 class SharedVecEnv(VecEnv):
     """B environments × N agents of one team as a B·N-row SB3 ``VecEnv`` (one core call/step).
@@ -299,7 +349,7 @@ class SharedVecEnv(VecEnv):
 
     def _check_opponent(self, opponent: Any, config: Any) -> BatchPolicy | None:
         other = {"guardians": "intruders", "intruders": "guardians", "pursuer": "target",
-                 "target": "pursuer"}[self.team]
+                 "target": "pursuer"}.get(self.team, "other agents")
         if not self._core.opponent_learnable:
             if opponent is not None:
                 raise ValueError(f"opponent={opponent!r} must be None: the {other} are scripted "
@@ -428,7 +478,8 @@ class SharedVecEnv(VecEnv):
             reward, term, trunc = core.step(actions, self._opponent_actions_for_step())
             settled = terminated | truncated
             live = before & ~left & ~settled[:, None]
-            reward_sum += np.where(live, reward[:, None], 0.0)
+            per_row = reward if reward.ndim == 2 else reward[:, None]  # own or team reward
+            reward_sum += np.where(live, per_row, 0.0)
             now = core.observations().astype(np.float32)  # a fresh array: safe to edit below
             newly_left = live & ~core.alive()
             ended = (term | trunc) & ~settled
@@ -569,7 +620,13 @@ def _make_core(config: Any, num_envs: int, team: str | None) -> _GuardiansCore |
             raise ValueError(f"team='target' needs a learning target (target='agent'), but the "
                              f"config has target={config.target!r}")
         return _PursuitCore(config, num_envs, team)
-    raise ValueError(f"config={config!r} must be a GuardiansConfig or a PursuitConfig")
+    if isinstance(config, MatingModelConfig):
+        team = "males" if team is None else team
+        if team != "males":
+            raise ValueError(f"team={team!r} must be 'males' for a MatingModelConfig")
+        return _MatingCore(config, num_envs, team)
+    raise ValueError(f"config={config!r} must be a GuardiansConfig, a PursuitConfig or a "
+                     "MatingModelConfig")
 
 
 __all__ = ["FrozenPolicy", "SharedVecEnv"]

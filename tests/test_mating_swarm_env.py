@@ -105,3 +105,41 @@ def test_pursuit_metrics_at_the_close_encounter():
     assert info["male_pursuit"] == pytest.approx(1.0)
     assert info["female_pursuit"] == pytest.approx(-1.0)
     assert info["motion_camouflage"] == pytest.approx(1.0)  # the distance grows: Λ_MC > 0
+
+
+def test_shared_vec_env_trains_the_males_with_sb3():
+    from stable_baselines3 import PPO
+
+    from mozzie_envs.sb3 import SharedVecEnv
+
+    cfg = MatingModelConfig(n_learners=2, max_time=0.5)
+    vec = SharedVecEnv(cfg, 3, seed=0)
+    obs = vec.reset()
+    assert obs.shape == (6, cfg.obs_size) and vec.action_space.shape == (3,)
+    total_done = 0
+    for _ in range(30):  # 25 steps an episode: the environments truncate and autoreset
+        obs, rewards, dones, infos = vec.step(np.zeros((6, 3), np.float32))
+        total_done += int(dones.sum())
+    assert total_done >= 6 and all("alive" in info for info in infos)
+    assert rewards.dtype == np.float32 and obs.shape == (6, cfg.obs_size)
+    PPO("MlpPolicy", vec, n_steps=16, batch_size=48, n_epochs=1, seed=0).learn(96)
+    with pytest.raises(ValueError, match="team='guardians' must be 'males'"):
+        SharedVecEnv(cfg, 2, team="guardians")
+
+
+def test_shared_vec_env_rewards_the_male_that_couples():
+    from mozzie_envs.sb3 import SharedVecEnv
+
+    cfg = MatingModelConfig(n_males=1, n_learners=1, noise=0.0, c_f=0.0, t_dur=0.1,
+                            max_time=5.0)
+    vec = SharedVecEnv(cfg, 1, seed=0)
+    vec.reset()
+    swarm = vec.batch
+    swarm.male_pos[0, 0], swarm.male_vel[0, 0] = 0.0, 0.0
+    swarm.female_pos[0, 0], swarm.female_vel[0, 0] = [0.1, 0.0, 0.0], 0.0
+    for _ in range(10):
+        _, rewards, dones, infos = vec.step(np.zeros((1, 3), np.float32))
+        if dones[0]:
+            break
+    assert rewards[0] == 1.0 and not infos[0]["TimeLimit.truncated"]
+    assert infos[0]["metrics"]["success"] == 1.0
