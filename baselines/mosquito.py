@@ -20,7 +20,7 @@ import numpy as np
 
 from mozzie_envs.mosquito.mating import MatingModelConfig, pursuit_force, swarming_force
 
-__all__ = ["Chapter3Male"]
+__all__ = ["Chapter3Male", "MALE_POLICIES"]
 
 
 class Chapter3Male:
@@ -31,11 +31,16 @@ class Chapter3Male:
         self.config = config if alignment else dataclasses.replace(config, nu_a=0.0)
         self.alignment = alignment
 
+    def bind(self, config: MatingModelConfig) -> Chapter3Male:
+        """The same male for the environment's configuration (its gains, ranges, slots)."""
+        return Chapter3Male(config, self.alignment)
+
     def __call__(self, obs: np.ndarray) -> np.ndarray:
+        """Actions (..., D) for observations (..., obs_size) (any leading axes)."""
         cfg = self.config
         obs = np.asarray(obs, float)
-        single = obs.ndim == 1
-        obs = np.atleast_2d(obs)
+        lead = obs.shape[:-1]
+        obs = obs.reshape(-1, obs.shape[-1])
         if obs.shape[-1] != cfg.obs_size:
             raise ValueError(f"Chapter3Male: observations of size {obs.shape[-1]}, expected "
                              f"{cfg.obs_size} (dims={cfg.dims}, k_neighbors={cfg.k_neighbors})")
@@ -48,8 +53,11 @@ class Chapter3Male:
         chase = pursuit_force(rel[:, -1], rel_v[:, -1], cfg)
         pursuing = (obs[:, -2] > 0.5) & mask[:, -1]
         action = np.where(pursuing[:, None], chase, force) / cfg.accel_limit
-        action = np.clip(action, -1.0, 1.0)
-        return action[0] if single else action
+        return np.clip(action, -1.0, 1.0).reshape(*lead, cfg.dims)
 
     def __repr__(self) -> str:
         return f"Chapter3Male(alignment={self.alignment})"
+
+
+#: The scripted males by name (specs such as ``"Chapter3Male:alignment=False"``).
+MALE_POLICIES = {"Chapter3Male": Chapter3Male}

@@ -28,7 +28,10 @@ Metrics by family (proportions with 95 % Wilson intervals, means with mean ± 1.
   ``T_cap`` (over captured episodes), ``E_tot`` (∫‖u‖²dt of §4.2.4), ``J`` (∫r²dt of Fig. 4.7);
 - guardians: ``p_cap``, ``p_enctr``, ``p_align`` (:mod:`mozzie_eval.sweep`), ``capture_time``;
 - game: ``J_G``, ``J_I`` per episode; per intruder ``p_capture_before``, ``p_capture_after``,
-  ``p_intrusion``, ``p_capture`` (:mod:`mozzie_eval.payoff_matrix`).
+  ``p_intrusion``, ``p_capture`` (:mod:`mozzie_eval.payoff_matrix`);
+- mating: ``p_couple`` (a learning male coupled), ``p_success`` (any male coupled),
+  ``success_time`` (over the episodes with a coupling), ``pursuits`` (close encounters per
+  episode), ``motion_camouflage`` (mean Λ_MC (3.1) at the close encounters).
 """
 
 from __future__ import annotations
@@ -94,6 +97,29 @@ def _guardian_metrics(task: Task, policy: Any, episodes: int, seed: int,
     return out, result.env_steps
 
 
+def _mating_metrics(task: Task, policy: Any, episodes: int,
+                    seed: int) -> tuple[dict[str, Any], int]:
+    """All episodes in one batch (episode t seeded ``seed + t``), the policy flying the
+    learners, until every female has coupled or ``max_time``."""
+    from mozzie_envs.mosquito import MatingSwarm
+    from mozzie_eval.sweep import prepare_policy
+
+    cfg = task.config
+    swarm = MatingSwarm(cfg, episodes, seed)
+    pol = prepare_policy(policy, cfg, seed)
+    steps = 0
+    while steps < cfg.max_steps and not (swarm.coupled_male >= 0).all():
+        swarm.step(pol(swarm.observations()))
+        steps += 1
+    records = swarm.metrics()
+    learner = swarm.male_coupled[:, :cfg.n_learners].any(axis=1)
+    return {"p_couple": proportion(int(learner.sum()), episodes),
+            "p_success": proportion(int(records["success"].sum()), episodes),
+            "success_time": mean(records["success_time"]),
+            "pursuits": mean(records["pursuits"].astype(float)),
+            "motion_camouflage": mean(records["motion_camouflage"])}, steps * episodes
+
+
 def _game_metrics(task: Task, guardians: Any, intruders: Any, episodes: int, seed: int,
                   workers: int) -> tuple[dict[str, Any], int]:
     records = run_cells({("g", "i"): (task.config, guardians, intruders)}, episodes, seed,
@@ -133,6 +159,8 @@ def evaluate(task: Task | str, policy: Any, team: str | None = None, opponent: A
         metrics, steps = _pursuit_metrics(task, own, episodes, seed)
     elif task.family == "guardians":
         metrics, steps = _guardian_metrics(task, own, episodes, seed, workers)
+    elif task.family == "mating":
+        metrics, steps = _mating_metrics(task, own, episodes, seed)
     else:
         other = "intruders" if side.team == "guardians" else "guardians"
         theirs = task_policy(opponent_spec, other, task)

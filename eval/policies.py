@@ -87,7 +87,11 @@ def scripted_policies(team: str) -> dict[str, type]:
         return dict(GUARDIAN_POLICIES)
     if team == "intruders":
         return dict(INTRUDER_POLICIES)
-    raise ValueError(f"team={team!r} must be one of pursuer, guardians, intruders")
+    if team == "males":
+        from mozzie_baselines.mosquito import MALE_POLICIES
+
+        return dict(MALE_POLICIES)
+    raise ValueError(f"team={team!r} must be one of pursuer, guardians, intruders, males")
 
 
 def is_model_path(spec: Any) -> bool:

@@ -52,14 +52,13 @@ Version History
 
 from __future__ import annotations
 
-import dataclasses
 from typing import Any
 
 import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
-from mozzie_envs.core.validation import check_known_keys, check_seed, stack_actions
+from mozzie_envs.core.validation import check_seed, stack_actions
 from mozzie_envs.faces import aec_factories, check_step_actions, finite, parallel_metadata
 from mozzie_envs.mosquito.mating import MatingModelConfig, MatingSwarm
 
@@ -77,10 +76,8 @@ class MatingSwarmParallelEnv(ParallelEnv):
         if render_mode is not None:
             raise ValueError(f"render_mode={render_mode!r}: the mating swarm has no renderer "
                              "(pass None)")
-        fields = [f.name for f in dataclasses.fields(MatingModelConfig)]
-        check_known_keys(kwargs, fields, "mating_swarm_v0.parallel_env")
         base = config if config is not None else MatingModelConfig(n_learners=1)
-        self.config = cfg = dataclasses.replace(base, **kwargs) if kwargs else base
+        self.config = cfg = MatingModelConfig.from_kwargs(base, **kwargs)
         if cfg.n_learners < 1:
             raise ValueError(f"n_learners={cfg.n_learners} must be >= 1 for the environment "
                              "(the scripted model alone is mozzie_envs.mosquito.MatingSwarm)")
@@ -92,7 +89,7 @@ class MatingSwarmParallelEnv(ParallelEnv):
         act = spaces.Box(-1.0, 1.0, (cfg.dims,), np.float32)
         self.observation_spaces = dict.fromkeys(self.possible_agents, obs)
         self.action_spaces = dict.fromkeys(self.possible_agents, act)
-        self._steps = max(int(round(cfg.max_time / cfg.dt)), 1)
+        self._steps = cfg.max_steps
         self._swarm: MatingSwarm | None = None
         self._step_count = 0
 

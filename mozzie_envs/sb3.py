@@ -283,7 +283,7 @@ class _MatingCore:
             config.dims
         self.opponent_shape = None
         self._steps = np.zeros(num_envs, np.int64)
-        self._max_steps = max(int(round(config.max_time / config.dt)), 1)
+        self._max_steps = config.max_steps
 
     def reset(self, seed: Any, envs: np.ndarray | None = None) -> None:
         self.batch.reset(seed, swarms=envs)

@@ -25,6 +25,7 @@ Metrics (per episode, then averaged):
 - ``return``: the learner's undiscounted episode return (the environment's reward).
 - ``J``: the pursuit cost ∫ r² dt of Fig. 4.7 over the horizon (lower is better).
 - ``J_G``: the guardians' payoff −Σ_i J_i of (6.1) (the intruders' side is ``J_I`` = −J_G).
+- ``p_couple``: a learning male coupled with a female (Definition 3.1) within the episode.
 """
 
 from __future__ import annotations
@@ -37,9 +38,10 @@ from pathlib import Path
 from typing import Any
 
 from mozzie_envs.guardians.config import GuardiansConfig
+from mozzie_envs.mosquito.mating import MatingModelConfig
 from mozzie_envs.pursuit.config import PursuitConfig
 
-FAMILIES = ("pursuit", "guardians", "game")
+FAMILIES = ("pursuit", "guardians", "game", "mating")
 #: Validation episode t (training, tuning) is seeded ``task.seed + VALIDATION_OFFSET + t``; the
 #: test episodes of the protocol are ``task.seed + t``, t < 1,000,000, so the two never meet.
 VALIDATION_OFFSET = 1_000_000
@@ -53,6 +55,7 @@ METRICS: dict[str, tuple[str, bool]] = {
     "J": ("mean", False),
     "J_G": ("mean", True),
     "J_I": ("mean", True),
+    "p_couple": ("proportion", True),
 }
 
 
@@ -92,7 +95,7 @@ class Task:
     version: int
     family: str
     description: str
-    config: PursuitConfig | GuardiansConfig
+    config: PursuitConfig | GuardiansConfig | MatingModelConfig
     sides: tuple[Side, ...]
     episodes: int
     quick_episodes: int
@@ -196,6 +199,8 @@ GUARDIAN_REWARD = {"capture_reward": 1.0, "encounter_reward": 0.1, "station_cost
 #: latency task's dt = 0.01 s): deciding every 0.02 s step, PPO cannot tell one action's effect
 #: from the exploration noise of the next ones.
 GUARDIAN_ACTION_REPEAT = 5
+#: Learned males decide every 5 steps too (0.1 s at dt = 0.02 s).
+MATING_ACTION_REPEAT = 5
 
 
 def _pursuit(**changes: Any) -> PursuitConfig:
@@ -330,6 +335,16 @@ _SUITE = (
                opponent="VelocityAlignment",
                opponents=("Static", "RandomSwarming:k_r=0.2", "VelocityAlignment"))),
          episodes=300, quick_episodes=30, action_repeat=GUARDIAN_ACTION_REPEAT),
+    Task("mating-swarm", 0, "mating",
+         "The mating swarm of §3.4 (mozzie/mating_swarm-v0): one learning male among ten "
+         "males, the other nine flying the Chapter 3 model (swarming, alignment and pursuit "
+         "switching, Table 3.1), and one female crossing the swarm. The male that keeps a "
+         "pursuit longer than T_dur = 2 s couples (Definition 3.1). Metric: p_couple, the "
+         "learner couples within 30 s (a scripted male's fair share is about 1 in 10).",
+         MatingModelConfig(n_learners=1),
+         (Side(team="males", metric="p_couple",
+               baselines=("Chapter3Male", "Chapter3Male:alignment=False")),),
+         episodes=1000, quick_episodes=100, action_repeat=MATING_ACTION_REPEAT),
 )
 
 #: Every task by name (unversioned), with its tuned baselines.

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from mozzie_envs.guardians.config import GuardiansConfig
+from mozzie_envs.mosquito import MatingModelConfig
 from mozzie_envs.pursuit.config import PursuitConfig
 from mozzie_envs.tasks import METRICS, TASKS, get_task
 from mozzie_eval import evaluate as evaluate_cli
@@ -29,9 +30,10 @@ def test_suite_has_the_issue_tasks_with_valid_configs():
     expected = {"pursuit-intercept", "pursuit-noisy", "pursuit-tracking", "guardians-gamma0.9",
                 "guardians-gamma0.5", "guardians-latency", "guardians-vs-intruders"}
     assert expected <= set(TASKS)
+    config_types = {"pursuit": PursuitConfig, "guardians": GuardiansConfig,
+                    "game": GuardiansConfig, "mating": MatingModelConfig}
     for task in TASKS.values():
-        config_type = PursuitConfig if task.family == "pursuit" else GuardiansConfig
-        assert isinstance(task.config, config_type)
+        assert isinstance(task.config, config_types[task.family])
         assert task.id == f"{task.name}-v{task.version}"
         assert all(side.metric in METRICS for side in task.sides)
         json.dumps(task.to_dict(), default=str)  # JSON-friendly
@@ -58,9 +60,13 @@ def test_get_task_by_name_and_id_and_bad_names():
     assert get_task("pursuit-noisy") is get_task("pursuit-noisy-v1")
     with pytest.raises(ValueError, match="pursuit-noisy-v1"):
         get_task("pursuit-noisy-v7")
-    for name in TASKS:  # every v0 id is stale, with the reason and the current id
-        with pytest.raises(ValueError, match=rf"stale version.*{name}-v1.*perceived"):
-            get_task(f"{name}-v0")
+    for name, task in TASKS.items():  # every v0 id of a v1 task is stale, with the reason
+        if task.version == 1:
+            with pytest.raises(ValueError, match=rf"stale version.*{name}-v1.*perceived"):
+                get_task(f"{name}-v0")
+    assert get_task("mating-swarm-v0") is get_task("mating-swarm")
+    with pytest.raises(ValueError, match="mating-swarm-v0"):
+        get_task("mating-swarm-v1")
     with pytest.raises(ValueError, match="must be one of"):
         get_task("no-such-task")
     with pytest.raises(ValueError, match="team='target'"):

@@ -48,7 +48,7 @@ SHORT_GUARDIANS = {"warmup": 2.0, "arrival_spread": 0.5, "intruder_distance": 3.
 def short(name: str):
     """The task with short episodes (a copy: only the protocol's length changes)."""
     task = get_task(name)
-    if task.family == "pursuit":
+    if task.family in ("pursuit", "mating"):
         return task.with_config(max_time=2.0)
     return task.with_config(**SHORT_GUARDIANS)
 
@@ -104,6 +104,7 @@ def test_default_run_dir():
 SMOKE = [(algo, name, None) for algo in ALGORITHMS
          for name in ("pursuit-intercept", "guardians-gamma0.9", "guardians-vs-intruders")]
 SMOKE.append(("ppo", "guardians-vs-intruders", "intruders"))
+SMOKE.append(("ppo", "mating-swarm", None))
 
 
 @pytest.mark.parametrize("algo,name,team", SMOKE)

@@ -36,14 +36,18 @@ Readings where §3.4–3.5 leave the model open (each repeated at the field or t
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
+from mozzie_envs.core.config_base import steps_in
 from mozzie_envs.core.dynamics import integrate_zoh
 from mozzie_envs.core.streams import ChunkedStream, env_generators
 from mozzie_envs.core.validation import (
+    check_known_keys,
     real_array,
     require,
     require_int,
@@ -143,6 +147,28 @@ class MatingModelConfig:
         running pursuit's duration over T_dur (2)."""
         slot = 2 * self.dims + 1
         return 2 * self.dims + slot * (self.k_neighbors + 1) + 2
+
+    @classmethod
+    def from_kwargs(cls, config: MatingModelConfig | None = None, **kwargs: Any
+                    ) -> MatingModelConfig:
+        """A config from keywords (over ``config`` if given); unknown keys raise ValueError."""
+        check_known_keys(kwargs, cls.field_names(), cls.__name__)
+        base = config if config is not None else cls()
+        return dataclasses.replace(base, **kwargs) if kwargs else base
+
+    @classmethod
+    def field_names(cls) -> tuple[str, ...]:
+        """The names accepted as keywords."""
+        return tuple(f.name for f in dataclasses.fields(cls))
+
+    def to_dict(self) -> dict[str, Any]:
+        """The fields as a plain dict."""
+        return dataclasses.asdict(self)
+
+    @property
+    def max_steps(self) -> int:
+        """Steps of an episode of the environment faces (``max_time`` / dt)."""
+        return steps_in(self.max_time, self.dt)
 
     @property
     def v_dur(self) -> float:

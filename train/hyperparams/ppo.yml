@@ -97,3 +97,15 @@ guardians-strategy-latency: *guardians
 guardians-vs-intruders:
   <<: *guardians
   eval_episodes: 30         # the game's quick_episodes
+
+# The mating swarm: one learning male per env (64 rows), deciding every 0.1 s over a 30 s
+# episode (300 decisions); +1 when he couples after a 2 s pursuit, so gamma 0.99 (10 s).
+mating-swarm:
+  n_timesteps: 2000000
+  n_envs: 64
+  n_steps: 64               # 4096 timesteps per rollout
+  batch_size: 1024
+  gamma: 0.99
+  eval_freq: 250000
+  eval_episodes: 100        # the task's quick_episodes
+  checkpoint_freq: 500000
