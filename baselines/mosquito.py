@@ -35,6 +35,10 @@ class Chapter3Male:
         """The same male for the environment's configuration (its gains, ranges, slots)."""
         return Chapter3Male(config, self.alignment)
 
+    def reset(self, seed: int | None = None) -> Chapter3Male:
+        """New episodes: nothing to forget (the male keeps no state between steps)."""
+        return self
+
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         """Actions (..., D) for observations (..., obs_size) (any leading axes)."""
         cfg = self.config

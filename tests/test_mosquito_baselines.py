@@ -55,3 +55,6 @@ def test_policy_plays_the_environment_and_refuses_other_observations():
         policy(np.zeros(7))
     assert repr(Chapter3Male(alignment=False)) == "Chapter3Male(alignment=False)"
     assert Chapter3Male(alignment=False).config.nu_a == 0.0
+    assert policy.reset(seed=1) is policy  # stateless: a teacher for warm_start
+    bound = Chapter3Male(alignment=False).bind(env.config)
+    assert bound.config.k_neighbors == env.config.k_neighbors and bound.config.nu_a == 0.0
