@@ -100,12 +100,16 @@ guardians-vs-intruders:
 
 # The mating swarm: one learning male per env (64 rows), deciding every 0.1 s over a 30 s
 # episode (300 decisions); +1 when he couples after a 2 s pursuit, so gamma 0.99 (10 s).
+# From scratch PPO never coupled in 500k timesteps (p_couple 0): it is warm-started from the
+# scripted Chapter 3 male (DAgger, 2 rounds), then fine-tuned at 1e-4; ~7 min here.
 mating-swarm:
   n_timesteps: 2000000
   n_envs: 64
   n_steps: 64               # 4096 timesteps per rollout
   batch_size: 1024
+  learning_rate: 1.0e-4
   gamma: 0.99
+  warm_start: {teacher: Chapter3Male, samples: 200000, dagger_rounds: 2}
   eval_freq: 250000
   eval_episodes: 100        # the task's quick_episodes
   checkpoint_freq: 500000
