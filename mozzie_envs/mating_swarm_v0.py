@@ -12,7 +12,9 @@ Description
     3.1).
 
 Agents
-    ``male_0 … male_{n_learners−1}``, acting simultaneously. A male that couples leaves
+    ``male_0 … male_{n_learners−1}`` and, in the two-sided variant (``n_female_learners`` > 0),
+    ``female_0 … female_{n_female_learners−1}`` (the first females; the others follow (3.9)),
+    acting simultaneously. An agent that couples leaves
     ``agents`` with ``terminated=True`` on that step. The episode terminates when every female has
     coupled (never without females) and is truncated at ``max_time``.
 
@@ -22,19 +24,25 @@ Observation space — ``Box(-inf, inf, (4D + 2 + (2D + 1)(K + 1),), float32)``, 
     (the nearest female within ρ_s, not coupled), the same layout; the pursuing flag (0/1) and
     the running pursuit's duration over T_dur. Default D = 3, K = 5: 50 entries.
 
+A learning female's observation — ``Box(-inf, inf, (2D + (2D + 1)K + 1,), float32)``
+    own position and velocity; K male slots (the males she perceives within ρ_f, nearest
+    first): relative position, relative velocity, mask; whether some male is pursuing her.
+
 Action space — ``Box(-1, 1, (D,), float32)``
     The male's commanded acceleration over ``accel_limit`` (default 5 m/s²): clipped to [−1, 1]
     per component, times ``accel_limit``. It replaces the model's interaction forces
-    (3.6)–(3.7) and its pursuit; drag −d v and the noise w (3.8) still act on the male.
+    (3.6)–(3.7) and its pursuit; drag −d v and the noise w (3.8) still act on the male. A
+    learning female's command replaces (3.9)'s spring the same way.
     A wrongly shaped or NaN/inf action raises ValueError naming the agent.
 
 Rewards (competitive)
     +1 to the male that couples, on the step he couples; 0 otherwise. Males compete: one
-    female, one winner (with scripted males in the swarm, they may win her too).
+    female, one winner (with scripted males in the swarm, they may win her too). A learning
+    female gets +1 on the step she couples (whichever male wins her).
 
 Infos
-    Per agent, every step, all finite: ``time``; ``state`` (0 swarming, 1 alignment, 2 pursuit);
-    ``pursuing``; the episode's records so far (:meth:`MatingSwarm.metrics`): ``coupled``,
+    Per agent, every step, all finite: ``time``; males ``state`` (0 swarming, 1 alignment,
+    2 pursuit) and ``pursuing``, females ``mated`` and ``pursued``; the episode's records so far (:meth:`MatingSwarm.metrics`): ``coupled``,
     ``success``, ``success_time`` (−1 before a success), ``pursuits``, ``longest_pursuit``,
     and the means of Λ_MP, Λ_FP, Λ_MC (3.1) at the close encounters (``male_pursuit``,
     ``female_pursuit``, ``motion_camouflage``; −1 while ``pursuits`` is 0: read them with it,
@@ -66,7 +74,7 @@ __all__ = ["MatingSwarmParallelEnv", "parallel_env", "env", "raw_env"]
 
 
 class MatingSwarmParallelEnv(ParallelEnv):
-    """The learning males of the Chapter 3 mating swarm (see the module docstring)."""
+    """The learning males (and females) of the Chapter 3 mating swarm (the module docstring)."""
 
     metadata = parallel_metadata("mozzie_mating_swarm_v0")
     metadata["render_modes"] = []
@@ -78,23 +86,34 @@ class MatingSwarmParallelEnv(ParallelEnv):
                              "(pass None)")
         base = config if config is not None else MatingModelConfig(n_learners=1)
         self.config = cfg = MatingModelConfig.from_kwargs(base, **kwargs)
-        if cfg.n_learners < 1:
-            raise ValueError(f"n_learners={cfg.n_learners} must be >= 1 for the environment "
-                             "(the scripted model alone is mozzie_envs.mosquito.MatingSwarm)")
+        if cfg.n_learners + cfg.n_female_learners < 1:
+            raise ValueError(f"n_learners={cfg.n_learners} and n_female_learners="
+                             f"{cfg.n_female_learners}: the environment needs at least one "
+                             "learner (the scripted model alone is mozzie_envs.mosquito."
+                             "MatingSwarm)")
         self.render_mode = None
-        self.possible_agents = [f"male_{i}" for i in range(cfg.n_learners)]
+        self.males = [f"male_{i}" for i in range(cfg.n_learners)]
+        self.females = [f"female_{j}" for j in range(cfg.n_female_learners)]
+        self.possible_agents = self.males + self.females
         self.agents: list[str] = []
-        self._index = {a: i for i, a in enumerate(self.possible_agents)}
-        obs = spaces.Box(-np.inf, np.inf, (cfg.obs_size,), np.float32)
+        self._index = {a: i for i, a in enumerate(self.males)}
+        self._index.update({a: j for j, a in enumerate(self.females)})
+        self._female_set = frozenset(self.females)
+        male_obs = spaces.Box(-np.inf, np.inf, (cfg.obs_size,), np.float32)
+        female_obs = spaces.Box(-np.inf, np.inf, (cfg.female_obs_size,), np.float32)
         act = spaces.Box(-1.0, 1.0, (cfg.dims,), np.float32)
-        self.observation_spaces = dict.fromkeys(self.possible_agents, obs)
+        self.observation_spaces = {a: female_obs if a in self._female_set else male_obs
+                                   for a in self.possible_agents}
         self.action_spaces = dict.fromkeys(self.possible_agents, act)
+        self._names = " and ".join(
+            f"{kind}_0 … {kind}_{n - 1}" for kind, n in (("male", cfg.n_learners),
+                                                       ("female", cfg.n_female_learners)) if n)
         self._steps = cfg.max_steps
         self._swarm: MatingSwarm | None = None
         self._step_count = 0
 
     def observation_space(self, agent: str):
-        """Box(obs_size,) (see the module docstring)."""
+        """Males: Box(obs_size,); females: Box(female_obs_size,) (the module docstring)."""
         return self.observation_spaces[agent]
 
     def action_space(self, agent: str):
@@ -112,32 +131,54 @@ class MatingSwarmParallelEnv(ParallelEnv):
         self.agents = list(self.possible_agents)
         return self._observations(self.agents), self._infos(self.agents)
 
+    def _commands(self, actions: dict[str, Any], agents: list[str], count: int
+                  ) -> np.ndarray | None:
+        """The actions of the live ``agents`` of one kind as the core's (1, count, D)."""
+        if count == 0:
+            return None
+        command = np.zeros((1, count, self.config.dims))
+        if agents:
+            command[0, [self._index[a] for a in agents]] = stack_actions(
+                actions, agents, (self.config.dims,))
+        return command
+
     def step(self, actions: dict[str, Any]):
         """Apply one action per live agent; returns the five PettingZoo dictionaries."""
-        check_step_actions(self.agents, self.possible_agents, actions,
-                           f"male_0 … male_{len(self.possible_agents) - 1}")
+        check_step_actions(self.agents, self.possible_agents, actions, self._names)
         cfg, swarm = self.config, self._swarm
-        command = np.zeros((1, cfg.n_learners, cfg.dims))
-        live = [self._index[a] for a in self.agents]
-        command[0, live] = stack_actions(actions, self.agents, (cfg.dims,))
-        events = swarm.step(command)
-        self._step_count += 1
         agents = self.agents
-        success = events["success"][0]
-        rewards = {a: float(success[self._index[a]]) for a in agents}
-        coupled = swarm.male_coupled[0]
+        males = [a for a in agents if a not in self._female_set]
+        females = [a for a in agents if a in self._female_set]
+        events = swarm.step(self._commands(actions, males, cfg.n_learners),
+                            self._commands(actions, females, cfg.n_female_learners))
+        self._step_count += 1
+        left = self._left(agents)
+        # +1 to the male that couples and to the female he couples with, on that step.
+        newly = events["success"][0]
+        won = {int(f) for f in np.flatnonzero(np.isin(swarm.coupled_male[0],
+                                                      np.flatnonzero(newly)))}
+        rewards = {a: float(self._index[a] in won) if a in self._female_set
+                   else float(newly[self._index[a]]) for a in agents}
         all_coupled = cfg.n_females > 0 and bool((swarm.coupled_male[0] >= 0).all())
         timeout = self._step_count >= self._steps
-        terminated = {a: bool(coupled[self._index[a]]) or all_coupled for a in agents}
+        terminated = {a: left[a] or all_coupled for a in agents}
         truncated = {a: timeout and not terminated[a] for a in agents}
         obs, infos = self._observations(agents), self._infos(agents)
         self.agents = [] if (all_coupled or timeout) else [a for a in agents
                                                            if not terminated[a]]
         return obs, rewards, terminated, truncated, infos
 
+    def _left(self, agents: list[str]) -> dict[str, bool]:
+        """Agents that have coupled (they leave the swarm)."""
+        swarm = self._swarm
+        male, female = swarm.male_coupled[0], swarm.coupled_male[0] >= 0
+        return {a: bool((female if a in self._female_set else male)[self._index[a]])
+                for a in agents}
+
     def _observations(self, agents: list[str]) -> dict[str, np.ndarray]:
-        obs = self._swarm.observations()[0]
-        return {a: obs[self._index[a]] for a in agents}
+        male = self._swarm.observations()[0]
+        female = self._swarm.female_observations()[0]
+        return {a: (female if a in self._female_set else male)[self._index[a]] for a in agents}
 
     def _infos(self, agents: list[str]) -> dict[str, dict[str, Any]]:
         swarm = self._swarm
@@ -148,8 +189,12 @@ class MatingSwarmParallelEnv(ParallelEnv):
         infos = {}
         for a in agents:
             i = self._index[a]
-            infos[a] = {**shared, "state": int(swarm.state[0, i]),
-                        "pursuing": bool(swarm.target[0, i] >= 0)}
+            if a in self._female_set:
+                infos[a] = {**shared, "mated": bool(swarm.coupled_male[0, i] >= 0),
+                            "pursued": bool((swarm.target[0] == i).any())}
+            else:
+                infos[a] = {**shared, "state": int(swarm.state[0, i]),
+                            "pursuing": bool(swarm.target[0, i] >= 0)}
         return infos
 
     def state(self) -> np.ndarray:

@@ -15,10 +15,12 @@ Teams (``team=``):
   team reward; needs ``intruders="agents"``).
 * :class:`~mozzie_envs.pursuit.config.PursuitConfig`: ``"pursuer"`` (default) or ``"target"``
   (needs ``target="agent"``); N = 1.
-* :class:`~mozzie_envs.mosquito.MatingModelConfig`: ``"males"``, the ``n_learners`` learning
-  males of :class:`~mozzie_envs.mosquito.MatingSwarm` (N = n_learners ≥ 1); each row's reward
-  is its own (+1 when it couples, as in ``mating_swarm_v0``); an environment terminates when
-  every female has coupled and is truncated at ``max_time``; a male that couples leaves.
+* :class:`~mozzie_envs.mosquito.MatingModelConfig`: ``"males"`` (default), the ``n_learners``
+  learning males of :class:`~mozzie_envs.mosquito.MatingSwarm`, or ``"females"``, the
+  ``n_female_learners`` learning females (the two-sided variant, one side at a time: the other
+  sex must be scripted); each row's reward is its own (+1 when it couples, as in
+  ``mating_swarm_v0``); an environment terminates when every female has coupled and is
+  truncated at ``max_time``; an agent that couples leaves.
 
 ``opponent`` plays the other team when that team is learnable (``intruders="agents"``,
 ``target="agent"``, or always for ``team="intruders"``/``"target"``): any callable from the
@@ -106,6 +108,7 @@ from mozzie_envs.pursuit.parallel import episode_metrics
 
 GUARDIAN_TEAMS = ("guardians", "intruders")
 PURSUIT_TEAMS = ("pursuer", "target")
+MATING_TEAMS = ("males", "females")
 
 BatchPolicy = Callable[[np.ndarray], np.ndarray]
 _ALIVE = {"alive": True, "TimeLimit.truncated": False}
@@ -274,13 +277,21 @@ class _MatingCore:
     or at ``max_time`` (truncated)."""
 
     def __init__(self, config: MatingModelConfig, num_envs: int, team: str):
-        if config.n_learners < 1:
-            raise ValueError(f"n_learners={config.n_learners} must be >= 1 to train males")
+        own, other = ((config.n_learners, config.n_female_learners) if team == "males"
+                      else (config.n_female_learners, config.n_learners))
+        if own < 1:
+            raise ValueError(f"team={team!r} needs learners of its own in the config "
+                             f"(n_learners={config.n_learners}, n_female_learners="
+                             f"{config.n_female_learners})")
+        if other:
+            raise ValueError(f"team={team!r}: the other sex learns too in this config; "
+                             "SharedVecEnv trains one side against scripted agents (use the "
+                             "PettingZoo face for both)")
         self.batch = MatingSwarm(config, num_envs)
         self.team = team
         self.opponent_learnable = False
-        self.n_agents, self.obs_size, self.act_size = config.n_learners, config.obs_size, \
-            config.dims
+        self.n_agents, self.act_size = own, config.dims
+        self.obs_size = config.obs_size if team == "males" else config.female_obs_size
         self.opponent_shape = None
         self._steps = np.zeros(num_envs, np.int64)
         self._max_steps = config.max_steps
@@ -290,22 +301,31 @@ class _MatingCore:
         self._steps[slice(None) if envs is None else envs] = 0
 
     def step(self, actions: np.ndarray, opponent: np.ndarray | None):
-        cfg = self.batch.config
-        events = self.batch.step(actions)
+        cfg, swarm = self.batch.config, self.batch
+        if self.team == "males":
+            events = swarm.step(actions)
+            reward = events["success"][:, :cfg.n_learners].astype(float)
+        else:  # +1 to a female on the step she couples
+            mated_before = swarm.coupled_male[:, :self.n_agents] >= 0
+            swarm.step(None, actions)
+            reward = ((swarm.coupled_male[:, :self.n_agents] >= 0) & ~mated_before).astype(float)
         self._steps += 1
-        reward = events["success"][:, :cfg.n_learners].astype(float)
         terminated = ((self.batch.coupled_male >= 0).all(axis=1) if cfg.n_females
                       else np.zeros(len(reward), bool))
         return reward, terminated, self._steps >= self._max_steps
 
     def observations(self) -> np.ndarray:
-        return self.batch.observations()
+        if self.team == "males":
+            return self.batch.observations()
+        return self.batch.female_observations()
 
     def opponent_observations(self) -> np.ndarray:
         raise ValueError("the mating swarm has no opponent team")
 
     def alive(self) -> np.ndarray:
-        return ~self.batch.male_coupled[:, :self.n_agents]
+        if self.team == "males":
+            return ~self.batch.male_coupled[:, :self.n_agents]
+        return self.batch.coupled_male[:, :self.n_agents] < 0
 
     def summaries(self, envs: np.ndarray) -> dict[int, dict[str, Any]]:
         records = self.batch.metrics()
@@ -622,8 +642,9 @@ def _make_core(config: Any, num_envs: int, team: str | None) -> _GuardiansCore |
         return _PursuitCore(config, num_envs, team)
     if isinstance(config, MatingModelConfig):
         team = "males" if team is None else team
-        if team != "males":
-            raise ValueError(f"team={team!r} must be 'males' for a MatingModelConfig")
+        if team not in MATING_TEAMS:
+            raise ValueError(f"team={team!r} must be one of {MATING_TEAMS} for a "
+                             "MatingModelConfig")
         return _MatingCore(config, num_envs, team)
     raise ValueError(f"config={config!r} must be a GuardiansConfig, a PursuitConfig or a "
                      "MatingModelConfig")

@@ -7,7 +7,7 @@ from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test, see
 
 import mozzie_envs  # noqa: F401  (registers the ids)
 from mozzie_envs import mating_swarm_v0
-from mozzie_envs.mosquito import MatingModelConfig
+from mozzie_envs.mosquito import MatingModelConfig, MatingSwarm
 
 SMALL = {"n_males": 5, "n_learners": 2, "max_time": 3.0}
 
@@ -85,8 +85,8 @@ def test_actions_are_clipped_and_bad_actions_name_the_agent():
 def test_bad_configuration():
     with pytest.raises(ValueError, match="unknown parameter"):
         mating_swarm_v0.parallel_env(n_malez=3)
-    with pytest.raises(ValueError, match="n_learners=0 must be >= 1"):
-        mating_swarm_v0.parallel_env(n_learners=0)
+    with pytest.raises(ValueError, match="needs at least one learner"):
+        mating_swarm_v0.parallel_env(n_learners=0, n_female_learners=0)
     with pytest.raises(ValueError, match="n_learners"):
         MatingModelConfig(n_males=2, n_learners=3)
     with pytest.raises(ValueError, match="render_mode"):
@@ -123,7 +123,7 @@ def test_shared_vec_env_trains_the_males_with_sb3():
     assert total_done >= 6 and all("alive" in info for info in infos)
     assert rewards.dtype == np.float32 and obs.shape == (6, cfg.obs_size)
     PPO("MlpPolicy", vec, n_steps=16, batch_size=48, n_epochs=1, seed=0).learn(96)
-    with pytest.raises(ValueError, match="team='guardians' must be 'males'"):
+    with pytest.raises(ValueError, match="team='guardians' must be one of"):
         SharedVecEnv(cfg, 2, team="guardians")
 
 
@@ -143,3 +143,59 @@ def test_shared_vec_env_rewards_the_male_that_couples():
             break
     assert rewards[0] == 1.0 and not infos[0]["TimeLimit.truncated"]
     assert infos[0]["metrics"]["success"] == 1.0
+
+
+def test_two_sided_variant_learning_females():
+    env = mating_swarm_v0.parallel_env(n_learners=1, n_female_learners=1, max_time=1.0)
+    obs, infos = env.reset(seed=0)
+    assert env.agents == ["male_0", "female_0"]
+    cfg = env.config
+    assert obs["female_0"].shape == (cfg.female_obs_size,) == env.observation_space(
+        "female_0").shape
+    assert "mated" in infos["female_0"] and "pursuing" in infos["male_0"]
+    parallel_api_test(mating_swarm_v0.parallel_env(n_males=4, n_learners=1,
+                                                   n_female_learners=1, max_time=2.0),
+                      num_cycles=100)
+    with pytest.raises(ValueError, match="female_0"):
+        env.step({"male_0": np.zeros(3), "female_0": np.full(3, np.inf)})
+
+
+def test_a_female_that_couples_is_rewarded_with_her_male():
+    env = mating_swarm_v0.parallel_env(n_males=1, n_learners=1, n_female_learners=1,
+                                       noise=0.0, t_dur=0.3, max_time=5.0)
+    env.reset(seed=0)
+    swarm = env._swarm
+    swarm.male_pos[0, 0], swarm.male_vel[0, 0] = 0.0, 0.0
+    swarm.female_pos[0, 0], swarm.female_vel[0, 0] = [0.1, 0.0, 0.0], 0.0
+    totals = {"male_0": 0.0, "female_0": 0.0}
+    while env.agents:
+        _, rewards, terminated, _, infos = env.step({a: np.zeros(3) for a in env.agents})
+        for a, r in rewards.items():
+            totals[a] += r
+    assert totals == {"male_0": 1.0, "female_0": 1.0}
+    assert terminated["female_0"] and infos["female_0"]["mated"]
+
+
+def test_female_observations_see_the_males_within_rho_f_and_the_pursuit():
+    cfg = MatingModelConfig(n_males=2, n_female_learners=1, noise=0.0, k_neighbors=2)
+    swarm = MatingSwarm(cfg, 1, seed=0)
+    swarm.female_pos[0, 0] = 0.0
+    swarm.male_pos[0] = [[0.5, 0.0, 0.0], [cfg.rho_f + 1.0, 0.0, 0.0]]
+    obs = swarm.female_observations()[0, 0]
+    d = cfg.dims
+    np.testing.assert_allclose(obs[2 * d:2 * d + d], [0.5, 0.0, 0.0])  # the near male
+    assert obs[2 * d + 2 * d] == 1.0 and obs[2 * d + (2 * d + 1) + 2 * d] == 0.0  # far: empty
+    assert obs[-1] == 0.0
+    swarm.target[0, 0] = 0
+    assert swarm.female_observations()[0, 0, -1] == 1.0
+
+
+def test_shared_vec_env_trains_females_against_scripted_males():
+    from mozzie_envs.sb3 import SharedVecEnv
+
+    cfg = MatingModelConfig(n_female_learners=1, max_time=0.5)
+    vec = SharedVecEnv(cfg, 2, team="females", seed=0)
+    assert vec.reset().shape == (2, cfg.female_obs_size)
+    vec.step(np.zeros((2, 3), np.float32))
+    with pytest.raises(ValueError, match="the other sex learns too"):
+        SharedVecEnv(MatingModelConfig(n_learners=1, n_female_learners=1), 2)

@@ -116,8 +116,12 @@ class MatingModelConfig:
     accel_limit: float = 5.0
     """A learner's command: the action in [−1, 1]^D times this (m/s²), in place of the
     interaction forces (3.6)–(3.7) and the pursuit; drag and noise (3.8) still act."""
+    n_female_learners: int = 0
+    """Females 0 … n_female_learners − 1 are flown by actions too (the two-sided variant);
+    the others follow (3.9)."""
     k_neighbors: int = 5
-    """Male slots of a learner's observation (nearest first, within ρ_s)."""
+    """Male slots of a learner's observation (nearest first, within ρ_s; a female's within
+    ρ_f)."""
     max_time: float = 30.0
     """Episode length (s) of the environment face."""
 
@@ -136,6 +140,7 @@ class MatingModelConfig:
         require(self.c_s <= self.c_p, "c_p", self.c_p, f"be >= c_s={self.c_s} (Table 3.1)")
         require(self.b_a <= self.b_p, "b_p", self.b_p, f"be >= b_a={self.b_a} (Table 3.1)")
         require_int("n_learners", self.n_learners, 0, self.n_males)
+        require_int("n_female_learners", self.n_female_learners, 0, self.n_females)
         require_positive("accel_limit", self.accel_limit)
         require_int("k_neighbors", self.k_neighbors, 0)
         require_positive("max_time", self.max_time)
@@ -147,6 +152,13 @@ class MatingModelConfig:
         running pursuit's duration over T_dur (2)."""
         slot = 2 * self.dims + 1
         return 2 * self.dims + slot * (self.k_neighbors + 1) + 2
+
+    @property
+    def female_obs_size(self) -> int:
+        """A learning female's observation: own position and velocity (2D), K male slots of
+        2D + 1 (the males she perceives within ρ_f, nearest first), and whether some male is
+        pursuing her (1)."""
+        return 2 * self.dims + (2 * self.dims + 1) * self.k_neighbors + 1
 
     @classmethod
     def from_kwargs(cls, config: MatingModelConfig | None = None, **kwargs: Any
@@ -215,6 +227,29 @@ def _in_ball(normal: np.ndarray, uniform: np.ndarray, radius: float) -> np.ndarr
     draws: the normal's direction, the radius scaled by u^(1/D)."""
     direction = normal / np.linalg.norm(normal, axis=-1, keepdims=True)
     return direction * radius * uniform[..., None] ** (1.0 / normal.shape[-1])
+
+
+def _nearest_slots(own_pos: np.ndarray, own_vel: np.ndarray, pos: np.ndarray, vel: np.ndarray,
+                   hidden: np.ndarray, k: int, reach: float) -> np.ndarray:
+    """(B, L, k, 2D + 1): for each of L observers (own (B, L, D)), the k nearest of the
+    particles ``pos``/``vel`` (B, J, D) within ``reach`` and not ``hidden`` (B, L, J):
+    relative position, relative velocity, mask 1; empty slots all 0."""
+    b, n_obs, d = own_pos.shape
+    out = np.zeros((b, n_obs, k, 2 * d + 1))
+    if k == 0 or pos.shape[1] == 0:
+        return out
+    rel = pos[:, None, :, :] - own_pos[:, :, None, :]  # (B, L, J, D)
+    rel_v = vel[:, None, :, :] - own_vel[:, :, None, :]
+    dist = np.linalg.norm(rel, axis=-1)
+    dist = np.where(hidden | (dist > reach), np.inf, dist)
+    order = np.argsort(dist, axis=2, kind="stable")[..., :k]
+    filled = np.isfinite(np.take_along_axis(dist, order, axis=2))[..., None]
+    pick = order[..., None]
+    taken = order.shape[2]  # fewer than k particles: the last slots stay empty
+    out[:, :, :taken] = np.concatenate([np.take_along_axis(rel, pick, axis=2),
+                                        np.take_along_axis(rel_v, pick, axis=2),
+                                        np.ones(filled.shape)], axis=-1) * filled
+    return out
 
 
 class MatingSwarm:
@@ -379,52 +414,52 @@ class MatingSwarm:
         own_p, own_v = self.male_pos[:, :n_l], self.male_vel[:, :n_l]
         out[..., :d], out[..., d:2 * d] = own_p, own_v
         slot = 2 * d + 1
-        rel = self.male_pos[:, None, :, :] - own_p[:, :, None, :]  # (B, L, N, D)
-        rel_v = self.male_vel[:, None, :, :] - own_v[:, :, None, :]
-        dist = np.linalg.norm(rel, axis=-1)
-        hidden = (np.eye(n_l, cfg.n_males, dtype=bool)[None] | self.male_coupled[:, None, :]
-                  | (dist > cfg.rho_s))
-        dist = np.where(hidden, np.inf, dist)
-        if k:
-            order = np.argsort(dist, axis=2, kind="stable")[..., :k]
-            taken = np.take_along_axis(dist, order, axis=2)
-            filled = np.isfinite(taken)[..., None]
-            pick = order[..., None]
-            slots = np.concatenate([np.take_along_axis(rel, pick, axis=2),
-                                    np.take_along_axis(rel_v, pick, axis=2),
-                                    np.ones_like(taken)[..., None]], axis=-1) * filled
-            kk = slots.shape[2]
-            out[..., 2 * d:2 * d + slot * kk] = slots.reshape(b, n_l, -1)
-        start = 2 * d + slot * k
+        hidden = np.eye(n_l, cfg.n_males, dtype=bool)[None] | self.male_coupled[:, None, :]
+        males = _nearest_slots(own_p, own_v, self.male_pos, self.male_vel, hidden, k, cfg.rho_s)
+        out[..., 2 * d:2 * d + slot * k] = males.reshape(b, n_l, -1)
         if cfg.n_females:
-            f_rel = self.female_pos[:, None, :, :] - own_p[:, :, None, :]  # (B, L, M, D)
-            f_rel_v = self.female_vel[:, None, :, :] - own_v[:, :, None, :]
-            f_dist = np.where(self._female_hidden()[:, None, :], np.inf,
-                              np.linalg.norm(f_rel, axis=-1))
-            nearest = np.argmin(f_dist, axis=2)[..., None, None]
-            seen = (np.take_along_axis(f_dist, nearest[..., 0], axis=2) <= cfg.rho_s)
-            out[..., start:start + d] = np.take_along_axis(f_rel, nearest, axis=2)[:, :, 0] * seen
-            out[..., start + d:start + 2 * d] = np.take_along_axis(
-                f_rel_v, nearest, axis=2)[:, :, 0] * seen
-            out[..., start + 2 * d] = seen[..., 0]
+            female = _nearest_slots(own_p, own_v, self.female_pos, self.female_vel,
+                                    self._female_hidden()[:, None, :], 1, cfg.rho_s)
+            out[..., 2 * d + slot * k:2 * d + slot * (k + 1)] = female[:, :, 0]
         out[..., -2] = self.target[:, :n_l] >= 0
         out[..., -1] = self.pursuit_time[:, :n_l] / cfg.t_dur
+        return out
+
+    def female_observations(self) -> np.ndarray:
+        """(B, n_female_learners, female_obs_size) float32: see
+        :attr:`MatingModelConfig.female_obs_size`."""
+        cfg, n_f = self.config, self.config.n_female_learners
+        b, d, k = self.num_swarms, cfg.dims, cfg.k_neighbors
+        out = np.zeros((b, n_f, cfg.female_obs_size), np.float32)
+        if n_f == 0:
+            return out
+        own_p, own_v = self.female_pos[:, :n_f], self.female_vel[:, :n_f]
+        out[..., :d], out[..., d:2 * d] = own_p, own_v
+        hidden = np.broadcast_to(self.male_coupled[:, None, :], (b, n_f, cfg.n_males))
+        males = _nearest_slots(own_p, own_v, self.male_pos, self.male_vel, hidden, k, cfg.rho_f)
+        out[..., 2 * d:-1] = males.reshape(b, n_f, -1)
+        chased = (self.target[:, :, None] == np.arange(n_f)[None, None, :]).any(axis=1)
+        out[..., -1] = chased
         return out
 
     def _female_hidden(self) -> np.ndarray:
         """(B, M): coupled females are not perceived."""
         return self.coupled_male >= 0
 
-    def step(self, actions: np.ndarray | None = None) -> dict[str, np.ndarray]:
-        """Advance every swarm by dt; ``actions`` (B, n_learners, D) fly the learners (clipped
-        to [−1, 1], times ``accel_limit``; ValueError for another shape or NaN/inf). Returns
+    def step(self, actions: np.ndarray | None = None,
+             female_actions: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        """Advance every swarm by dt; ``actions`` (B, n_learners, D) fly the learning males and
+        ``female_actions`` (B, n_female_learners, D) the learning females (clipped to [−1, 1],
+        times ``accel_limit``, in place of the interaction forces, resp. (3.9)'s spring; drag
+        and noise still act; ValueError for another shape or NaN/inf). Returns
         the step's events, (B, N) arrays: ``started``
         (pursuits begun: close encounters), ``ended`` (pursuits lost: the female left ρ_s) with
         ``ended_duration`` (their δt, s), and ``success`` (males that coupled this step: their
         pursuit passed T_dur). A male still pursuing a female whom another male couples with
         drops the pursuit without an ``ended`` event."""
         cfg = self.config
-        command = self._command(actions)
+        command = self._command(actions, cfg.n_learners, "actions")
+        female_command = self._command(female_actions, cfg.n_female_learners, "female_actions")
         coupled_before = self.male_coupled
         active = ~coupled_before
         dist = self._distances_to_females()
@@ -458,7 +493,12 @@ class MatingSwarm:
             male_acc[:, :n_l] = (command - cfg.d * self.male_vel[:, :n_l]
                                  + self._last_noise[:, :n_l])
         male_acc = np.where(frozen_males, 0.0, male_acc)
-        female_acc = np.where(frozen_females, 0.0, self._female_forces())
+        female_acc = self._female_forces()
+        if female_command is not None:  # a learning female's command replaces (3.9)'s spring
+            n_f = cfg.n_female_learners
+            female_acc[:, :n_f] = (female_command - cfg.d * self.female_vel[:, :n_f]
+                                   + self._female_noise[:, :n_f])
+        female_acc = np.where(frozen_females, 0.0, female_acc)
         self.male_vel = np.where(frozen_males, 0.0, self.male_vel)
         self.female_vel = np.where(frozen_females, 0.0, self.female_vel)
         integrate_zoh(self.male_pos, self.male_vel, male_acc, cfg.dt)
@@ -487,22 +527,23 @@ class MatingSwarm:
         return {"started": started, "ended": ended, "ended_duration": ended_duration,
                 "success": success}
 
-    def _command(self, actions: np.ndarray | None) -> np.ndarray | None:
-        """The learners' accelerations from ``actions`` (see :meth:`step`)."""
+    def _command(self, actions: np.ndarray | None, learners: int, name: str
+                 ) -> np.ndarray | None:
+        """The accelerations of ``learners`` learners from ``actions`` (see :meth:`step`)."""
         cfg = self.config
-        if cfg.n_learners == 0:
+        if learners == 0:
             if actions is not None:
-                raise ValueError("actions given, but the config has n_learners=0")
+                raise ValueError(f"{name} given, but the config has no learners for them")
             return None
-        shape = (self.num_swarms, cfg.n_learners, cfg.dims)
+        shape = (self.num_swarms, learners, cfg.dims)
         if actions is None:
-            raise ValueError(f"actions of shape {shape} are needed: n_learners="
-                             f"{cfg.n_learners}")
-        arr = real_array(actions, "actions")
+            raise ValueError(f"{name} of shape {shape} are needed: the config has {learners} "
+                             "learner(s) for them")
+        arr = real_array(actions, name)
         if arr.shape != shape:
-            raise ValueError(f"actions have shape {arr.shape}, but should have shape {shape}")
+            raise ValueError(f"{name} have shape {arr.shape}, but should have shape {shape}")
         if not np.isfinite(arr).all():
-            raise ValueError("actions contain NaN or inf")
+            raise ValueError(f"{name} contain NaN or inf")
         return np.clip(arr, -1.0, 1.0) * cfg.accel_limit
 
     def _book_encounters(self, started: np.ndarray) -> None:
