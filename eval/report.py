@@ -547,9 +547,12 @@ def mosquito_alignment_table(data: dict[str, dict[str, Any]]) -> list[str]:
 
 
 def plot_mosquito_alignment(data: dict[str, dict[str, Any]], path: Path) -> Path:
-    """Densities of the pair correlation C_ij (2.3) of each swarm, r* dashed."""
-    fig = new_figure(figsize=(7, 4.2), layout="constrained")
-    ax = fig.subplots()
+    """Top: densities of the pair correlation C_ij (2.3) of each swarm, r* dashed. Bottom: one
+    instantaneous interaction graph per swarm (Fig. 2.4-a's kind: an arrow from each leader to
+    its follower, at the agents' positions, x–y plane)."""
+    fig = new_figure(figsize=(max(7.0, 2.4 * len(data)), 7.0), layout="constrained")
+    top, bottom = fig.subfigures(2, 1, height_ratios=[1.3, 1.0])
+    ax = top.subplots()
     for name, stats in data.items():
         ax.hist(stats["values"], bins=40, range=(-1, 1), density=True, histtype="step",
                 label=name)
@@ -557,6 +560,17 @@ def plot_mosquito_alignment(data: dict[str, dict[str, Any]], path: Path) -> Path
     ax.set(xlabel="pair correlation C_ij (2.3)", ylabel="density")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=6)
+    graphs = bottom.subplots(1, max(len(data), 1), squeeze=False)[0]
+    for gax, (name, stats) in zip(graphs, data.items(), strict=False):
+        positions = np.asarray(stats["snapshot"]["positions"])
+        gax.plot(positions[:, 0], positions[:, 1], "o", ms=4, color="0.3")
+        for leader, follower in stats["snapshot"]["edges"]:
+            gax.annotate("", xy=positions[follower], xytext=positions[leader],
+                         arrowprops={"arrowstyle": "->", "color": "tab:red", "lw": 0.8})
+        gax.set_aspect("equal", adjustable="datalim")
+        gax.set_title(f"{name[:28]}\n{len(stats['snapshot']['edges'])} edges", fontsize=6)
+        gax.tick_params(labelsize=5)
+    bottom.suptitle("Interaction graphs at one frame (leader → follower)", fontsize=8)
     return save_figure_atomic(fig, path, dpi=120)
 
 
@@ -815,7 +829,9 @@ def build_report(args: argparse.Namespace, argv: Sequence[str] = ()) -> dict[str
                      "correlations C_ij (2.3) above r* = 0.75 (one sample per episode or swarm) "
                      "and the mean size of the subgroups of two or more, beside the §2.3 "
                      "mosquito models (3-D; the guardians fly in 2-D, where two random "
-                     "directions are more often close to parallel or antiparallel).", "",
+                     "directions are more often close to parallel or antiparallel). The figure "
+                     "adds one instantaneous interaction graph per swarm (leader → follower, "
+                     "Fig. 2.4-a's kind).", "",
                      *mosquito_alignment_table(aligned), ""]
             plots.append(("Pair correlations of the swarms (Chapter 2)", plot_mosquito_alignment(
                 aligned, out / "swarm_correlation.png").name))

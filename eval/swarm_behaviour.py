@@ -109,18 +109,27 @@ def swarm_trajectories(task: Task, spec: Any, episodes: int = 50, seed: int | No
 def alignment_statistics(swarms: list[Trajectories]) -> dict[str, Any]:
     """Chapter 2's statistics of each swarm (one sample per swarm): the share of pair
     correlations C_ij(t) above r* (mean with a 95 % interval), the mean size of the subgroups of
-    two or more that an agent belongs to, and every C_ij(t) (for the density)."""
+    two or more that an agent belongs to, every C_ij(t) (for the density), and ``snapshot``:
+    the first swarm's instantaneous interaction graph at its middle frame (``positions`` (N, 2),
+    the first two axes; ``edges``, (leader, follower) pairs) for a figure."""
     shares, group_sizes, values = [], [], []
-    for swarm in swarms:
+    snapshot: dict[str, Any] = {"positions": np.zeros((0, 2)), "edges": []}
+    for k, swarm in enumerate(swarms):
         corr, lag = correlation_matrix(swarm)
         i, j = np.triu_indices(swarm.n_agents, 1)
         pair = corr[i, j].ravel()
         pair = pair[np.isfinite(pair)]
         values.append(pair)
         shares.append(float((pair > R_STAR).mean()) if pair.size else float("nan"))
-        sizes = subgroup_sizes(subgroups(interaction_graph(corr, lag)))
+        graph = interaction_graph(corr, lag)
+        sizes = subgroup_sizes(subgroups(graph))
         grouped = sizes[sizes >= 2]
         group_sizes.append(float(grouped.mean()) if grouped.size else 1.0)
+        if k == 0:
+            middle = swarm.n_frames // 2
+            leaders, followers = np.nonzero(graph[:, :, middle])
+            snapshot = {"positions": swarm.positions[:, middle, :2],
+                        "edges": list(zip(leaders.tolist(), followers.tolist(), strict=True))}
     return {"above_r_star": mean(np.array(shares)), "mean_subgroup_size":
             mean(np.array(group_sizes)), "values": np.concatenate(values) if values
-            else np.array([]), "swarms": len(swarms)}
+            else np.array([]), "swarms": len(swarms), "snapshot": snapshot}
