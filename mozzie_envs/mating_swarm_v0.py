@@ -42,7 +42,8 @@ Rewards (competitive)
 
 Infos
     Per agent, every step, all finite: ``time``; males ``state`` (0 swarming, 1 alignment,
-    2 pursuit) and ``pursuing``, females ``mated`` and ``pursued``; the episode's records so far (:meth:`MatingSwarm.metrics`): ``coupled``,
+    2 pursuit) and ``pursuing``, females ``mated`` and ``pursued``; the episode's records so
+    far (:meth:`MatingSwarm.metrics`): ``coupled``,
     ``success``, ``success_time`` (−1 before a success), ``pursuits``, ``longest_pursuit``,
     and the means of Λ_MP, Λ_FP, Λ_MC (3.1) at the close encounters (``male_pursuit``,
     ``female_pursuit``, ``motion_camouflage``; −1 while ``pursuits`` is 0: read them with it,
