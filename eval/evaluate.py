@@ -108,7 +108,7 @@ def _mating_metrics(task: Task, policy: Any, episodes: int,
     swarm = MatingSwarm(cfg, episodes, seed)
     pol = prepare_policy(policy, cfg, seed)
     steps = 0
-    while steps < cfg.max_steps and not (swarm.coupled_male >= 0).all():
+    while steps < cfg.max_steps and not swarm.all_coupled.all():
         swarm.step(pol(swarm.observations()))
         steps += 1
     records = swarm.metrics()

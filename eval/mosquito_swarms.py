@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from mozzie_envs.mosquito import SwarmModelConfig, random_walk, simulate_swarm
-from mozzie_envs.swarm_analysis import R_STAR, Trajectories, correlation_matrix
+from mozzie_envs.swarm_analysis import R_STAR, Trajectories, correlation_matrix, pair_values
 from mozzie_eval.evaluate import mean
 from mozzie_eval.io import save_figure_atomic, write_json_atomic
 
@@ -43,12 +43,9 @@ MODELS = {
 BINS = 40
 
 
-def pair_values(trajectories: Trajectories) -> np.ndarray:
+def swarm_pair_values(trajectories: Trajectories) -> np.ndarray:
     """Every finite C_ij(t), i < j, of one swarm."""
-    value, _ = correlation_matrix(trajectories)
-    i, j = np.triu_indices(trajectories.n_agents, 1)
-    values = value[i, j].ravel()
-    return values[np.isfinite(values)]
+    return pair_values(correlation_matrix(trajectories)[0])
 
 
 def measure(swarms: int, frames: int, males: int, seed: int) -> dict[str, Any]:
@@ -58,7 +55,7 @@ def measure(swarms: int, frames: int, males: int, seed: int) -> dict[str, Any]:
     for label, make in MODELS.items():
         fractions, counts = [], np.zeros(BINS)
         for s in range(swarms):
-            values = pair_values(make(males, frames, seed + s))
+            values = swarm_pair_values(make(males, frames, seed + s))
             fractions.append(float((values > R_STAR).mean()))
             counts += np.histogram(values, bins=edges)[0]
         density = counts / (counts.sum() * np.diff(edges))

@@ -24,6 +24,7 @@ from mozzie_envs.swarm_analysis import (
     Trajectories,
     correlation_matrix,
     interaction_graph,
+    pair_values,
     subgroup_sizes,
     subgroups,
 )
@@ -116,9 +117,7 @@ def alignment_statistics(swarms: list[Trajectories]) -> dict[str, Any]:
     snapshot: dict[str, Any] = {"positions": np.zeros((0, 2)), "edges": []}
     for k, swarm in enumerate(swarms):
         corr, lag = correlation_matrix(swarm)
-        i, j = np.triu_indices(swarm.n_agents, 1)
-        pair = corr[i, j].ravel()
-        pair = pair[np.isfinite(pair)]
+        pair = pair_values(corr)
         values.append(pair)
         shares.append(float((pair > R_STAR).mean()) if pair.size else float("nan"))
         graph = interaction_graph(corr, lag)

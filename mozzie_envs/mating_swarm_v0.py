@@ -155,12 +155,10 @@ class MatingSwarmParallelEnv(ParallelEnv):
         self._step_count += 1
         left = self._left(agents)
         # +1 to the male that couples and to the female he couples with, on that step.
-        newly = events["success"][0]
-        won = {int(f) for f in np.flatnonzero(np.isin(swarm.coupled_male[0],
-                                                      np.flatnonzero(newly)))}
-        rewards = {a: float(self._index[a] in won) if a in self._female_set
-                   else float(newly[self._index[a]]) for a in agents}
-        all_coupled = cfg.n_females > 0 and bool((swarm.coupled_male[0] >= 0).all())
+        male_won, female_won = events["success"][0], events["female_success"][0]
+        rewards = {a: float((female_won if a in self._female_set else male_won)[self._index[a]])
+                   for a in agents}
+        all_coupled = bool(swarm.all_coupled[0])
         timeout = self._step_count >= self._steps
         terminated = {a: left[a] or all_coupled for a in agents}
         truncated = {a: timeout and not terminated[a] for a in agents}

@@ -301,18 +301,14 @@ class _MatingCore:
         self._steps[slice(None) if envs is None else envs] = 0
 
     def step(self, actions: np.ndarray, opponent: np.ndarray | None):
-        cfg, swarm = self.batch.config, self.batch
+        swarm = self.batch
         if self.team == "males":
-            events = swarm.step(actions)
-            reward = events["success"][:, :cfg.n_learners].astype(float)
+            won = swarm.step(actions)["success"]
         else:  # +1 to a female on the step she couples
-            mated_before = swarm.coupled_male[:, :self.n_agents] >= 0
-            swarm.step(None, actions)
-            reward = ((swarm.coupled_male[:, :self.n_agents] >= 0) & ~mated_before).astype(float)
+            won = swarm.step(None, actions)["female_success"]
         self._steps += 1
-        terminated = ((self.batch.coupled_male >= 0).all(axis=1) if cfg.n_females
-                      else np.zeros(len(reward), bool))
-        return reward, terminated, self._steps >= self._max_steps
+        reward = won[:, :self.n_agents].astype(float)
+        return reward, swarm.all_coupled, self._steps >= self._max_steps
 
     def observations(self) -> np.ndarray:
         if self.team == "males":

@@ -335,6 +335,11 @@ class MatingSwarm:
         self._last_noise, self._female_noise = w[:, :n], w[:, n:]
 
     @property
+    def all_coupled(self) -> np.ndarray:
+        """(B,) bool: every female has coupled (the episode's end; never without females)."""
+        return (self.coupled_male >= 0).all(axis=1) & (self.config.n_females > 0)
+
+    @property
     def male_coupled(self) -> np.ndarray:
         """(B, N) bool: the male has coupled (left the swarm)."""
         out = np.zeros(self.state.shape, bool)
@@ -455,12 +460,14 @@ class MatingSwarm:
         the step's events, (B, N) arrays: ``started``
         (pursuits begun: close encounters), ``ended`` (pursuits lost: the female left ρ_s) with
         ``ended_duration`` (their δt, s), and ``success`` (males that coupled this step: their
-        pursuit passed T_dur). A male still pursuing a female whom another male couples with
-        drops the pursuit without an ``ended`` event."""
+        pursuit passed T_dur); and ``female_success`` (B, M), the females that coupled this step.
+        A male still pursuing a female whom another male couples with drops the pursuit without
+        an ``ended`` event."""
         cfg = self.config
         command = self._command(actions, cfg.n_learners, "actions")
         female_command = self._command(female_actions, cfg.n_female_learners, "female_actions")
         coupled_before = self.male_coupled
+        mated_before = self.coupled_male >= 0
         active = ~coupled_before
         dist = self._distances_to_females()
         # Pursuit bookkeeping (Definition 3.1) from the state at the start of the step.
@@ -517,15 +524,15 @@ class MatingSwarm:
                                           np.where(success, self.pursuit_time, 0.0))
         first = success.any(axis=1) & np.isnan(self.success_time)
         self.success_time = np.where(first, self.time, self.success_time)
+        events = {"started": started, "ended": ended, "ended_duration": ended_duration,
+                  "success": success, "female_success": (self.coupled_male >= 0) & ~mated_before}
         if not cfg.n_females:
-            return {"started": started, "ended": ended, "ended_duration": ended_duration,
-                    "success": success}
+            return events
         lost = (self.target >= 0) & ~self.male_coupled & np.take_along_axis(
             self.coupled_male >= 0, np.clip(self.target, 0, None), axis=1)
         self.target = np.where(lost, -1, self.target)
         self.pursuit_time = np.where(lost, 0.0, self.pursuit_time)
-        return {"started": started, "ended": ended, "ended_duration": ended_duration,
-                "success": success}
+        return events
 
     def _command(self, actions: np.ndarray | None, learners: int, name: str
                  ) -> np.ndarray | None:

@@ -21,6 +21,7 @@ from mozzie_envs.swarm_analysis.correlation import (
     lagged_correlations,
     optimal_lag,
     pair_correlation,
+    pair_values,
     unit_velocity_cross_correlation,
 )
 from mozzie_envs.swarm_analysis.coupling import (
@@ -61,6 +62,7 @@ __all__ = [
     "csv_text", "delay_margin", "fit_coupling", "fitted_acceleration", "interacting",
     "interaction_durations", "interaction_graph", "lagged_correlations",
     "neighbour_rank_of_partner", "optimal_lag", "pair_correlation", "pair_distances",
+    "pair_values",
     "pursuit_metrics", "randomized_edges", "read_csv", "size_distribution", "subgroup_sizes",
     "subgroups", "subgroups_against_swarm_size", "unit_vectors",
     "unit_velocity_cross_correlation", "write_csv",

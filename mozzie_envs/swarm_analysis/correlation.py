@@ -15,7 +15,7 @@ import numpy as np
 from mozzie_envs.swarm_analysis.trajectories import Trajectories, unit_vectors
 
 __all__ = ["T_W", "M_MAX", "unit_velocity_cross_correlation", "lagged_correlations",
-           "optimal_lag", "pair_correlation", "correlation_matrix"]
+           "optimal_lag", "pair_correlation", "correlation_matrix", "pair_values"]
 
 #: §2.1: the time window, frames (even).
 T_W = 10
@@ -113,3 +113,11 @@ def correlation_matrix(trajectories: Trajectories, t_w: int = T_W, m_max: int = 
     value[diagonal, diagonal] = np.nan
     lag[diagonal, diagonal] = 0
     return value, lag
+
+
+def pair_values(correlation: np.ndarray) -> np.ndarray:
+    """Every finite C_ij(t) of a :func:`correlation_matrix`, each pair once (i < j): the
+    sample of Figs. 2.3 / 2.7's densities."""
+    i, j = np.triu_indices(correlation.shape[0], 1)
+    values = correlation[i, j].ravel()
+    return values[np.isfinite(values)]
