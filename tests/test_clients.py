@@ -344,16 +344,6 @@ def test_tianshou_pettingzoo_env_ppo(name):
 
 
 # ------------------------------------------------------------------------------------- RLlib
-@pytest.fixture(scope="module")
-def ray_session():
-    ray = pytest.importorskip("ray", reason="RLlib is not installed (pip install ray[rllib])")
-    pytest.importorskip("ray.rllib", reason="RLlib is not installed (pip install ray[rllib])")
-    ray.init(num_cpus=1, include_dashboard=False, log_to_driver=False,
-             configure_logging=False)
-    yield ray
-    ray.shutdown()
-
-
 @pytest.mark.parametrize("name", ["pursuit", "pursuit_scripted_random", "guardians_strong",
                                   "game_leaver"])
 def test_rllib_one_training_iteration(name, ray_session):
