@@ -45,6 +45,12 @@ missing; ``pip install -e ".[bench]"`` has them all):
   ``GuardiansBatch(GuardiansConfig(alert=True), --memory-envs)``, resets it and steps it
   ``--memory-steps`` times (peak and final RSS over the RSS after imports), unless
   ``--no-memory``;
+* the N_P curve (``--np-curve``, default 10 30 100 300; ``--np-curve 0`` skips it): the cost per
+  agent-step of the same step at each swarm size, B = ``--np-agents`` // N_P environments (the
+  same 10,240 guardians per batch; the disc they start in grows as √N_P, so the density stays),
+  with the default neighbour search (a cell list from 24 agents on) and with the all-pairs
+  reference, the settings timed in turns for ``--repeats`` rounds; the target is that N_P = 300
+  costs less than twice N_P = 10 per agent-step. Writes ``<out>/throughput/np_curve.json``;
 * PPO training throughput (``--ppo``, default on when stable-baselines3 is importable): the same
   SB3 PPO (:data:`PPO_HYPERPARAMETERS`, ``--ppo-timesteps`` a repetition, repetitions of the two
   backends interleaved) on the guardians task (:func:`ppo_config`) through our
@@ -68,6 +74,7 @@ face) becomes a benchmark by wrapping its reset and step.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import importlib
 import importlib.metadata
@@ -112,6 +119,11 @@ GIB = 2**30
 # The project's targets (checked by :func:`evaluate_targets`).
 #: "Batched" means B >= this.
 BATCHED_MIN_ENVS = 1024
+#: The swarm sizes of the N_P curve, and the guardians per batch at each (B = agents // N_P).
+NP_CURVE = (10, 30, 100, 300)
+NP_CURVE_AGENTS = 10_240
+#: The cost per agent-step at the largest N_P over the smallest's stays below this.
+NP_COST_RATIO = 2.0
 #: Guardians batch agent-steps/s over MPE simple_tag agent-steps/s.
 GUARDIANS_VS_MPE = 300.0
 #: Guardians parallel_env (B = 1, dictionaries) agent-steps/s over MPE's.
@@ -304,6 +316,77 @@ def guardians_face_bench(config, seed: int = 0) -> Callable[[int], Bench]:
                      reset=lambda: env.reset(seed=seed), step=step, sample=sample)
 
     return make
+
+
+@contextlib.contextmanager
+def neighbour_search(name: str):
+    """Run the block with ``kernels.NEIGHBOURS`` set to ``name`` (the guardians' search)."""
+    from mozzie_envs.core import kernels
+
+    before, kernels.NEIGHBOURS = kernels.NEIGHBOURS, name
+    try:
+        yield
+    finally:
+        kernels.NEIGHBOURS = before
+
+
+def measure_np_curve(sizes: Sequence[int], agents: int, steps: int, repeats: int,
+                     warmup: int = 1, seed: int = 0) -> list[dict[str, Any]]:
+    """Cost per agent-step of ``GuardiansBatch.step`` at each swarm size N_P of ``sizes``, with
+    B = ``agents`` // N_P environments (the same guardians per batch), for the default neighbour
+    search (a cell list from ``kernels.CELL_LIST_MIN_AGENTS`` agents on) and the all-pairs
+    reference; the settings timed in turns, ``repeats`` rounds (median)."""
+    settings = [(search, n) for search in ("auto", "all_pairs") for n in sizes]
+    prepared = []
+    for _, n in settings:
+        config = dataclasses.replace(guardians_config(steps), n_guardians=int(n))
+        bench = guardians_bench(config, seed)(max(1, agents // int(n)))
+        prepared.append((bench, bench.sample(np.random.default_rng(seed), steps)))
+    times: list[list[float]] = [[] for _ in settings]
+    for round_ in range(warmup + repeats):
+        for i, ((search, _), (bench, actions)) in enumerate(zip(settings, prepared,
+                                                                strict=True)):
+            with neighbour_search(search):
+                seconds = time_repeats(bench, actions, steps, 1, 0)
+            if round_ >= warmup:
+                times[i] += seconds
+    rows = []
+    for (search, n), (bench, _), seconds in zip(settings, prepared, times, strict=True):
+        median = statistics.median(seconds)
+        agent_steps = bench.num_envs * bench.agents_per_env * steps / median
+        rows.append({"neighbours": search, "n_guardians": int(n), "num_envs": bench.num_envs,
+                     "steps": steps, "repeats": repeats, "seconds": seconds,
+                     "agent_steps_per_s": agent_steps, "ns_per_agent_step": 1e9 / agent_steps})
+    return rows
+
+
+def format_np_curve(rows: list[dict[str, Any]]) -> str:
+    """One line per N_P: B, ns per agent-step with each search, and the default's cost over the
+    smallest swarm's."""
+    by = {(r["neighbours"], r["n_guardians"]): r for r in rows}
+    sizes = sorted({r["n_guardians"] for r in rows})
+    base = by[("auto", sizes[0])]["ns_per_agent_step"]
+    lines = [[str(n), str(by[("auto", n)]["num_envs"]),
+              f"{by[('auto', n)]['ns_per_agent_step']:.0f}",
+              f"{by[('all_pairs', n)]['ns_per_agent_step']:.0f}",
+              f"{by[('auto', n)]['ns_per_agent_step'] / base:.2f}"] for n in sizes]
+    return format_table(["N_P", "B", "ns/agent-step (default)", "ns/agent-step (all pairs)",
+                         f"cost vs N_P={sizes[0]}"], lines)
+
+
+def np_curve_target(rows: list[dict[str, Any]] | None) -> dict[str, Any]:
+    """The swarm-size target: the default search's cost per agent-step at the largest N_P over
+    the smallest's, below NP_COST_RATIO."""
+    auto = sorted((r for r in rows or [] if r["neighbours"] == "auto"),
+                  key=lambda r: r["n_guardians"])
+    name = "guardians cost per agent-step at the largest N_P / at the smallest"
+    if len(auto) < 2:
+        return _target(name, None, NP_COST_RATIO, "x", False, "no N_P curve in this run")
+    small, large = auto[0], auto[-1]
+    return _target(name, large["ns_per_agent_step"] / small["ns_per_agent_step"],
+                   NP_COST_RATIO, "x", False,
+                   f"{large['ns_per_agent_step']:.0f} ns at N_P = {large['n_guardians']} vs "
+                   f"{small['ns_per_agent_step']:.0f} ns at N_P = {small['n_guardians']}")
 
 
 def library_versions() -> dict[str, str | None]:
@@ -824,6 +907,12 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     parser.add_argument("--mpe-steps", type=int, default=None,
                         help="steps per MPE repetition (default: --steps)")
     parser.add_argument("--no-memory", action="store_true", help="skip the memory subprocess")
+    parser.add_argument("--np-curve", type=int, nargs="+", default=list(NP_CURVE),
+                        help="swarm sizes N_P of the guardians' cost curve (default: "
+                             f"{' '.join(map(str, NP_CURVE))}); --np-curve 0 skips it")
+    parser.add_argument("--np-agents", type=int, default=NP_CURVE_AGENTS,
+                        help="guardians per batch on the N_P curve, B = this // N_P (default: "
+                             f"{NP_CURVE_AGENTS:,})")
     parser.add_argument("--memory-envs", type=int, default=MEMORY_ENVS,
                         help=f"B of the memory measurement (default: {MEMORY_ENVS})")
     parser.add_argument("--memory-steps", type=int, default=5,
@@ -856,6 +945,10 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
                  "ppo_timesteps", "ppo_repeats", "torch_threads"):
         if getattr(args, name) < 1:
             parser.error(f"--{name.replace('_', '-')}={getattr(args, name)} must be >= 1")
+    if args.np_curve == [0]:
+        args.np_curve = []
+    if min(args.np_curve, default=1) < 1 or args.np_agents < 1:
+        parser.error("every --np-curve size and --np-agents must be >= 1 (--np-curve 0 skips)")
     if args.warmup < 0 or args.memory_steps < 0 or min(args.sizes) < 1:
         parser.error("--warmup and --memory-steps must be >= 0 and every --sizes value >= 1")
     return args
@@ -926,11 +1019,30 @@ def run_guardians(args: argparse.Namespace, machine: dict[str, Any],
     return report
 
 
+def run_np_curve(args: argparse.Namespace) -> list[dict[str, Any]] | None:
+    """Time the guardians' N_P curve (:func:`measure_np_curve`), print it, write
+    np_curve.json; None with ``--np-curve 0``."""
+    if not args.np_curve:
+        return None
+    steps = args.guardians_steps
+    rows = measure_np_curve(args.np_curve, args.np_agents, steps, args.repeats, args.warmup)
+    print(f"GuardiansBatch(copy=False).step by swarm size, B·N_P ≈ {args.np_agents:,} guardians, "
+          f"K=10, N_T=1, alert on, {steps} steps × {args.repeats} rounds of every setting in "
+          "turn (median), random actions")
+    print(format_np_curve(rows))
+    path = write_json_atomic(args.out / "throughput" / "np_curve.json",
+                             {"script": "mozzie_eval.throughput",
+                              "version": mozzie_envs.__version__, "rows": rows})
+    print(f"wrote {path}")
+    return rows
+
+
 def run_summary(args: argparse.Namespace, out: dict[str, Any]) -> dict[str, Any]:
     """Check the targets on this run's numbers, print them, write summary.json; returns it."""
     pursuit, guardians = out["pursuit"] or {}, out["guardians"] or {}
     targets = evaluate_targets(pursuit.get("pursuit"), guardians.get("guardians"),
                                guardians.get("parallel_env"), out["mpe"], out["memory"])
+    targets.append(np_curve_target(out["np_curve"]))
     print("targets (all numbers from this run):")
     print(format_targets(targets))
     summary = {
@@ -946,6 +1058,7 @@ def run_summary(args: argparse.Namespace, out: dict[str, Any]) -> dict[str, Any]
         "mpe": out["mpe"],
         "memory": out["memory"],
         "ppo": out["ppo"],
+        "np_curve": out["np_curve"],
         "targets": targets,
     }
     path = write_json_atomic(args.out / "throughput" / "summary.json", summary)
@@ -967,7 +1080,7 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     print("libraries: " + ", ".join(f"{name} {version or '(not installed)'}"
                                     for name, version in machine["libraries"].items()))
     out: dict[str, Any] = {"machine": machine, "pursuit": None, "guardians": None, "mpe": None,
-                           "memory": None, "ppo": None}
+                           "memory": None, "ppo": None, "np_curve": None}
     face = None
     if "guardians" in args.envs:
         # The one-environment faces first, ours and the peer alike: after the large batches
@@ -978,6 +1091,7 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
         out["pursuit"] = run_pursuit(args, machine)
     if "guardians" in args.envs:
         out["guardians"] = run_guardians(args, machine, face)
+        out["np_curve"] = run_np_curve(args)
         out["memory"] = run_memory(args)
         out["ppo"] = run_ppo(args)
     out["summary"] = run_summary(args, out)

@@ -235,8 +235,16 @@ def test_b_curve_is_the_median_of_the_rounds_ratios():
 def test_throughput_guardians_at_tiny_size(tmp_path, capsys):
     report = throughput.main(["--envs", "guardians", "--sizes", "1", "3", "--guardians-steps",
                               "5", "--repeats", "2", "--curve-rounds", "2", "--out",
-                              str(tmp_path), "--no-mpe", "--no-memory", "--no-ppo"])
+                              str(tmp_path), "--no-mpe", "--no-memory", "--no-ppo",
+                              "--np-curve", "4", "30", "--np-agents", "120"])
     assert report["pursuit"] is None and not (tmp_path / "throughput" / "pursuit.json").exists()
+    curve = json.loads((tmp_path / "throughput" / "np_curve.json").read_text(encoding="utf-8"))
+    assert {(r["neighbours"], r["n_guardians"], r["num_envs"]) for r in curve["rows"]} == {
+        ("auto", 4, 30), ("auto", 30, 4), ("all_pairs", 4, 30), ("all_pairs", 30, 4)}
+    assert all(len(r["seconds"]) == 2 and r["ns_per_agent_step"] > 0 for r in curve["rows"])
+    target = report["summary"]["targets"][-1]
+    assert target["name"].startswith("guardians cost per agent-step at the largest N_P")
+    assert target["status"] in ("PASS", "FAIL") and target["value"] > 0
     saved = json.loads((tmp_path / "throughput" / "guardians.json").read_text(encoding="utf-8"))
     assert [row["num_envs"] for row in saved["guardians"]] == [1, 3]
     for row in saved["guardians"] + saved["parallel_env"]:
@@ -253,7 +261,8 @@ def test_throughput_ppo_at_tiny_size(tmp_path, capsys):
     report = throughput.main(["--envs", "guardians", "--sizes", "1", "--guardians-steps", "3",
                               "--repeats", "1", "--warmup", "0", "--no-face", "--no-mpe",
                               "--no-memory", "--ppo", "--ppo-envs", "2", "--ppo-timesteps",
-                              "200", "--ppo-repeats", "1", "--out", str(tmp_path)])
+                              "200", "--ppo-repeats", "1", "--np-curve", "0", "--out",
+                              str(tmp_path)])
     saved = json.loads((tmp_path / "throughput" / "summary.json").read_text(encoding="utf-8"))
     ppo = saved["ppo"]
     assert ppo == json.loads(json.dumps(to_jsonable(report["ppo"])))

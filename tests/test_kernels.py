@@ -89,9 +89,10 @@ def test_alert_links_kernel_equals_numpy():
 @needs_numba
 @pytest.mark.parametrize("k", [0, 2, 6, 9])
 @pytest.mark.parametrize("full", [False, True])
-def test_guardian_slots_kernel_equals_numpy_over_a_reused_buffer(k, full):
+@pytest.mark.parametrize("neighbours", ["all_pairs", "cells"])
+def test_guardian_slots_kernel_equals_numpy_over_a_reused_buffer(k, full, neighbours):
     """Step after step into one buffer, leaving the slots that stay empty untouched, the kernel
-    writes what the reference writes into a fresh one."""
+    writes what the reference writes into a fresh one, scanning all pairs or a cell list."""
     rng = np.random.default_rng(k)
     B, M = 7, 5
     out = np.zeros((B, M, 4 + 7 * k))
@@ -100,11 +101,81 @@ def test_guardian_slots_kernel_equals_numpy_over_a_reused_buffer(k, full):
         case = _guardian_case(rng, B, M)
         expected = np.full(out.shape, np.nan)
         kernels.guardian_slots_numpy(expected, *case, 1.0, full, 1.0, 0.5)
-        kernels._guardian_slots_kernel(out, *case, 1.0, full, 1.0, 0.5, filled)
+        kernels.guardian_slots(out, *case, 1.0, full, 1.0, 0.5, filled, neighbours=neighbours)
         np.testing.assert_array_equal(out, expected)
         np.testing.assert_array_equal(filled, (expected[..., 4 + 6::7] > 0).sum(axis=-1))
     if k:
         assert 0 < filled.sum() < filled.size * k  # some slots filled, some empty
+
+
+def _swarm_case(rng, B, M, T, spacing=0.25):
+    """A swarm of M guardians, denser than the environment starts them (radius 0.25√M), T intruders
+    (one far out, so that the cell grid must grow its cells), agents exactly ρ_s = 1 apart
+    across cell boundaries and at equal distances, some retired, some intruders absent."""
+    pos, vel, retired, present, received, lock = _guardian_case(rng, B, M, T)
+    radius = spacing * np.sqrt(M) * np.sqrt(rng.uniform(size=(B, M)))
+    angle = rng.uniform(0, 2 * np.pi, size=(B, M))
+    pos[:, :M] = np.stack([radius * np.cos(angle), radius * np.sin(angle)], -1)
+    pos[:, 1] = pos[:, 0] + [1.0, 0.0]  # exactly ρ_s apart
+    pos[:, 2] = np.round(pos[:, 2])  # on a cell corner of side 1 from the origin
+    pos[:, 3] = pos[:, 2] + [0.0, 1.0]
+    pos[:, 4] = 2 * pos[:, 0] - pos[:, 1]  # a tie with guardian 1
+    pos[:, M] = pos[:, 0] + [0.0, 0.5]
+    pos[:, M + 1] = [500.0, -300.0]
+    return pos, vel, retired, present, received, lock
+
+
+@needs_numba
+@pytest.mark.parametrize("M", [30, 300])
+def test_cell_list_finds_the_neighbours_all_pairs_find(M):
+    """Swarms of hundreds: the cell list's observations are those of all pairs and the
+    reference, bit for bit (every retired, nobody present, far-out intruders included)."""
+    rng = np.random.default_rng(M)
+    B, T, k = 3, 3, 10
+    pos, vel, retired, present, received, lock = _swarm_case(rng, B, M, T)
+    retired[2] = True
+    present[2] = False
+    outs = {}
+    for name in ("numpy", "all_pairs", "cells"):
+        out = np.full((B, M, 4 + 7 * k), np.nan)
+        args = (out, pos, vel, retired, present, received, lock, 1.0, False, 1.0, 0.5)
+        if name == "numpy":
+            kernels.guardian_slots_numpy(*args)
+        else:
+            kernels.guardian_slots(*args, neighbours=name)
+        outs[name] = out
+    np.testing.assert_array_equal(outs["cells"], outs["numpy"])
+    np.testing.assert_array_equal(outs["all_pairs"], outs["numpy"])
+    filled = outs["numpy"][..., 4 + 6::7].sum(axis=-1)
+    assert filled[:2].min() < k and filled[:2].max() == k and not filled[2].any()
+
+
+@needs_numba
+@pytest.mark.parametrize("neighbours", ["all_pairs", "cells"])
+def test_implicit_alert_link_equals_the_dense_one(neighbours):
+    """The plain channel worked out per slot (AlertLink) gives the bits of the dense links."""
+    rng = np.random.default_rng(5)
+    B, M, T, k = 4, 40, 2, 8
+    pos, vel, retired, present, _, lock = _swarm_case(rng, B, M, T)
+    bits = (rng.uniform(size=(B, M)) < 0.5) & ~retired
+    sent_from = pos[:, :M] + rng.normal(scale=0.2, size=(B, M, 2))  # the geometry last step
+    link = kernels.AlertLink(bits, retired, sent_from, 0.8)
+    dense = kernels.alert_links_numpy(bits, retired, sent_from, 0.8)
+    got, expected = (np.full((B, M, 4 + 7 * k), np.nan) for _ in range(2))
+    kernels.guardian_slots(got, pos, vel, retired, present, link, lock, 1.0, False, 1.0, 0.5,
+                           neighbours=neighbours)
+    kernels.guardian_slots_numpy(expected, pos, vel, retired, present, dense, lock, 1.0, False,
+                                 1.0, 0.5)
+    np.testing.assert_array_equal(got, expected)
+    np.testing.assert_array_equal(link.dense(), dense)
+    assert expected[..., 4 + 4::7].any()  # some bits arrive
+
+
+def test_guardian_slots_rejects_an_unknown_neighbour_search():
+    case = _guardian_case(np.random.default_rng(0))
+    with pytest.raises(ValueError, match="neighbours='kd'"):
+        kernels.guardian_slots(np.zeros((7, 5, 11)), *case, 1.0, False, 1.0, 0.5,
+                               neighbours="kd")
 
 
 @needs_numba
@@ -272,3 +343,24 @@ def test_sweeps_give_the_same_outcomes_on_both_backends(monkeypatch, seed):
         assert fast.p_cap == reference.p_cap
         for name, values in fast.outcomes.items():
             np.testing.assert_array_equal(values, reference.outcomes[name])
+
+
+@needs_numba
+@pytest.mark.parametrize("channel", [{}, {"phi2": 60.0}, {"alert_delay": 2}])
+def test_a_large_swarm_steps_the_same_with_either_neighbour_search(channel, monkeypatch):
+    """N_P = 60 guardians with the alert channel, plain (worked out per slot) or not: the cell
+    list and all pairs give the same observations, rewards and alert bits step after step."""
+    cfg = GuardiansConfig(n_guardians=60, k_neighbors=6, n_intruders=2, alert=True, **channel)
+    runs = {}
+    for search in ("cells", "all_pairs"):
+        monkeypatch.setattr(kernels, "NEIGHBOURS", search)
+        batch = GuardiansBatch(cfg, num_envs=3)
+        rng = np.random.default_rng(0)
+        trace = [batch.reset(seed=4)]
+        for _ in range(25):
+            result = batch.step(rng.uniform(-1, 1, (3, 60, batch.act_size)))
+            trace += [result.obs, result.reward, batch.received]
+        runs[search] = trace
+    for a, b in zip(runs["cells"], runs["all_pairs"], strict=True):
+        np.testing.assert_array_equal(a, b)
+    assert any(r.any() for r in runs["cells"][3::3])  # some alert bits arrive

@@ -16,11 +16,18 @@ and ``nearest_flagged`` their pursuit target (5.5), over an observation's slots;
 ``saturate_norm_2d`` is the saturation (5.19). The NumPy versions are the reference; both are
 stable (ties keep agent order) and agree bit for bit, the same operations in the same order
 (``tests/test_kernels.py``). Set ``MOZZIE_KERNELS=numpy`` to force the reference path.
+
+Swarms of hundreds: ``guardian_slots`` finds the agents within ρ_s with a cell list (cells of
+side ρ_s, the 3 × 3 around each guardian), so that its cost per guardian stays flat as the swarm
+grows at a given density, and works out the plain alert channel's bits for the agents in the
+slots only (:class:`AlertLink`) rather than keeping (B, N_P, N_P) links; the scan of all pairs
+stays as the reference it is tested equal to (``MOZZIE_NEIGHBOURS=all_pairs``).
 """
 
 from __future__ import annotations
 
 import os
+from typing import NamedTuple
 
 import numpy as np
 
@@ -204,42 +211,175 @@ if numba is not None:
                         for c in range(SLOT_SIZE):
                             out[b, i, base + c] = 0.0
 
+    @numba.njit(cache=True, nogil=True, inline="always")
+    def _keep_nearest(order, kept_dist, kept, k, d, j):  # pragma: no cover
+        """Insert agent j at distance d among the k nearest kept so far, ordered by (d, j) (as
+        the stable sort of the reference orders them whatever order agents come in); returns
+        the new number kept. k >= 1."""
+        p = kept
+        if p == k:
+            last = k - 1
+            if kept_dist[last] < d or (kept_dist[last] == d and order[last] < j):
+                return kept
+            p = last
+        while p > 0 and (kept_dist[p - 1] > d or (kept_dist[p - 1] == d and order[p - 1] > j)):
+            order[p] = order[p - 1]
+            kept_dist[p] = kept_dist[p - 1]
+            p -= 1
+        order[p] = j
+        kept_dist[p] = d
+        return min(kept + 1, k)
+
+    @numba.njit(cache=True, nogil=True, inline="always")
+    def _bin_agents(pos, b, M, retired, present, sense_range, cell_of, cell_start, items,
+                    grid):  # pragma: no cover
+        """A cell list of environment b's agents that can be perceived: square cells of side
+        h >= ρ_s (a perceived agent is in the observer's cell or one of its 8 neighbours),
+        agents in index order within a cell (a counting sort). grid: (x0, y0, h, nx, ny).
+        Returns 1 when binned, 0 where no agent can be perceived, -1 where the extent is not
+        finite (the caller scans all pairs)."""
+        N = pos.shape[1]
+        x0 = y0 = np.inf
+        x1 = y1 = -np.inf
+        for j in range(N):
+            if (not retired[b, j]) if j < M else present[b, j - M]:
+                x0, x1 = min(x0, pos[b, j, 0]), max(x1, pos[b, j, 0])
+                y0, y1 = min(y0, pos[b, j, 1]), max(y1, pos[b, j, 1])
+        if x0 > x1:
+            return 0
+        if not np.isfinite(x1 - x0) or not np.isfinite(y1 - y0):
+            return -1
+        # A margin far above rounding, so that two agents ρ_s apart are never two cells apart.
+        h = sense_range * (1.0 + 1e-6)
+        cap = cell_start.shape[0] - 1
+        nx, ny = int((x1 - x0) / h) + 1, int((y1 - y0) / h) + 1
+        while nx * ny > cap:  # agents far apart: larger cells keep the grid within 4N cells
+            h *= 2.0
+            nx, ny = int((x1 - x0) / h) + 1, int((y1 - y0) / h) + 1
+        cells = nx * ny
+        cell_start[:cells + 1] = 0
+        for j in range(N):
+            if (not retired[b, j]) if j < M else present[b, j - M]:
+                cx = min(int((pos[b, j, 0] - x0) / h), nx - 1)
+                cy = min(int((pos[b, j, 1] - y0) / h), ny - 1)
+                cell_of[j] = cy * nx + cx
+                cell_start[cell_of[j] + 1] += 1
+            else:
+                cell_of[j] = -1
+        for c in range(cells):
+            cell_start[c + 1] += cell_start[c]
+        for j in range(N):  # agents in index order within each cell
+            c = cell_of[j]
+            if c >= 0:
+                items[cell_start[c]] = j
+                cell_start[c] += 1
+        for c in range(cells - 1, 0, -1):  # each cursor ran to its cell's end: shift them back
+            cell_start[c] = cell_start[c - 1]
+        cell_start[0] = 0
+        grid[0], grid[1], grid[2], grid[3], grid[4] = x0, y0, h, nx, ny
+        return 1
+
+    @numba.njit(cache=True, nogil=True, inline="always")
+    def _received(received, link_bits, link_retired, link_pos, channel_range, implicit, b, j,
+                  i):  # pragma: no cover
+        """The alert bit from guardian j to guardian i: ``received[b, j, i]``, or with
+        ``implicit`` the plain link of :func:`alert_links_numpy` from the geometry it was sent
+        in (``link_pos``), worked out here rather than kept as a (B, M, M) array."""
+        if not implicit:
+            return received[b, j, i]
+        if not link_bits[b, j] or link_retired[b, i] or i == j:
+            return False
+        dx = link_pos[b, i, 0] - link_pos[b, j, 0]
+        dy = link_pos[b, i, 1] - link_pos[b, j, 1]
+        return np.sqrt(dx * dx + dy * dy) <= channel_range
+
     @numba.njit(cache=True, nogil=True)
-    def _guardian_slots_kernel(out, pos, vel, retired, present, received, lock, sense_range,
-                               full, recognised, perceived, filled):  # pragma: no cover
+    def _guardian_slots_kernel(out, pos, vel, retired, present, received, link_bits,
+                               link_retired, link_pos, channel_range, implicit, lock,
+                               sense_range, full, cells, recognised, perceived,
+                               filled):  # pragma: no cover
         B, N = pos.shape[0], pos.shape[1]
         M = retired.shape[1]
         k = (out.shape[2] - 4) // SLOT_SIZE
-        order = np.empty(N, np.int64)
-        sorted_dist = np.empty(N)
-        dist = np.empty(N)
-        visible = np.empty(N, np.bool_)
+        order = np.empty(max(k, 1), np.int64)
+        kept_dist = np.empty(max(k, 1))
+        row_dist = np.empty(N + 1)  # one past the kept: the last candidate is written
+        row_item = np.empty(N + 1, np.int64)
+        item_x, item_y = np.empty(N), np.empty(N)
+        cell_of = np.empty(N, np.int64)
+        cell_start = np.empty(max(64, 4 * N) + 1, np.int64)
+        items = np.empty(N, np.int64)
+        grid = np.empty(5)
         recognised32, perceived32 = np.float32(recognised), np.float32(perceived)
+        use_cells = cells and not full
         for b in range(B):  # one environment at a time, from its particles (all in cache)
+            binned = -1
+            if use_cells:
+                binned = _bin_agents(pos, b, M, retired, present, sense_range, cell_of,
+                                     cell_start, items, grid)
+            if binned == 1:  # the positions in cell order, read in sequence by the scans
+                for q in range(cell_start[int(grid[3] * grid[4])]):
+                    item_x[q] = pos[b, items[q], 0]
+                    item_y[q] = pos[b, items[q], 1]
             for i in range(M):
                 out[b, i, 0] = pos[b, i, 0]
                 out[b, i, 1] = pos[b, i, 1]
                 out[b, i, 2] = vel[b, i, 0]
                 out[b, i, 3] = vel[b, i, 1]
-                out_i = retired[b, i]
-                for j in range(N):  # what guardian i perceives (A2), as the reference
-                    dx = pos[b, j, 0] - pos[b, i, 0]
-                    dy = pos[b, j, 1] - pos[b, i, 1]
-                    d = np.sqrt(dx * dx + dy * dy)
-                    dist[j] = d
-                    exists = (not retired[b, j]) if j < M else present[b, j - M]
-                    visible[j] = (full or d <= sense_range) and exists and j != i and not out_i
-                count = _sort_visible(visible, dist, order, sorted_dist)
+                count = kept = 0
+                if retired[b, i] or binned == 0:
+                    pass  # a retired guardian perceives nothing; nor does anyone in an empty sky
+                elif binned == 1:  # the agents of the 3 × 3 cells around guardian i
+                    x0, y0, h, nx, ny = grid[0], grid[1], grid[2], int(grid[3]), int(grid[4])
+                    cx = min(int((pos[b, i, 0] - x0) / h), nx - 1)
+                    cy = min(int((pos[b, i, 1] - y0) / h), ny - 1)
+                    px, py = pos[b, i, 0], pos[b, i, 1]
+                    near = 0
+                    for gy in range(max(cy - 1, 0), min(cy + 2, ny)):
+                        row = gy * nx
+                        # The three cells of a row are contiguous in the cell list.
+                        first = cell_start[row + max(cx - 1, 0)]
+                        last = cell_start[row + min(cx + 2, nx)]
+                        for q in range(first, last):
+                            dx = item_x[q] - px
+                            dy = item_y[q] - py
+                            d = np.sqrt(dx * dx + dy * dy)
+                            j = items[q]
+                            # Kept without a branch (most candidates are out of range: a branch
+                            # on it would be mispredicted half the time).
+                            row_dist[near] = d
+                            row_item[near] = j
+                            near += (d <= sense_range) & (j != i)
+                    count = near
+                    if k:
+                        for q in range(near):
+                            kept = _keep_nearest(order, kept_dist, kept, k, row_dist[q],
+                                                 row_item[q])
+                else:  # all pairs, as the reference: the distances first (a loop that vectorises)
+                    for j in range(N):
+                        dx = pos[b, j, 0] - pos[b, i, 0]
+                        dy = pos[b, j, 1] - pos[b, i, 1]
+                        d = np.sqrt(dx * dx + dy * dy)
+                        exists = (not retired[b, j]) if j < M else present[b, j - M]
+                        row_dist[count] = d
+                        row_item[count] = j
+                        count += (full or d <= sense_range) & exists & (j != i)
+                    if k:
+                        for q in range(count):
+                            kept = _keep_nearest(order, kept_dist, kept, k, row_dist[q],
+                                                 row_item[q])
                 # Slots from filled[b, i] on hold zeros already: leave them untouched.
                 end = min(k, max(count, filled[b, i]))
-                filled[b, i] = min(count, k)
+                filled[b, i] = kept
                 for s in range(end):
                     base = 4 + s * SLOT_SIZE
-                    if s < count:
+                    if s < kept:
                         j = order[s]
                         _write_relative_state(out, b, i, base, pos, vel, j, i)
                         if j < M:
-                            out[b, i, base + 4] = 1.0 * received[b, j, i]
+                            bit = _received(received, link_bits, link_retired, link_pos,
+                                            channel_range, implicit, b, j, i)
+                            out[b, i, base + 4] = 1.0 * bit
                             out[b, i, base + 5] = 0.0
                         else:
                             out[b, i, base + 4] = 0.0
@@ -337,14 +477,51 @@ def alert_links(bits: np.ndarray, retired: np.ndarray, pos: np.ndarray,
     return alert_links_numpy(bits, retired, pos, channel_range)
 
 
+class AlertLink(NamedTuple):
+    """The plain alert channel of one step, kept as what it was sent from rather than as a
+    (B, M, M) array: :func:`alert_links_numpy` of these is the bit from sender i to receiver j.
+    ``bits`` (B, M) sent, ``retired`` (B, M) and ``pos`` (B, ≥ M, 2) when sent (guardians
+    first), ``channel_range``."""
+
+    bits: np.ndarray
+    retired: np.ndarray
+    pos: np.ndarray
+    channel_range: float
+
+    def dense(self) -> np.ndarray:
+        """The links (B, M, M) [sender, receiver] (see :func:`alert_links`)."""
+        return alert_links(self.bits, self.retired, self.pos, self.channel_range)
+
+
+#: Neighbour searches of :func:`guardian_slots`.
+NEIGHBOUR_SEARCHES = ("auto", "cells", "all_pairs")
+#: From this many agents on, "auto" finds the perceived agents with a cell list (below it the
+#: scan of all pairs is as fast; measured by ``mozzie-throughput --np-curve``).
+CELL_LIST_MIN_AGENTS = 24
+#: The neighbour search :func:`guardian_slots` uses when not told; ``MOZZIE_NEIGHBOURS`` sets it
+#: (e.g. ``all_pairs`` to run the reference search everywhere).
+NEIGHBOURS = os.environ.get("MOZZIE_NEIGHBOURS", "auto")
+
+
 def guardian_slots(out: np.ndarray, pos: np.ndarray, vel: np.ndarray, retired: np.ndarray,
-                   present: np.ndarray, received: np.ndarray, lock: np.ndarray,
+                   present: np.ndarray, received: np.ndarray | AlertLink, lock: np.ndarray,
                    sense_range: float, full: bool, recognised: float, perceived: float,
-                   filled: np.ndarray | None = None) -> None:
+                   filled: np.ndarray | None = None, neighbours: str | None = None) -> None:
     """Write the guardians' observations ``out`` (see :func:`guardian_slots_numpy`), with the
     compiled kernel when numba is available; the kernel works out the distances and what is
     perceived from the particles, one environment at a time, rather than reading (B, M, N)
     arrays of them.
+
+    ``received``: the alert bits (B, M, M) [sender, receiver], or an :class:`AlertLink`, whose
+    bits the kernel works out for the agents in the slots only (no (B, M, M) array).
+
+    ``neighbours``: how the kernel finds the agents within ρ_s: "all_pairs" scans every agent
+    for every guardian (the cost per guardian grows with the swarm), "cells" bins the agents
+    into a cell list of side ρ_s and scans the 3 × 3 cells around each guardian (linear in the
+    swarm at a given density), "auto" the cells from :data:`CELL_LIST_MIN_AGENTS` agents on;
+    None: :data:`NEIGHBOURS`.
+    The observations are the same, bit for bit (``tests/test_kernels.py``); with ``full`` every
+    agent is perceived and all pairs are scanned.
 
     ``filled`` (B, M) integers, for an ``out`` that is rewritten every step: how many slots of
     each observation may be non-zero (its filled slots when last written; every slot from it
@@ -352,17 +529,35 @@ def guardian_slots(out: np.ndarray, pos: np.ndarray, vel: np.ndarray, retired: n
     memory it touches follows the perceived agents rather than K (at B = 8,192 the
     observations are 24 MB, most of it empty slots). None: ``out`` is written whole.
     """
+    neighbours = NEIGHBOURS if neighbours is None else neighbours
+    if neighbours not in NEIGHBOUR_SEARCHES:
+        raise ValueError(f"neighbours={neighbours!r} (or MOZZIE_NEIGHBOURS) must be one of "
+                         f"{NEIGHBOUR_SEARCHES}")
     k = (out.shape[-1] - 4) // SLOT_SIZE
     if BACKEND != "numba":
-        guardian_slots_numpy(out, pos, vel, retired, present, received, lock, sense_range,
+        dense = received.dense() if isinstance(received, AlertLink) else received
+        guardian_slots_numpy(out, pos, vel, retired, present, dense, lock, sense_range,
                              full, recognised, perceived)
         if filled is not None:
             filled[...] = k  # conservative: any slot may be non-zero
         return
     if filled is None:
         filled = np.full(retired.shape, k, np.int64)
-    _guardian_slots_kernel(out, pos, vel, retired, present, received, lock, float(sense_range),
-                           bool(full), float(recognised), float(perceived), filled)
+    cells = (neighbours == "cells" or neighbours == "auto"
+             and pos.shape[1] >= CELL_LIST_MIN_AGENTS)
+    if isinstance(received, AlertLink):
+        link, dense = received, _NO_LINKS
+    else:
+        link, dense = _NO_LINK, received
+    _guardian_slots_kernel(out, pos, vel, retired, present, dense, link.bits, link.retired,
+                           link.pos, float(link.channel_range), link is not _NO_LINK, lock,
+                           float(sense_range), bool(full), bool(cells), float(recognised),
+                           float(perceived), filled)
+
+
+#: Placeholders for the kernel's unused alert arguments.
+_NO_LINKS = np.zeros((1, 1, 1), bool)
+_NO_LINK = AlertLink(np.zeros((1, 1), bool), np.zeros((1, 1), bool), np.zeros((1, 1, 2)), 0.0)
 
 
 # --------------------------------------------------------------------------- swarming forces

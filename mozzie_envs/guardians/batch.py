@@ -130,7 +130,14 @@ class GuardiansBatch:
         self.retired = np.zeros((B, NP), bool)  # left the swarm after a capture (§5.3.4)
         self.intruded = np.zeros((B, NT), bool)
         self.alert_sent = np.zeros((B, NP), bool)
-        self.received = np.zeros((B, NP, NP), bool)  # [sender, receiver] bits arriving now
+        # The plain channel (no cones, drops or delay) keeps what its bits were sent from (the
+        # link is worked out for the slots only, in kernels.guardian_slots); the others keep
+        # the bits arriving now, (B, N_P, N_P) [sender, receiver].
+        self._plain_channel = (cfg.phi1 is None and cfg.phi2 is None and cfg.alert_delay == 0
+                               and not (cfg.alert and cfg.alert_drop > 0))
+        self._link_retired = np.zeros((B, NP), bool)
+        self._link_pos = np.zeros((B, NP, 2))
+        self._received = None if self._plain_channel else np.zeros((B, NP, NP), bool)
         self._hold_since = np.full((B, NP, NT), np.nan)
         self._met = np.zeros((B, NP, NT), bool)  # guardian i has had its close encounter with j
         self._records = _Records(METRICS, B, NT)
@@ -187,9 +194,11 @@ class GuardiansBatch:
         self._seed(seed, idx)
         self._draw_initial_states(idx)
         self.steps[idx] = 0
-        for array in (self.lock, self.retired, self.intruded, self.alert_sent, self.received,
-                      self._met, self._resolved):
+        for array in (self.lock, self.retired, self.intruded, self.alert_sent, self._met,
+                      self._resolved):
             array[idx] = False
+        if self._received is not None:
+            self._received[idx] = False
         self._alert_queue[:, idx] = False
         self._hold_since[idx] = np.nan
         for name, values in self._records.items():
@@ -360,8 +369,12 @@ class GuardiansBatch:
     def _send_alerts(self, bits: np.ndarray, active: np.ndarray) -> None:
         cfg, NP = self.config, self.n_guardians
         self.alert_sent = bits
-        gvel = self.vel[:, :NP]
         # The geometry of this step is the one last sensed: [b, i(sender), j(receiver)] = r_j − r_i.
+        if self._plain_channel:
+            self._link_retired[...] = self.retired
+            self._link_pos[...] = self.pos[:, :NP]
+            return
+        gvel = self.vel[:, :NP]
         link = kernels.alert_links(bits, self.retired, self.pos, cfg.channel_range)
         if cfg.phi1 is not None or cfg.phi2 is not None:
             heading = unit(gvel)  # a guardian at rest has no heading: its dot products are 0
@@ -374,9 +387,9 @@ class GuardiansBatch:
         if self._drops is not None:
             link &= self._drops.draw(active) >= cfg.alert_drop
         if cfg.alert_delay == 0:
-            self.received = link
+            self._received = link
         else:
-            self.received = self._alert_queue[self._alert_head].copy()
+            self._received = self._alert_queue[self._alert_head].copy()
             self._alert_queue[self._alert_head] = link
             self._alert_head = (self._alert_head + 1) % cfg.alert_delay
 
@@ -388,6 +401,23 @@ class GuardiansBatch:
         present = self.present if present is None else present
         kernels.perceive(self.lock, self._to_intruders, self.pos, self.retired, present,
                          cfg.rho_s, cfg.rho_p, cfg.full_observation)
+
+    @property
+    def alert_link(self) -> np.ndarray | kernels.AlertLink:
+        """The alert bits arriving now, as the observations read them: an
+        :class:`~mozzie_envs.core.kernels.AlertLink` on the plain channel, else (B, N_P, N_P)
+        [sender, receiver]."""
+        if self._received is not None:
+            return self._received
+        return kernels.AlertLink(self.alert_sent, self._link_retired, self._link_pos,
+                                 self.config.channel_range)
+
+    @property
+    def received(self) -> np.ndarray:
+        """(B, N_P, N_P) [sender, receiver]: the alert bits arriving now (a new array on the
+        plain channel)."""
+        link = self.alert_link
+        return link.dense() if isinstance(link, kernels.AlertLink) else link
 
     @property
     def dist(self) -> np.ndarray:

@@ -16,7 +16,7 @@ def guardian_observations(batch, out: np.ndarray | None = None,
     if out is None:
         out = np.empty((batch.num_envs, batch.n_guardians, batch.obs_size), layout.OBS_DTYPE)
     cfg = batch.config
-    guardian_slots(out, batch.pos, batch.vel, batch.retired, batch.present, batch.received,
+    guardian_slots(out, batch.pos, batch.vel, batch.retired, batch.present, batch.alert_link,
                    batch.lock, cfg.rho_s, cfg.full_observation, layout.RECOGNISED_INTRUDER,
                    layout.PERCEIVED_INTRUDER, filled)
     return out
