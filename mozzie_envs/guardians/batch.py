@@ -112,6 +112,11 @@ class GuardiansBatch:
         self.obs_size = layout.observation_size(cfg.k_neighbors)
         self.act_size = layout.action_size(cfg.alert)
         self.intruder_obs_size = layout.intruder_observation_size(cfg.intruder_k_neighbors)
+        # The plain channel (no cones, drops or delay) keeps what its bits were sent from (the
+        # link is worked out for the slots only, in kernels.guardian_slots); the others keep
+        # the bits arriving now, (B, N_P, N_P) [sender, receiver].
+        self._plain_channel = (cfg.phi1 is None and cfg.phi2 is None and cfg.alert_delay == 0
+                               and not (cfg.alert and cfg.alert_drop > 0))
         check_memory(B * self._bytes_per_env(),
                      f"num_envs={B} with n_guardians={NP}, n_intruders={NT}, "
                      f"k_neighbors={cfg.k_neighbors}, intruder_k_neighbors="
@@ -130,11 +135,6 @@ class GuardiansBatch:
         self.retired = np.zeros((B, NP), bool)  # left the swarm after a capture (§5.3.4)
         self.intruded = np.zeros((B, NT), bool)
         self.alert_sent = np.zeros((B, NP), bool)
-        # The plain channel (no cones, drops or delay) keeps what its bits were sent from (the
-        # link is worked out for the slots only, in kernels.guardian_slots); the others keep
-        # the bits arriving now, (B, N_P, N_P) [sender, receiver].
-        self._plain_channel = (cfg.phi1 is None and cfg.phi2 is None and cfg.alert_delay == 0
-                               and not (cfg.alert and cfg.alert_drop > 0))
         self._link_retired = np.zeros((B, NP), bool)
         self._link_pos = np.zeros((B, NP, 2))
         self._received = None if self._plain_channel else np.zeros((B, NP, NP), bool)
@@ -165,19 +165,20 @@ class GuardiansBatch:
     def _bytes_per_env(self) -> int:
         """A rough count of one environment's array bytes, to refuse what cannot fit.
 
-        Sensing holds, per guardian and agent, distances, masks and the temporaries of the
-        alert links and bookkeeping (at most about 64 bytes; relative states are not kept);
-        observations 4 bytes per entry, twice (the buffer and a copy), intruder observations
-        8 (with their temporaries); the alert channel a bit per
-        guardian pair per step of delay (and random-drop chunks); the latency buffer 16 bytes
-        per guardian per step of delay.
+        Sensing keeps, per guardian and intruder, distances, locks and the bookkeeping's
+        temporaries (at most about 64 bytes; what each guardian perceives among the guardians is
+        worked out with its observation, no (N_P, N) array is kept); observations 4 bytes per
+        entry, twice (the buffer and a copy), intruder observations 8 (with their temporaries,
+        and their distances to every agent); an alert channel with cones, drops or delay a bit
+        per guardian pair per step of delay (and random-drop chunks); the latency buffer 16
+        bytes per guardian per step of delay.
         """
         cfg, NP, NT = self.config, self.n_guardians, self.n_intruders
         N = NP + NT
         drops = 8 * DEFAULT_CHUNK if cfg.alert and cfg.alert_drop > 0 else 0
-        return (64 * NP * N + 40 * NT * N + 8 * NP * self.obs_size
-                + 8 * NT * self.intruder_obs_size + NP * NP * (2 + cfg.alert_delay + drops)
-                + 16 * NP * cfg.delay + 64 * N)
+        channel = 0 if self._plain_channel else NP * NP * (2 + cfg.alert_delay + drops)
+        return (64 * NP * NT + 40 * NT * N + 8 * NP * self.obs_size
+                + 8 * NT * self.intruder_obs_size + channel + 16 * NP * cfg.delay + 64 * N)
 
     # ------------------------------------------------------------------ reset
     def reset(self, seed: int | Sequence[int | None] | None = None,
