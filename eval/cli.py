@@ -19,6 +19,7 @@ COMMANDS = {
     "mozzie-evaluate": "mozzie_eval.evaluate",
     "mozzie-record": "mozzie_eval.record",
     "mozzie-train": "mozzie_train.sb3",
+    "mozzie-train-rllib": "mozzie_train.rllib",
     "mozzie-game": "mozzie_train.game",
     "mozzie-pursuit-table": "mozzie_eval.pursuit_table",
     "mozzie-guardians-sweep": "mozzie_eval.guardians_sweep",
@@ -60,6 +61,7 @@ report = _command(COMMANDS["mozzie-report"])
 evaluate = _command(COMMANDS["mozzie-evaluate"])
 record = _command(COMMANDS["mozzie-record"])
 train = _command(COMMANDS["mozzie-train"])
+train_rllib = _command(COMMANDS["mozzie-train-rllib"])
 game = _command(COMMANDS["mozzie-game"])
 pursuit_table = _command(COMMANDS["mozzie-pursuit-table"])
 guardians_sweep = _command(COMMANDS["mozzie-guardians-sweep"])

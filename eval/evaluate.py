@@ -42,6 +42,7 @@ import io
 import math
 import time
 from collections.abc import Sequence
+from concurrent.futures import Executor
 from pathlib import Path
 from typing import Any
 
@@ -51,6 +52,7 @@ from mozzie_envs.tasks import METRICS, Task, get_task
 from mozzie_eval.io import write_json_atomic, write_text_atomic
 from mozzie_eval.payoff_matrix import PROBABILITIES, guardian_payoff, mean_interval, run_cells
 from mozzie_eval.policies import is_model_path, policy_label, task_policy
+from mozzie_eval.ray_backend import add_ray_argument, open_executor
 from mozzie_eval.rollout import rollout
 from mozzie_eval.sweep import Proportion, capture_probability
 
@@ -87,10 +89,10 @@ def _pursuit_metrics(task: Task, policy: Any, episodes: int,
             "J": mean(m["J"])}, int(result.steps.sum())
 
 
-def _guardian_metrics(task: Task, policy: Any, episodes: int, seed: int,
-                      workers: int) -> tuple[dict[str, Any], int]:
+def _guardian_metrics(task: Task, policy: Any, episodes: int, seed: int, workers: int,
+                      executor: Executor | None) -> tuple[dict[str, Any], int]:
     result = capture_probability(task.config, policy, episodes, seed=seed, workers=workers,
-                                 chunk=CHUNK)
+                                 chunk=CHUNK, executor=executor)
     out = {name: proportion(getattr(result, name).successes, getattr(result, name).trials)
            for name in ("p_cap", "p_enctr", "p_align")}
     out["capture_time"] = mean(result.outcomes["capture_time"])
@@ -121,9 +123,9 @@ def _mating_metrics(task: Task, policy: Any, episodes: int,
 
 
 def _game_metrics(task: Task, guardians: Any, intruders: Any, episodes: int, seed: int,
-                  workers: int) -> tuple[dict[str, Any], int]:
+                  workers: int, executor: Executor | None) -> tuple[dict[str, Any], int]:
     records = run_cells({("g", "i"): (task.config, guardians, intruders)}, episodes, seed,
-                        CHUNK, workers)["g", "i"]
+                        CHUNK, workers, executor=executor)["g", "i"]
     j_g = guardian_payoff(records)
     out = {"J_G": mean(j_g), "J_I": mean(-j_g)}
     trials = int(records["payoff"].size)
@@ -135,13 +137,15 @@ def _game_metrics(task: Task, guardians: Any, intruders: Any, episodes: int, see
 # ------------------------------------------------------------------------------------- public
 def evaluate(task: Task | str, policy: Any, team: str | None = None, opponent: Any = None,
              episodes: int | None = None, seed: int | None = None, workers: int = 1,
-             quick: bool = False) -> dict[str, Any]:
+             quick: bool = False, executor: Executor | None = None) -> dict[str, Any]:
     """Play ``policy`` for ``team`` on ``task``'s protocol; returns metrics with intervals.
 
     ``policy``/``opponent``: a spec string, a model path, or a policy object (batch obs →
     batch actions). ``episodes`` defaults to the task's (``quick_episodes`` with ``quick``);
-    ``seed`` to ``task.seed``. Learned policies are played in this process (``workers`` only
-    spreads scripted guardian episodes). The result's ``score`` is the side's metric.
+    ``seed`` to ``task.seed``. Learned policies are played in this process (``workers``, or
+    ``executor``, e.g. a :class:`~mozzie_eval.ray_backend.RayExecutor`, only spread the
+    episodes of scripted policies, guardians and game). The result's ``score`` is the side's
+    metric; it does not depend on ``workers`` or ``executor``.
     """
     task = get_task(task) if isinstance(task, str) else task
     side = task.side(team)
@@ -154,18 +158,20 @@ def evaluate(task: Task | str, policy: Any, team: str | None = None, opponent: A
     start = time.perf_counter()
     own = task_policy(policy, side.team, task)
     opponent_spec = side.opponent if opponent is None else opponent
-    workers = workers if _picklable(policy) and _picklable(opponent_spec) else 1
+    if not (_picklable(policy) and _picklable(opponent_spec)):
+        workers, executor = 1, None
     if task.family == "pursuit":
         metrics, steps = _pursuit_metrics(task, own, episodes, seed)
     elif task.family == "guardians":
-        metrics, steps = _guardian_metrics(task, own, episodes, seed, workers)
+        metrics, steps = _guardian_metrics(task, own, episodes, seed, workers, executor)
     elif task.family == "mating":
         metrics, steps = _mating_metrics(task, own, episodes, seed)
     else:
         other = "intruders" if side.team == "guardians" else "guardians"
         theirs = task_policy(opponent_spec, other, task)
         guardians, intruders = (own, theirs) if side.team == "guardians" else (theirs, own)
-        metrics, steps = _game_metrics(task, guardians, intruders, episodes, seed, workers)
+        metrics, steps = _game_metrics(task, guardians, intruders, episodes, seed, workers,
+                                       executor)
     return {
         "task": task.id, "team": side.team, "policy": policy_label(policy),
         "opponent": None if task.family != "game" else policy_label(opponent_spec),
@@ -236,6 +242,7 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     parser.add_argument("--seed", type=int, default=None, help="seed of episode 0")
     parser.add_argument("--quick", action="store_true", help="the task's quick_episodes")
     parser.add_argument("--workers", type=int, default=1)
+    add_ray_argument(parser)
     parser.add_argument("--out", type=Path, default=Path("results"))
     return parser.parse_args(argv)
 
@@ -243,9 +250,10 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
 def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     """CLI entry point: evaluate, print the metrics, write JSON and CSV."""
     args = parse_args(argv)
-    result = evaluate(args.task, args.policy, team=args.team, opponent=args.opponent,
-                      episodes=args.episodes, seed=args.seed, workers=args.workers,
-                      quick=args.quick)
+    with open_executor(args.workers, args.ray) as executor:
+        result = evaluate(args.task, args.policy, team=args.team, opponent=args.opponent,
+                          episodes=args.episodes, seed=args.seed, workers=args.workers,
+                          quick=args.quick, executor=executor)
     vs = f" vs {result['opponent']}" if result["opponent"] else ""
     print(f"{result['task']} — {result['team']}: {result['policy']}{vs}, "
           f"{result['episodes']} episodes from seed {result['seed']} "

@@ -45,7 +45,8 @@ from typing import Any
 import mozzie_envs
 from mozzie_envs.guardians.config import GuardiansConfig
 from mozzie_eval.io import read_json, remove_stale_temps, save_figure_atomic, write_json_atomic
-from mozzie_eval.sweep import CaptureResult, capture_probability, default_workers, make_executor
+from mozzie_eval.ray_backend import add_ray_argument, open_executor
+from mozzie_eval.sweep import CaptureResult, capture_probability, default_workers
 
 STRATEGIES = ("random", "alignment")
 DEFAULT_KR = tuple(round(0.1 * i, 1) for i in range(10))
@@ -214,6 +215,7 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     parser.add_argument("--chunk", type=int, default=100, help="episodes per batch")
     parser.add_argument("--workers", type=int, default=None,
                         help="worker processes (default: usable cores)")
+    add_ray_argument(parser)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=Path("results"))
     parser.add_argument("--quick", action="store_true",
@@ -270,11 +272,11 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     store["runs"] = run = int(store.get("runs", 0)) + 1
     store["version"] = mozzie_envs.__version__
     computed, skipped, records = [], [], []
-    print(f"{args.strategy}: {len(cells)} cells × {args.trials} trials, {args.workers} workers, "
+    where = f"Ray ({args.ray})" if args.ray else f"{args.workers} workers"
+    print(f"{args.strategy}: {len(cells)} cells × {args.trials} trials, {where}, "
           f"results in {path}")
-    executor = make_executor(args.workers) if args.workers > 1 else None
     start = time.perf_counter()
-    try:
+    with open_executor(args.workers, args.ray) as executor:
         for i, (k_r, gamma, n) in enumerate(cells, 1):
             policy = make_policy(args.strategy, k_r)
             w = getattr(policy, "w", None)  # W of (5.18), part of the key
@@ -295,9 +297,6 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
             computed.append(key)
             records.append(record)
             print(format_cell(i, len(cells), params, record, skipped=False), flush=True)
-    finally:
-        if executor is not None:
-            executor.shutdown()
     write_json_atomic(path, store)  # the run counter, also when every cell was skipped
     print(f"{len(computed)} cells computed, {len(skipped)} skipped, "
           f"{time.perf_counter() - start:.1f} s")

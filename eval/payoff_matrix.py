@@ -59,6 +59,7 @@ from __future__ import annotations
 
 import argparse
 import concurrent.futures
+import contextlib
 import csv
 import io
 import math
@@ -73,6 +74,7 @@ import mozzie_envs
 from mozzie_envs.guardians.config import PAYOFF_PRESETS, GuardiansConfig
 from mozzie_eval.io import save_figure_atomic, write_json_atomic, write_text_atomic
 from mozzie_eval.policies import parse_spec
+from mozzie_eval.ray_backend import add_ray_argument, open_executor
 from mozzie_eval.sweep import Z_95, Proportion, default_workers, make_executor, play_chunk
 
 DEFAULT_GUARDIANS = ("Static", "RandomSwarming", "VelocityAlignment", "Circling")
@@ -162,14 +164,17 @@ def _run_chunk_star(args: tuple) -> dict[str, np.ndarray]:
 def run_cells(cells: dict[tuple[str, str], tuple], episodes: int,
               seed: int, chunk: int, workers: int,
               progress: Callable[[tuple[str, str], dict[str, np.ndarray]], None] | None = None,
+              executor: concurrent.futures.Executor | None = None,
               ) -> dict[tuple[str, str], dict[str, np.ndarray]]:
     """Run every cell's episodes; returns its records concatenated in episode order.
 
     A cell is ``(config, guardian policy)`` or, with learning intruders,
     ``(config, guardian policy, intruder policy)``.
 
-    All (cell, chunk) jobs go to one pool so that the workers stay busy across cells;
-    ``progress(cell, records)`` is called as each cell completes.
+    All (cell, chunk) jobs go to one pool (``executor`` if given, e.g. a
+    :class:`~mozzie_eval.ray_backend.RayExecutor`, else a process pool of ``workers``) so that
+    the workers stay busy across cells; ``progress(cell, records)`` is called as each cell
+    completes. The records do not depend on where the chunks ran.
     """
     n_chunks = -(-episodes // chunk)
     jobs = [(key, c, (config, policy, seed, chunk, c, min(chunk, episodes - c * chunk),
@@ -187,14 +192,15 @@ def run_cells(cells: dict[tuple[str, str], tuple], episodes: int,
             if progress:
                 progress(key, results[key])
 
-    if workers == 1 or len(jobs) == 1:
+    if executor is None and (workers == 1 or len(jobs) == 1):
         for key, c, job in jobs:
             collect(key, c, _run_chunk_star(job))
-    else:
-        with make_executor(min(workers, len(jobs))) as pool:
-            futures = {pool.submit(_run_chunk_star, job): (key, c) for key, c, job in jobs}
-            for future in concurrent.futures.as_completed(futures):
-                collect(*futures[future], future.result())
+        return {key: results[key] for key in cells}
+    with contextlib.ExitStack() as stack:
+        pool = executor or stack.enter_context(make_executor(min(workers, len(jobs))))
+        futures = {pool.submit(_run_chunk_star, job): (key, c) for key, c, job in jobs}
+        for future in concurrent.futures.as_completed(futures):
+            collect(*futures[future], future.result())
     return {key: results[key] for key in cells}  # in cell order, whatever finished first
 
 
@@ -426,6 +432,7 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     parser.add_argument("--episodes", type=int, help="episodes per cell (default 200; --quick: 6)")
     parser.add_argument("--chunk", type=int, help="episodes per batch (default 100; --quick: 3)")
     parser.add_argument("--workers", type=int, help="worker processes (default: usable cores)")
+    add_ray_argument(parser)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=Path("results"))
     parser.add_argument("--quick", action="store_true",
@@ -469,14 +476,17 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     out = args.out / "payoff_matrix"
     stem = run_stem(args.preset, args.eta, args.tau, args.quick)
     print(f"payoff matrix {stem}: {len(args.guardians)} × {len(args.intruders)} cells × "
-          f"{args.episodes} episodes, {args.workers} workers, results in {out}")
+          f"{args.episodes} episodes, "
+          f"{f'Ray ({args.ray})' if args.ray else f'{args.workers} workers'}, results in {out}")
 
     def progress(key: tuple[str, str], records: dict[str, np.ndarray]) -> None:
         j_g = mean_interval(guardian_payoff(records))
         print(f"  {key[0]} vs {key[1]}: J_G = {_pm(j_g)}", flush=True)
 
     start = time.perf_counter()
-    records = run_cells(cells, args.episodes, args.seed, args.chunk, args.workers, progress)
+    with open_executor(args.workers, args.ray) as executor:
+        records = run_cells(cells, args.episodes, args.seed, args.chunk, args.workers, progress,
+                            executor)
     seconds = time.perf_counter() - start
     summaries = {key: summarise_cell(rec) for key, rec in records.items()}
     responses = best_responses(summaries, args.guardians, args.intruders)
@@ -489,7 +499,7 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
         "guardians": list(args.guardians),
         "intruders": list(args.intruders),
         "episodes": args.episodes, "seed": args.seed, "chunk": args.chunk,
-        "workers": args.workers, "quick": args.quick, "seconds": seconds,
+        "workers": args.workers, "ray": args.ray, "quick": args.quick, "seconds": seconds,
         "statistics": {"j_g": "mean ± 1.96·s/√n, normal approximation, sample SD (ddof 1)",
                        "probabilities": "per intruder, n = episodes·N_T, 95 % Wilson interval"},
         "best_responses": responses,

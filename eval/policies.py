@@ -9,7 +9,12 @@ A *spec* is either
   ``"RandomSwarming:k_r=0.2"``); intruders: :data:`INTRUDER_POLICIES` (``"Straight"``,
   ``"BreakAway"``); or
 - a path to a model saved by Stable-Baselines3 (``.zip``; the algorithm is read from the file),
-  wrapped as a deterministic :class:`~mozzie_envs.sb3.FrozenPolicy`.
+  wrapped as a deterministic :class:`~mozzie_envs.sb3.FrozenPolicy`; or
+- an RLlib run of ``mozzie_train.rllib``: its run directory (the latest checkpoint), a
+  checkpoint directory, or an exported actor ``mozzie_actors/<team>.pt``, played
+  deterministically (the Gaussian's mean, clipped into the action space, as SB3 clips) by
+  :class:`RLlibActorPolicy` with torch alone: no Ray is needed, and the file is plain tensors
+  (``torch.load(weights_only=True)``), so loading it runs no code.
 
 Every policy returned maps the team's batch observations to batch actions and keeps the
 baselines' optional ``bind(config)`` / ``reset(seed=...)`` interface.
@@ -95,10 +100,11 @@ def scripted_policies(team: str) -> dict[str, type]:
 
 
 def is_model_path(spec: Any) -> bool:
-    """Whether ``spec`` names a saved model (a ``.zip`` path or an existing file)."""
+    """Whether ``spec`` names a saved model (a ``.zip`` path, an existing file, or an RLlib
+    run or checkpoint directory of ``mozzie_train.rllib``)."""
     text = str(spec)
     try:
-        return text.endswith(".zip") or Path(text).is_file()
+        return text.endswith(".zip") or Path(text).is_file() or is_rllib_run(text)
     except OSError:  # e.g. a long scripted spec: "File name too long"
         return False
 
@@ -186,13 +192,18 @@ def make_policy(spec: Any, team: str, config: Any = None, action_repeat: int = 1
     :class:`~mozzie_envs.sb3.FrozenPolicy` deciding every ``action_repeat`` steps, as they were
     trained. Another object (a policy already) is returned as is.
     """
-    from mozzie_envs.sb3 import FrozenPolicy
-
+    if isinstance(spec, (str, Path)) and is_rllib_run(spec):
+        return load_rllib_policy(spec, team, config, action_repeat)
+    # The SB3 face only for SB3 models: RLlib's environment has no Stable-Baselines3.
     if not isinstance(spec, (str, Path)):
         if callable(getattr(spec, "predict", None)) and not callable(spec):
+            from mozzie_envs.sb3 import FrozenPolicy
+
             return FrozenPolicy(spec, action_repeat=action_repeat)
         return spec
     if is_model_path(spec):
+        from mozzie_envs.sb3 import FrozenPolicy
+
         model = load_model(spec)
         if config is not None:
             check_model_spaces(model, config, team, spec)
@@ -220,6 +231,212 @@ def policy_label(spec: Any) -> str:
     return str(spec) if isinstance(spec, (str, Path)) else repr(spec)
 
 
-__all__ = ["INTRUDER_POLICIES", "UntrustedModelWarning", "check_model_spaces", "is_model_path",
-           "load_model", "make_policy", "model_algorithm", "parse_spec", "policy_label",
-           "scripted_policies", "task_policy", "team_spaces", "warn_untrusted"]
+# ------------------------------------------------------------------ RLlib exported actors
+#: The folder of a ``mozzie_train.rllib`` checkpoint that holds the exported actors, its
+#: pointer file in a run directory, and the format tag of an actor file.
+RLLIB_ACTORS_DIR = "mozzie_actors"
+RLLIB_CHECKPOINT_JSON = "checkpoint.json"
+RLLIB_ACTOR_FORMAT = "mozzie-rllib-actor"
+#: Activations an exported actor may use, by the name it records.
+_ACTOR_ACTIVATIONS = ("Tanh", "ReLU", "SiLU", "ELU", "Sigmoid", "GELU")
+#: A team's first agent in its PettingZoo face (for the space check).
+_TEAM_AGENT = {"guardians": "guardian_0", "intruders": "intruder_0", "pursuer": "pursuer",
+               "target": "target", "males": "male_0", "females": "female_0"}
+
+
+def _rllib_checkpoint_dir(path: Path) -> Path | None:
+    """The checkpoint folder of a run directory (its ``checkpoint.json``) or of itself."""
+    if (path / RLLIB_ACTORS_DIR).is_dir():
+        return path
+    pointer = path / RLLIB_CHECKPOINT_JSON
+    if pointer.is_file():
+        try:
+            latest = json.loads(pointer.read_text(encoding="utf-8"))["path"]
+        except (OSError, ValueError, KeyError, TypeError) as err:
+            raise ValueError(f"policy={str(path)!r}: {pointer.name} is unreadable ({err})") from err
+        return path / latest
+    return None
+
+
+def is_rllib_run(spec: Any) -> bool:
+    """Whether ``spec`` is an RLlib run directory, checkpoint directory or exported actor."""
+    try:
+        path = Path(str(spec))
+        if path.suffix == ".pt":
+            return path.is_file()
+        return path.is_dir() and ((path / RLLIB_ACTORS_DIR).is_dir()
+                                  or (path / RLLIB_CHECKPOINT_JSON).is_file())
+    except OSError:
+        return False
+
+
+def rllib_actor_path(spec: str | Path, team: str) -> Path:
+    """The exported actor file of ``team`` for an RLlib run/checkpoint directory or file."""
+    path = Path(spec)
+    if path.suffix == ".pt" and path.is_file():
+        return path
+    checkpoint = _rllib_checkpoint_dir(path) if path.is_dir() else None
+    if checkpoint is None:
+        raise ValueError(f"policy={str(spec)!r} is not an RLlib run, checkpoint or actor file")
+    actor = checkpoint / RLLIB_ACTORS_DIR / f"{team}.pt"
+    if not actor.is_file():
+        have = sorted(p.stem for p in (checkpoint / RLLIB_ACTORS_DIR).glob("*.pt"))
+        raise ValueError(f"policy={str(spec)!r} has no actor for team {team!r} (it has {have})")
+    return actor
+
+
+def actor_network(state: dict[str, Any]) -> Any:
+    """The torch ``Sequential`` of an exported actor's ``layers`` (Linear + activations)."""
+    import torch
+
+    modules = []
+    for layer in state["layers"]:
+        kind = layer["kind"]
+        if kind == "linear":
+            weight, bias = layer["weight"], layer["bias"]
+            linear = torch.nn.Linear(weight.shape[1], weight.shape[0])
+            with torch.no_grad():
+                linear.weight.copy_(weight)
+                linear.bias.copy_(bias)
+            modules.append(linear)
+        elif kind == "LeakyReLU":
+            modules.append(torch.nn.LeakyReLU(float(layer["slope"])))
+        elif kind in _ACTOR_ACTIVATIONS:
+            modules.append(getattr(torch.nn, kind)())
+        else:
+            raise ValueError(f"actor layer kind {kind!r} is not one of linear, LeakyReLU, "
+                             f"{_ACTOR_ACTIVATIONS}")
+    return torch.nn.Sequential(*modules).eval()
+
+
+def load_rllib_actor(path: str | Path) -> dict[str, Any]:
+    """An exported actor file (plain tensors: ``torch.load(weights_only=True)`` runs no code)."""
+    import torch
+
+    try:
+        state = torch.load(str(path), map_location="cpu", weights_only=True)
+    except Exception as err:  # a damaged or foreign file: torch raises many kinds of errors
+        raise ValueError(f"policy={str(path)!r}: cannot load the RLlib actor "
+                         f"({type(err).__name__}: {err})") from err
+    if not isinstance(state, dict) or state.get("format") != RLLIB_ACTOR_FORMAT:
+        raise ValueError(f"policy={str(path)!r} is not an actor exported by mozzie_train.rllib")
+    return state
+
+
+class RLlibActorPolicy:
+    """An RLlib team policy exported by ``mozzie_train.rllib``, as a deterministic batch
+    policy: obs (..., D) -> actions (..., A), the Gaussian's mean clipped into the action space.
+
+    With ``action_repeat=k`` it decides every k-th call and holds its action in between, as
+    :class:`~mozzie_envs.sb3.FrozenPolicy` does; ``reset()`` makes the next call a decision.
+    ``observation_space``/``action_space`` are the spaces it was trained on.
+    """
+
+    def __init__(self, state: dict[str, Any], action_repeat: int = 1, name: Any = None):
+        import gymnasium
+        import numpy as np
+
+        if not isinstance(action_repeat, int) or isinstance(action_repeat, bool) \
+                or action_repeat < 1:
+            raise ValueError(f"action_repeat={action_repeat!r} must be an integer >= 1")
+        self.state, self.action_repeat, self.name = state, action_repeat, name
+        self.team = state["team"]
+        self.net = actor_network(state)
+        self._act = int(state["act_size"])
+        self._low = np.asarray(state["low"], np.float64)
+        self._high = np.asarray(state["high"], np.float64)
+        self.observation_space = gymnasium.spaces.Box(-np.inf, np.inf, (int(state["obs_size"]),),
+                                                      np.float32)
+        self.action_space = gymnasium.spaces.Box(self._low.astype(np.float32),
+                                                 self._high.astype(np.float32),
+                                                 dtype=np.float32)
+        self._held: Any = None
+        self._calls = 0
+
+    def reset(self, seed: int | None = None) -> RLlibActorPolicy:
+        """Start new episodes: the next call decides afresh."""
+        self._held, self._calls = None, 0
+        return self
+
+    def actions(self, obs: Any) -> Any:
+        """The deterministic actions of ``obs`` (..., D), float64, with no hold."""
+        import numpy as np
+        import torch
+
+        obs = np.asarray(obs, dtype=np.float32)
+        with torch.no_grad():
+            out = self.net(torch.from_numpy(obs.reshape(-1, obs.shape[-1]))).numpy()
+        mean = out[:, :self._act].astype(np.float64)
+        return np.clip(mean, self._low, self._high).reshape(obs.shape[:-1] + (self._act,))
+
+    def __call__(self, obs: Any) -> Any:
+        shape = tuple(getattr(obs, "shape", ()))[:-1]
+        decide = (self._calls % self.action_repeat == 0 or self._held is None
+                  or self._held.shape[:-1] != shape)
+        self._calls += 1
+        if not decide:
+            return self._held
+        actions = self.actions(obs)
+        if self.action_repeat > 1:
+            self._held = actions
+        return actions
+
+    def __deepcopy__(self, memo: dict) -> RLlibActorPolicy:
+        # Evaluation copies its policies per chunk: the copies share the (read-only) network.
+        copy = RLlibActorPolicy.__new__(RLlibActorPolicy)
+        copy.__dict__.update(self.__dict__)
+        copy._held, copy._calls = None, 0
+        return copy
+
+    def __repr__(self) -> str:
+        return f"RLlibActorPolicy({self.team!r}, {self.name!s})"
+
+
+def _face_spaces(config: Any, team: str) -> tuple[Any, Any]:
+    """``team``'s spaces in the PettingZoo face of ``config`` (what RLlib trains on)."""
+    from mozzie_envs.guardians.config import GuardiansConfig
+    from mozzie_envs.mosquito.mating import MatingModelConfig
+    from mozzie_envs.pursuit.config import PursuitConfig
+
+    if isinstance(config, GuardiansConfig):
+        from mozzie_envs.guardians.parallel import GuardiansParallelEnv as face
+    elif isinstance(config, PursuitConfig):
+        from mozzie_envs.pursuit.parallel import PursuitParallelEnv as face
+    elif isinstance(config, MatingModelConfig):
+        from mozzie_envs.mating_swarm_v0 import MatingSwarmParallelEnv as face
+    else:
+        raise ValueError(f"config={config!r} is not an environment configuration")
+    env = face(config)
+    agent = _TEAM_AGENT.get(team)
+    if agent not in env.possible_agents:
+        raise ValueError(f"team={team!r} has no agents in this configuration (agents: "
+                         f"{env.possible_agents[:3]}…)")
+    return env.observation_space(agent), env.action_space(agent)
+
+
+def load_rllib_policy(spec: str | Path, team: str, config: Any = None,
+                      action_repeat: int = 1) -> RLlibActorPolicy:
+    """:class:`RLlibActorPolicy` of ``team`` from an RLlib run/checkpoint directory or actor
+    file; its spaces are checked against ``team``'s under ``config`` (when given)."""
+    path = rllib_actor_path(spec, team)
+    state = load_rllib_actor(path)
+    if state.get("team") != team:
+        raise ValueError(f"policy={str(spec)!r}: {path.name} is team {state.get('team')!r}'s "
+                         f"actor, not {team!r}'s")
+    policy = RLlibActorPolicy(state, action_repeat=action_repeat, name=spec)
+    if config is not None:
+        obs_space, act_space = _face_spaces(config, team)
+        got = (policy.observation_space.shape, policy.action_space.shape)
+        want = (obs_space.shape, act_space.shape)
+        if got != want:
+            raise ValueError(f"policy={str(spec)!r} observes {got[0]} and acts {got[1]}, but "
+                             f"team {team!r} here observes {want[0]} and acts {want[1]}: the "
+                             "actor was trained for another task or team")
+    return policy
+
+
+__all__ = ["INTRUDER_POLICIES", "RLlibActorPolicy", "UntrustedModelWarning", "actor_network",
+           "check_model_spaces", "is_model_path", "is_rllib_run", "load_model",
+           "load_rllib_actor", "load_rllib_policy", "make_policy", "model_algorithm",
+           "parse_spec", "policy_label", "rllib_actor_path", "scripted_policies", "task_policy",
+           "team_spaces", "warn_untrusted"]

@@ -51,6 +51,11 @@ missing; ``pip install -e ".[bench]"`` has them all):
   with the default neighbour search (a cell list from 24 agents on) and with the all-pairs
   reference, the settings timed in turns for ``--repeats`` rounds; the target is that N_P = 300
   costs less than twice N_P = 10 per agent-step. Writes ``<out>/throughput/np_curve.json``;
+* RLlib (``--rllib``, default on when ray[rllib] is importable, i.e. in RLlib's environment):
+  the guardians sampled through RLlib's env runner on B = ``--rllib-envs`` copies of the plain
+  PettingZoo face and on one batched core (:class:`mozzie_envs.rllib.BatchedEnvRunner`), against
+  SharedVecEnv stepped directly (:mod:`mozzie_eval.rllib_throughput`), ``--rllib-steps`` env
+  steps a row. Writes ``<out>/throughput/rllib.json``;
 * PPO training throughput (``--ppo``, default on when stable-baselines3 is importable): the same
   SB3 PPO (:data:`PPO_HYPERPARAMETERS`, ``--ppo-timesteps`` a repetition, repetitions of the two
   backends interleaved) on the guardians task (:func:`ppo_config`) through our
@@ -907,6 +912,14 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     parser.add_argument("--mpe-steps", type=int, default=None,
                         help="steps per MPE repetition (default: --steps)")
     parser.add_argument("--no-memory", action="store_true", help="skip the memory subprocess")
+    parser.add_argument("--rllib", action=argparse.BooleanOptionalAction, default=None,
+                        help="sample the guardians through RLlib's env runner, on the plain "
+                             "PettingZoo face and on the batched core, beside SharedVecEnv "
+                             "(default: on when ray[rllib] is importable)")
+    parser.add_argument("--rllib-envs", type=int, nargs="+", default=[1, 8, 32],
+                        help="environments B per RLlib env runner (default: 1 8 32)")
+    parser.add_argument("--rllib-steps", type=int, default=None,
+                        help="timed env steps per RLlib row (default 4000; --quick: 400)")
     parser.add_argument("--np-curve", type=int, nargs="+", default=list(NP_CURVE),
                         help="swarm sizes N_P of the guardians' cost curve (default: "
                              f"{' '.join(map(str, NP_CURVE))}); --np-curve 0 skips it")
@@ -940,6 +953,12 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
         args.mpe_steps = args.steps
     if args.ppo is None:
         args.ppo = importlib.util.find_spec("stable_baselines3") is not None
+    if args.rllib is None:
+        args.rllib = importlib.util.find_spec("ray") is not None
+    if args.rllib_steps is None:
+        args.rllib_steps = 400 if args.quick else 4000
+    if args.rllib_steps < 1 or min(args.rllib_envs) < 1:
+        parser.error("--rllib-steps and every --rllib-envs value must be >= 1")
     for name in ("steps", "repeats", "curve_rounds", "guardians_steps", "mpe_steps",
                  "memory_envs", "ppo_envs",
                  "ppo_timesteps", "ppo_repeats", "torch_threads"):
@@ -1037,6 +1056,32 @@ def run_np_curve(args: argparse.Namespace) -> list[dict[str, Any]] | None:
     return rows
 
 
+def run_rllib(args: argparse.Namespace) -> dict[str, Any]:
+    """Time RLlib's sampling of the guardians (:func:`mozzie_eval.rllib_throughput.run_rllib`:
+    the plain face, the batched core, SharedVecEnv) at each ``--rllib-envs``, print it, write
+    rllib.json; ``{"skipped": reason}`` without ``--rllib``."""
+    if not args.rllib:
+        print("RLlib sampling skipped (--no-rllib, or ray[rllib] is not installed)")
+        return {"skipped": "--no-rllib or ray[rllib] not installed"}
+    from mozzie_eval import rllib_throughput
+
+    rows = [row for num_envs in args.rllib_envs
+            for row in _rllib_rows(rllib_throughput.run_rllib(args.rllib_steps, num_envs))]
+    print(f"guardians sampled through RLlib's env runner (N_P=10, K=10, alert on, random "
+          f"actions, {args.rllib_steps} env steps a row) against SharedVecEnv stepped directly:")
+    print(rllib_throughput.format_rows(rows))
+    report = {"script": "mozzie_eval.throughput", "version": mozzie_envs.__version__,
+              "steps": args.rllib_steps, "rows": rows}
+    path = write_json_atomic(args.out / "throughput" / "rllib.json", report)
+    print(f"wrote {path}")
+    return report
+
+
+def _rllib_rows(rows: dict[str, Any]) -> list[dict[str, Any]]:
+    """The rows of one B in the order plain, batched, SharedVecEnv."""
+    return [rows[name] for name in ("rllib_plain", "rllib_batched", "shared_vec_env")]
+
+
 def run_summary(args: argparse.Namespace, out: dict[str, Any]) -> dict[str, Any]:
     """Check the targets on this run's numbers, print them, write summary.json; returns it."""
     pursuit, guardians = out["pursuit"] or {}, out["guardians"] or {}
@@ -1059,6 +1104,7 @@ def run_summary(args: argparse.Namespace, out: dict[str, Any]) -> dict[str, Any]
         "memory": out["memory"],
         "ppo": out["ppo"],
         "np_curve": out["np_curve"],
+        "rllib": out["rllib"],
         "targets": targets,
     }
     path = write_json_atomic(args.out / "throughput" / "summary.json", summary)
@@ -1070,8 +1116,8 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     """Time the chosen environments (and, with the guardians, the MPE peer, the memory and PPO),
     print their tables and the targets, write their JSON files and summary.json.
 
-    Returns ``{"machine", "pursuit", "guardians", "mpe", "memory", "ppo", "summary"}`` (the
-    reports; None for parts not run with these ``--envs``).
+    Returns ``{"machine", "pursuit", "guardians", "mpe", "memory", "ppo", "np_curve", "rllib",
+    "summary"}`` (the reports; None for parts not run with these ``--envs``).
     """
     args = parse_args(argv)
     machine = machine_info()
@@ -1080,7 +1126,7 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     print("libraries: " + ", ".join(f"{name} {version or '(not installed)'}"
                                     for name, version in machine["libraries"].items()))
     out: dict[str, Any] = {"machine": machine, "pursuit": None, "guardians": None, "mpe": None,
-                           "memory": None, "ppo": None, "np_curve": None}
+                           "memory": None, "ppo": None, "np_curve": None, "rllib": None}
     face = None
     if "guardians" in args.envs:
         # The one-environment faces first, ours and the peer alike: after the large batches
@@ -1092,6 +1138,7 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     if "guardians" in args.envs:
         out["guardians"] = run_guardians(args, machine, face)
         out["np_curve"] = run_np_curve(args)
+        out["rllib"] = run_rllib(args)
         out["memory"] = run_memory(args)
         out["ppo"] = run_ppo(args)
     out["summary"] = run_summary(args, out)

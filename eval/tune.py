@@ -78,6 +78,7 @@ import math
 import pickle
 import time
 from collections.abc import Callable, Sequence
+from concurrent.futures import Executor
 from pathlib import Path
 from typing import Any
 
@@ -87,6 +88,7 @@ from mozzie_envs.tasks import TUNED_BASELINES_FILE, VALIDATION_OFFSET, Side, Tas
 from mozzie_eval.evaluate import evaluate
 from mozzie_eval.io import read_json, remove_stale_temps, write_bytes_atomic, write_json_atomic
 from mozzie_eval.policies import make_policy, parse_spec
+from mozzie_eval.ray_backend import add_ray_argument, open_executor
 
 #: Fig. 5.9's abscissa: K_r from 0 (crystallised) to 1 in steps of 0.1.
 K_R_GRID = tuple(round(0.1 * i, 1) for i in range(11))
@@ -264,11 +266,11 @@ def validation_seed(task: Task) -> int:
     return task.seed + VALIDATION_OFFSET
 
 
-def score_candidate(task: Task, spec: str, team: str, episodes: int,
-                    workers: int) -> dict[str, Any]:
+def score_candidate(task: Task, spec: str, team: str, episodes: int, workers: int,
+                    executor: Executor | None = None) -> dict[str, Any]:
     """The side's metric of ``spec`` on the validation episodes (common random numbers)."""
     result = evaluate(task, spec, team=team, episodes=episodes, seed=validation_seed(task),
-                      workers=workers)
+                      workers=workers, executor=executor)
     return {"estimate": float(result["score"]["estimate"]),
             "ci": [float(c) for c in result["score"]["ci"]]}
 
@@ -281,9 +283,10 @@ class Search:
     """
 
     def __init__(self, task: Task, strategy: str, team: str, settings: dict[str, Any],
-                 state_path: Path, workers: int = 1):
+                 state_path: Path, workers: int = 1, executor: Executor | None = None):
         self.task, self.strategy, self.team = task, strategy, team
         self.settings, self.state_path, self.workers = settings, Path(state_path), workers
+        self.executor = executor
         self.sign = 1.0 if task.side(team).higher_is_better else -1.0
         self.state: dict[str, Any] = {"settings": settings, "history": [], "es": None,
                                       "pending": None, "numpy_state": None, "generation": 0}
@@ -309,7 +312,7 @@ class Search:
         spec = spec_string(self.strategy, params)
         if spec not in self.cache:
             score = score_candidate(self.task, spec, self.team, self.settings["episodes"],
-                                    self.workers)
+                                    self.workers, self.executor)
             self.evaluated += 1
             record = {"phase": phase, "spec": spec, "params": params, **score}
             self.history.append(record)
@@ -382,8 +385,12 @@ def cma_seed(seed: int) -> int:
 def tune(task: Task | str, strategy: str, out: str | Path, *, team: str | None = None,
          episodes: int = DEFAULT_EPISODES, generations: int = DEFAULT_GENERATIONS,
          popsize: int = DEFAULT_POPSIZE, grid: bool = True, seed: int = 0,
-         workers: int = 1, initial_samples: int = INITIAL_SAMPLES) -> dict[str, Any]:
-    """Tune ``strategy`` on ``task`` (see the module docstring); writes and returns the result."""
+         workers: int = 1, initial_samples: int = INITIAL_SAMPLES,
+         executor: Executor | None = None) -> dict[str, Any]:
+    """Tune ``strategy`` on ``task`` (see the module docstring); writes and returns the result.
+
+    ``executor`` (e.g. a :class:`~mozzie_eval.ray_backend.RayExecutor`) runs each evaluation's
+    episode chunks instead of ``workers`` processes; the search is the same either way."""
     task = get_task(task) if isinstance(task, str) else task
     own = strategy_team(strategy)  # validates the name
     side = task.side(own if team is None and own in task.teams else team)
@@ -406,7 +413,7 @@ def tune(task: Task | str, strategy: str, out: str | Path, *, team: str | None =
                 "validation_seed": validation_seed(task)}
     start = time.perf_counter()
     search = Search(task, strategy, side.team, settings, folder / f"{strategy}.state.pkl",
-                    workers)
+                    workers, executor)
     best = search.run()
     history = search.history
     result = {
@@ -508,6 +515,7 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
                         help="uniform random points scored before CMA-ES starts")
     parser.add_argument("--seed", type=int, default=0, help="seed of the CMA-ES stream")
     parser.add_argument("--workers", type=int, default=1)
+    add_ray_argument(parser)
     parser.add_argument("--out", type=Path, default=Path("results"))
     parser.add_argument("--write-task-baselines", action="store_true",
                         help="collect <out>/tune/ into the tasks' tuned-baselines file")
@@ -541,18 +549,25 @@ def main(argv: Sequence[str] | None = None,
     results = []
     if args.task is not None:
         task = get_task(args.task)
-        for strategy in args.strategy or task_strategies(task):
-            r = tune(task, strategy, args.out, episodes=args.episodes,
-                     generations=args.generations, popsize=args.popsize, grid=not args.no_grid,
-                     seed=args.seed, workers=args.workers,
-                     initial_samples=args.initial_samples)
-            results.append(r)
-            echo(f"{task.id} {strategy}: {r['spec']} {r['metric']} = {_interval(r['score'])} "
-                 f"(default {_interval(r['default'])}; {r['budget']['evaluations']} evaluations "
-                 f"× {args.episodes} validation episodes, {r['seconds']:.0f} s)")
+        with open_executor(args.workers, args.ray) as executor:
+            for strategy in args.strategy or task_strategies(task):
+                r = tune(task, strategy, args.out, episodes=args.episodes,
+                         generations=args.generations, popsize=args.popsize,
+                         grid=not args.no_grid, seed=args.seed, workers=args.workers,
+                         initial_samples=args.initial_samples, executor=executor)
+                results.append(r)
+                _report(echo, task, strategy, r, args.episodes)
     if args.write_task_baselines:
         echo(f"wrote {write_task_baselines(args.out, args.baselines_file, not args.no_merge)}")
     return results
+
+
+def _report(echo: Callable[[str], None], task: Task, strategy: str, r: dict[str, Any],
+            episodes: int) -> None:
+    """One line: the tuned spec and score against the default's."""
+    echo(f"{task.id} {strategy}: {r['spec']} {r['metric']} = {_interval(r['score'])} "
+         f"(default {_interval(r['default'])}; {r['budget']['evaluations']} evaluations "
+         f"× {episodes} validation episodes, {r['seconds']:.0f} s)")
 
 
 def _interval(score: dict[str, Any]) -> str:

@@ -79,7 +79,8 @@ def test_payoff_tau_true_is_not_one_second_and_numpy_numbers_are_accepted():
     (guardians_v1.parallel_env, {"initial_radius": 1e200}, "initial_radius"),
     (guardians_v1.parallel_env, {"guardian_init": {"positions": [[1e200, 0.0]] * 10}},
      "guardian_init.positions"),
-    (guardians_v1.parallel_env, {"n_guardians": 10**9}, "n_guardians=1000000000"),
+    (guardians_v1.parallel_env, {"n_guardians": 10**6, "k_neighbors": 1000},
+     "n_guardians=1000000"),
     (guardians_v1.parallel_env, {"k_neighbors": 10**12}, "k_neighbors=1000000000000"),
 ])
 def test_values_that_would_blow_up_are_refused_naming_the_parameter(make, kwargs, name):

@@ -165,7 +165,7 @@ def test_throughput_smoke(tmp_path, capsys):
     summary; PPO has its own test (tests/test_eval_guardians.py)."""
     report = throughput.main(["--out", str(tmp_path), "--sizes", "1", "4", "--steps", "5",
                               "--repeats", "2", "--mpe-steps", "5", "--memory-envs", "8",
-                              "--no-ppo"])
+                              "--no-ppo", "--np-curve", "4", "12", "--np-agents", "48"])
     saved = json.loads((tmp_path / "throughput" / "pursuit.json").read_text(encoding="utf-8"))
     assert [row["num_envs"] for row in saved["pursuit"]] == [1, 4]
     for row in saved["pursuit"]:
@@ -185,7 +185,7 @@ def test_throughput_smoke(tmp_path, capsys):
     assert memory["num_envs"] == 8 and 0 <= memory["final_growth_bytes"] <= memory[
         "peak_growth_bytes"]
     names = [t["name"] for t in summary["targets"]]
-    assert len(names) == 5 and {t["status"] for t in summary["targets"]} <= {"PASS", "FAIL", "SKIP"}
+    assert len(names) == 6 and {t["status"] for t in summary["targets"]} <= {"PASS", "FAIL", "SKIP"}
     # Tiny sizes: nothing batched (B >= 1024), no B curve and memory not at B = 8192, so those
     # are skipped.
     assert [t["status"] for t in summary["targets"] if "B >= 1024" in t["name"]] == ["SKIP"] * 2
@@ -194,8 +194,9 @@ def test_throughput_smoke(tmp_path, capsys):
     guardians = json.loads((tmp_path / "throughput" / "guardians.json").read_text(
         encoding="utf-8"))
     assert guardians["copy"] is False and all(row["interleaved"] for row in guardians["guardians"])
-    assert summary["targets"][-1]["status"] == "SKIP" and "B = 8" in summary["targets"][-1][
+    assert summary["targets"][-2]["status"] == "SKIP" and "B = 8" in summary["targets"][-2][
         "detail"]
+    assert summary["targets"][-1]["status"] in ("PASS", "FAIL")  # the N_P curve, 12 over 4
     face = summary["targets"][1]
     if summary["machine"]["libraries"]["mpe2"] is None:
         assert "skipped" in summary["mpe"] and face["status"] == "SKIP"

@@ -234,7 +234,7 @@ def test_tracking_keeps_the_lower_J(tmp_path, monkeypatch):
     task = get_task("pursuit-tracking")
     assert not task.side().higher_is_better
 
-    def fake(task, spec, team, episodes, workers):  # J falls with the pure-pursuit gain
+    def fake(task, spec, team, episodes, workers, executor=None):  # J falls with the gain
         gain = parse_spec(spec)[1].get("gain", 2.0)
         return {"estimate": 10.0 * gain, "ci": [10.0 * gain - 1, 10.0 * gain + 1]}
 
