@@ -130,14 +130,18 @@ class Run:
 
 
 def find_runs(folders: Sequence[Path]) -> list[Run]:
-    """Every ``model.zip`` with a ``run.json`` beside it under ``folders``, sorted by path.
+    """Every ``model.zip`` with a ``run.json`` beside it under ``folders``, sorted by path, and
+    every ``train.rllib`` run (a ``run.json`` beside a ``checkpoint.json``), one per team.
 
     The model evaluated is the run's ``best_model.zip`` where it has one (the checkpoint with the
     best validation score: model selection on the validation episodes, which the test episodes
-    never meet), else its final ``model.zip``."""
+    never meet), else its final ``model.zip``; an RLlib run's, its latest checkpoint's actor."""
     runs = []
     for folder in folders:
         for meta in sorted(Path(folder).glob("**/run.json")):
+            if (meta.parent / "checkpoint.json").is_file():
+                runs += _rllib_runs(meta)
+                continue
             if not (meta.parent / "model.zip").is_file():
                 continue
             best = meta.parent / "best_model.zip"
@@ -150,6 +154,20 @@ def find_runs(folders: Sequence[Path]) -> list[Run]:
                             model=model, folder=meta.parent,
                             timesteps=info.get("num_timesteps") or info.get("timesteps")))
     return runs
+
+
+def _rllib_runs(meta: Path) -> list[Run]:
+    """The runs of a ``train.rllib`` run directory, one per learning team (its latest
+    checkpoint's actor, which :func:`~mozzie_eval.policies.make_policy` loads from the folder)."""
+    info = read_json(meta)
+    if info.get("library") != "rllib":
+        return []
+    task = info.get("task", {})
+    task_id = task.get("id") if isinstance(task, dict) else str(task)
+    return [Run(task=str(task_id), team=str(team), algo=f"rllib-{info.get('algo', 'ppo')}",
+                seed=int(info.get("seed", 0)), model=meta.parent, folder=meta.parent,
+                timesteps=info.get("env_steps"))
+            for team in info.get("teams", [])]
 
 
 # ------------------------------------------------------------------------------------ cache
@@ -719,7 +737,8 @@ def quick_train(task_name: str, timesteps: int, out: Path,
 
 #: The console script that trained a run, by the name of the program in its recorded argv.
 TRAINERS = {"sb3.py": "mozzie-train", "mozzie-train": "mozzie-train",
-            "game.py": "mozzie-game", "mozzie-game": "mozzie-game"}
+            "game.py": "mozzie-game", "mozzie-game": "mozzie-game",
+            "rllib.py": "mozzie-train-rllib", "mozzie-train-rllib": "mozzie-train-rllib"}
 
 
 def reproduce_command(run: Run) -> str:

@@ -211,3 +211,29 @@ def test_rllib_batched_runner_samples_one_core(ray_session):
         runner.stop()
     with pytest.raises(ValueError, match="agent_id"):
         policy_mapping_fn("drone_0")
+
+
+def test_rllib_run_directories_are_found_by_the_report(tmp_path):
+    """The report lists a train.rllib run once per team and evaluates its latest actor."""
+    torch = pytest.importorskip("torch")
+    from mozzie_eval.report import find_runs, reproduce_command
+
+    task = get_task("guardians-gamma0.9")
+    run = tmp_path / "runs" / task.id / "rllib_ppo_seed3"
+    actors = run / "checkpoints" / "iter_000002" / "mozzie_actors"
+    actors.mkdir(parents=True)
+    torch.save(_tiny_actor(4 + 7 * task.config.k_neighbors, 3), actors / "guardians.pt")
+    (run / "checkpoint.json").write_text(json.dumps({"path": "checkpoints/iter_000002",
+                                                     "iteration": 2, "env_steps": 120}))
+    (run / "run.json").write_text(json.dumps({
+        "task": task.to_dict(), "algo": "ppo", "library": "rllib", "seed": 3,
+        "teams": ["guardians"], "env_steps": 120,
+        "argv": ["train/rllib.py", "--task", "guardians-gamma0.9", "--iterations", "2"]}))
+    (found,) = find_runs([tmp_path / "runs"])
+    assert (found.task, found.team, found.algo, found.seed) == (task.id, "guardians",
+                                                               "rllib-ppo", 3)
+    assert found.label == "RLLIB-PPO seed3 (rllib_ppo_seed3)" and found.timesteps == 120
+    assert reproduce_command(found) == ("mozzie-train-rllib --task guardians-gamma0.9 "
+                                        "--iterations 2")
+    policy = make_policy(str(found.model), found.team, task.config, task.action_repeat)
+    assert policy(np.zeros((2, 10, 74), np.float32)).shape == (2, 10, 3)

@@ -305,6 +305,7 @@ if numba is not None:
         kept_dist = np.empty(max(k, 1))
         row_dist = np.empty(N + 1)  # one past the kept: the last candidate is written
         row_item = np.empty(N + 1, np.int64)
+        row_visible = np.empty(N, np.bool_)
         item_x, item_y = np.empty(N), np.empty(N)
         cell_of = np.empty(N, np.int64)
         cell_start = np.empty(max(64, 4 * N) + 1, np.int64)
@@ -360,14 +361,14 @@ if numba is not None:
                         dx = pos[b, j, 0] - pos[b, i, 0]
                         dy = pos[b, j, 1] - pos[b, i, 1]
                         d = np.sqrt(dx * dx + dy * dy)
+                        row_dist[j] = d
                         exists = (not retired[b, j]) if j < M else present[b, j - M]
-                        row_dist[count] = d
-                        row_item[count] = j
-                        count += (full or d <= sense_range) & exists & (j != i)
-                    if k:
-                        for q in range(count):
-                            kept = _keep_nearest(order, kept_dist, kept, k, row_dist[q],
-                                                 row_item[q])
+                        row_visible[j] = (full or d <= sense_range) and exists and j != i
+                    for j in range(N):
+                        if row_visible[j]:
+                            count += 1
+                            if k:
+                                kept = _keep_nearest(order, kept_dist, kept, k, row_dist[j], j)
                 # Slots from filled[b, i] on hold zeros already: leave them untouched.
                 end = min(k, max(count, filled[b, i]))
                 filled[b, i] = kept
