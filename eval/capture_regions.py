@@ -4,7 +4,8 @@ guardians laid over it.
 Usage::
 
     mozzie-capture-regions [--out results] [--trials 200] [--alpha 0.1 0.3 0.5 0.7 0.9]
-        [--gamma 0.5 1 1.25 1.5 2 3 4 6 8] [--static-np 10] [--max-np 40] [--workers N]
+        [--gamma 0.5 1 1.25 1.5 2 3 4 6 8] [--static-np 10] [--max-np 40]
+        [--workers N | --ray ADDRESS]
         [--seed 0] [--quick]
 
 Closed forms (:mod:`mozzie_envs.analysis`), on a fine grid:
@@ -43,7 +44,8 @@ import mozzie_envs
 from mozzie_envs import analysis
 from mozzie_envs.guardians.config import GuardiansConfig
 from mozzie_eval.io import save_figure_atomic, write_json_atomic
-from mozzie_eval.sweep import capture_probability, default_workers, make_executor
+from mozzie_eval.ray_backend import add_ray_argument, open_executor
+from mozzie_eval.sweep import capture_probability, default_workers
 
 DEFAULT_ALPHA = (0.1, 0.3, 0.5, 0.7, 0.9)
 DEFAULT_GAMMA = (0.5, 1.0, 1.25, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0)
@@ -114,10 +116,10 @@ def point_setup(point: dict[str, Any], env: dict[str, Any]):
 
 
 def simulate(points: list[dict[str, Any]], trials: int, seed: int, chunk: int, workers: int,
-             env: dict[str, Any]) -> None:
-    """Fill P_cap (and CI, P_enctr, P_align, seconds) into each simulated point, in place."""
-    executor = make_executor(workers) if workers > 1 else None
-    try:
+             env: dict[str, Any], ray: str | None = None) -> None:
+    """Fill P_cap (and CI, P_enctr, P_align, seconds) into each simulated point, in place;
+    the chunks on ``workers`` processes, or on the Ray cluster at ``ray``."""
+    with open_executor(workers, ray) as executor:
         for i, point in enumerate(points, 1):
             if not point["simulated"]:
                 continue
@@ -130,9 +132,6 @@ def simulate(points: list[dict[str, Any]], trials: int, seed: int, chunk: int, w
             print(f"[{i}/{len(points)}] {point['policy']:8s} α={point['alpha']:g} "
                   f"Γ={point['gamma']:g} N_P={point['n_guardians']}: P_cap={res.p_cap.estimate:.3f}"
                   f"  P_enctr={res.p_enctr.estimate:.3f}  ({res.seconds:.1f} s)", flush=True)
-    finally:
-        if executor is not None:
-            executor.shutdown()
 
 
 # ---------------------------------------------------------------------------------- plotting
@@ -211,6 +210,7 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     parser.add_argument("--max-np", type=int, default=40, help="cap on circling N_P")
     parser.add_argument("--chunk", type=int, default=100, help="episodes per batch")
     parser.add_argument("--workers", type=int, default=None, help="processes (default: cores)")
+    add_ray_argument(parser)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--quick", action="store_true",
                         help="smoke test: α 0.5, Γ 0.5 3, 4 trials, very short episodes")
@@ -232,7 +232,7 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     env = dict(QUICK_ENV if args.quick else ENV)
     points = simulation_points(args.alpha, args.gamma, args.static_np, args.max_np)
     start = time.perf_counter()
-    simulate(points, args.trials, args.seed, args.chunk, args.workers, env)
+    simulate(points, args.trials, args.seed, args.chunk, args.workers, env, args.ray)
     seconds = time.perf_counter() - start
     alpha = np.linspace(0.0, 1.0, 101)
     report = {

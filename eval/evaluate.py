@@ -6,7 +6,7 @@ Usage::
     mozzie-evaluate --task pursuit-noisy --policy runs/pursuit-noisy/ppo_seed0/model.zip
     mozzie-evaluate --task guardians-vs-intruders --team intruders --policy BreakAway \\
         --opponent RandomSwarming:k_r=0.2
-        [--episodes N] [--seed S] [--quick] [--workers N] [--out results]
+        [--episodes N] [--seed S] [--quick] [--workers N | --ray ADDRESS] [--out results]
 
 ``--policy`` is a scripted spec or a saved SB3 model (see :mod:`mozzie_eval.policies`); ``--team``
 picks the side of a two-team task (default: the task's first side); ``--opponent`` plays the

@@ -5,7 +5,7 @@ Usage::
     mozzie-guardians-sweep [--strategy random|alignment] [--kr 0 0.1 ... 0.9]
         [--gamma 0.5 0.7 0.9 1.1] [--np 6 8 10 12 14] [--alpha 0.5]
         [--layout figure|product] [--ref-gamma G] [--ref-np 10]
-        [--trials 1000] [--chunk 100] [--workers N] [--seed 0] [--out results]
+        [--trials 1000] [--chunk 100] [--workers N | --ray ADDRESS] [--seed 0] [--out results]
         [--quick] [--no-plot] [--initial-layout disc|ring] [--warmup S]
 
 Each cell is a configuration ``GuardiansConfig.from_nondimensional(Γ, α, N_P)`` (α = 0.5, Γ set

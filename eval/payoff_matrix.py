@@ -5,7 +5,8 @@ Usage::
     mozzie-payoff-matrix [--preset pure_guarding|intermediate|costly_capture | --eta η]
         [--tau τ (s, 'inf' ok)] [--guardians Static RandomSwarming VelocityAlignment Circling ...]
         [--intruders random grouped adaptive] [--n-intruders 3] [--gamma 0.9] [--alpha 0.5]
-        [--np 10] [--episodes 200] [--chunk 100] [--workers N] [--seed 0] [--out results]
+        [--np 10] [--episodes 200] [--chunk 100]
+        [--workers N | --ray ADDRESS] [--seed 0] [--out results]
         [--quick] [--no-plot]
 
 A guardian strategy is a name of ``mozzie_baselines.guardians.GUARDIAN_POLICIES``, optionally with

@@ -139,10 +139,8 @@ def find_runs(folders: Sequence[Path]) -> list[Run]:
     runs = []
     for folder in folders:
         for meta in sorted(Path(folder).glob("**/run.json")):
-            if (meta.parent / "checkpoint.json").is_file():
-                runs += _rllib_runs(meta)
-                continue
             if not (meta.parent / "model.zip").is_file():
+                runs += _rllib_runs(meta)
                 continue
             best = meta.parent / "best_model.zip"
             model = best if best.is_file() else meta.parent / "model.zip"
@@ -159,6 +157,8 @@ def find_runs(folders: Sequence[Path]) -> list[Run]:
 def _rllib_runs(meta: Path) -> list[Run]:
     """The runs of a ``train.rllib`` run directory, one per learning team (its latest
     checkpoint's actor, which :func:`~mozzie_eval.policies.make_policy` loads from the folder)."""
+    if not (meta.parent / "checkpoint.json").is_file():
+        return []
     info = read_json(meta)
     if info.get("library") != "rllib":
         return []

@@ -4,7 +4,7 @@ Usage::
 
     mozzie-tune --task guardians-gamma0.9 [--strategy RandomSwarming --strategy Orbiting ...]
         [--episodes 200] [--generations 10] [--popsize 8] [--seed 0] [--no-grid]
-        [--workers N] [--out results]
+        [--workers N | --ray ADDRESS] [--out results]
     mozzie-tune --task pursuit-tracking [--strategy BioInspired ...] [...]
     mozzie-tune --write-task-baselines [--out results] [--baselines-file FILE] [--no-merge]
 

@@ -52,13 +52,11 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import importlib.metadata
 import json
 import math
 import os
 import platform
 import shutil
-import subprocess
 import sys
 import time
 from collections.abc import Sequence
@@ -69,6 +67,7 @@ import numpy as np
 
 from mozzie_envs.tasks import Task
 from mozzie_eval.io import read_json, to_jsonable, write_json_atomic, write_with_atomic
+from mozzie_train.provenance import git_state, now, versions
 
 #: Where the exported actors live inside a checkpoint folder (read by mozzie_eval.policies).
 ACTORS_DIR = "mozzie_actors"
@@ -90,7 +89,6 @@ DEFAULTS: dict[str, Any] = {"iterations": 20, "timesteps": None, "num_env_runner
                             "lr": 3e-4, "gamma": 0.99, "train_batch": 2000, "minibatch": 256,
                             "epochs": 10, "fragment": None, "checkpoint_every": 10}
 ENV_NAME = "mozzie_task"
-REPO_ROOT = Path(__file__).resolve().parents[1]
 
 
 def _require_ray() -> None:
@@ -270,30 +268,6 @@ def export_actor(module: Any, team: str, task: Task, path: Path) -> Path:
 
 
 # --------------------------------------------------------------------------- run files
-def versions() -> dict[str, str | None]:
-    """Python's and :data:`PACKAGES`' versions (None where not installed)."""
-    out: dict[str, str | None] = {"python": platform.python_version()}
-    for name in PACKAGES:
-        try:
-            out[name] = importlib.metadata.version(name.replace("_", "-"))
-        except importlib.metadata.PackageNotFoundError:
-            out[name] = None
-    return out
-
-
-def git_state() -> dict[str, Any]:
-    """HEAD's revision and whether the checkout has uncommitted changes (None outside one)."""
-    def git(*args: str) -> str:
-        return subprocess.run(["git", "--no-optional-locks", *args], cwd=REPO_ROOT, check=True,
-                              capture_output=True, text=True, timeout=30).stdout
-
-    try:
-        return {"revision": git("rev-parse", "HEAD").strip(),
-                "dirty": bool(git("status", "--porcelain").strip())}
-    except (OSError, subprocess.SubprocessError):
-        return {"revision": None, "dirty": None}
-
-
 def latest_checkpoint(run_dir: Path) -> dict[str, Any] | None:
     """``checkpoint.json`` of a run directory (None if there is none)."""
     path = Path(run_dir) / CHECKPOINT_JSON
@@ -430,14 +404,14 @@ def train(task: Task | str, *, iterations: int | None = None, timesteps: int | N
         base = {k: v for k, v in recorded.items() if k not in ("iterations", "timesteps")}
         merged = {**base, **{k: v for k, v in settings.items() if v is not None}, **budget}
         settings = check_settings(merged)
-        meta["resumes"].append({"time": _now(), "from": checkpoint, "argv": list(sys.argv),
+        meta["resumes"].append({"time": now(), "from": checkpoint, "argv": list(sys.argv),
                                 "settings": to_jsonable(settings)})
     else:
         settings = check_settings({**settings, **budget})
         meta = {"task": task.to_dict(), "algo": "ppo", "library": "rllib", "seed": seed,
                 "teams": list(learning_teams(task)), "settings": to_jsonable(settings),
-                "argv": list(sys.argv), "versions": versions(), "git": git_state(),
-                "platform": platform.platform(), "start_time": _now(), "resumes": []}
+                "argv": list(sys.argv), "versions": versions(PACKAGES), "git": git_state(),
+                "platform": platform.platform(), "start_time": now(), "resumes": []}
     run_dir.mkdir(parents=True, exist_ok=True)
     _remove_stale(run_dir)
     write_json_atomic(run_dir / RUN_JSON, meta)
@@ -475,7 +449,7 @@ def train(task: Task | str, *, iterations: int | None = None, timesteps: int | N
                 final = run_dir / saved["path"]
         finally:
             algo.stop()
-    meta["end_time"] = _now()
+    meta["end_time"] = now()
     meta["iterations_done"], meta["env_steps"] = iteration, env_steps
     write_json_atomic(run_dir / RUN_JSON, meta)
     return {"run_dir": run_dir, "checkpoint": final, "iteration": iteration,
@@ -486,12 +460,6 @@ def _done(settings: dict[str, Any], iteration: int, env_steps: int) -> bool:
     if settings["iterations"] is not None and iteration >= settings["iterations"]:
         return True
     return settings["timesteps"] is not None and env_steps >= settings["timesteps"]
-
-
-def _now() -> str:
-    import datetime
-
-    return datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
 
 
 # ---------------------------------------------------------------------------------- CLI

@@ -8,11 +8,8 @@ code and software) and builds the logger that writes ``progress.csv`` and ``tb/`
 from __future__ import annotations
 
 import csv
-import datetime
-import importlib.metadata
 import json
 import platform
-import subprocess
 import sys
 from pathlib import Path
 from typing import Any
@@ -26,6 +23,8 @@ from stable_baselines3.common.logger import (
 )
 
 from mozzie_eval.io import read_json, to_jsonable, write_json_atomic, write_text_atomic
+from mozzie_train.provenance import git_state, now
+from mozzie_train.provenance import versions as _versions
 
 RUN_JSON = "run.json"
 HYPERPARAMS_YML = "hyperparams.yml"
@@ -44,44 +43,11 @@ TIMESTEPS_COLUMN = "time/total_timesteps"
 
 #: Distributions whose versions are recorded (a number depends on all of them).
 PACKAGES = ("numpy", "torch", "stable_baselines3", "gymnasium", "pettingzoo", "mozzie_envs")
-#: The checkout this code lives in (its git revision is recorded, whatever the cwd).
-REPO_ROOT = Path(__file__).resolve().parents[1]
-
-
-def now() -> str:
-    """The current UTC time, ISO 8601 to the second."""
-    return datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
 
 
 def versions() -> dict[str, str | None]:
-    """Python's and :data:`PACKAGES`' versions (None for a package that is not installed)."""
-    out: dict[str, str | None] = {"python": platform.python_version()}
-    for name in PACKAGES:
-        try:
-            out[name] = importlib.metadata.version(name.replace("_", "-"))
-        except importlib.metadata.PackageNotFoundError:
-            # A checkout used without installing it still knows its own version.
-            module = sys.modules.get(name)
-            out[name] = getattr(module, "__version__", None)
-    return out
-
-
-def git_state(root: Path = REPO_ROOT) -> dict[str, Any]:
-    """``{"revision": HEAD's sha, "dirty": uncommitted changes?}``; both None outside a checkout.
-
-    ``--no-optional-locks`` keeps ``git status`` from rewriting the index, so that recording a
-    run never races with the user's own git commands.
-    """
-    def git(*args: str) -> str:
-        return subprocess.run(["git", "--no-optional-locks", *args], cwd=root, check=True,
-                              capture_output=True, text=True, timeout=30).stdout
-
-    try:
-        revision = git("rev-parse", "HEAD").strip()
-        dirty = bool(git("status", "--porcelain").strip())
-    except (OSError, subprocess.SubprocessError):
-        return {"revision": None, "dirty": None}
-    return {"revision": revision, "dirty": dirty}
+    """The versions of :data:`PACKAGES` and Python (:func:`mozzie_train.provenance.versions`)."""
+    return _versions(PACKAGES)
 
 
 def run_metadata(task: Any, algo: str, team: str, seed: int, timesteps: int,
