@@ -67,12 +67,12 @@ import numpy as np
 
 from mozzie_envs.tasks import Task
 from mozzie_eval.io import read_json, to_jsonable, write_json_atomic, write_with_atomic
+from mozzie_eval.policies import RLLIB_ACTOR_FORMAT as ACTOR_FORMAT
+from mozzie_eval.policies import RLLIB_ACTORS_DIR as ACTORS_DIR
+from mozzie_eval.policies import RLLIB_CHECKPOINT_JSON as CHECKPOINT_JSON
 from mozzie_train.provenance import git_state, now, versions
 
-#: Where the exported actors live inside a checkpoint folder (read by mozzie_eval.policies).
-ACTORS_DIR = "mozzie_actors"
-ACTOR_FORMAT = "mozzie-rllib-actor"
-CHECKPOINT_JSON = "checkpoint.json"
+#: The run directory's files (the actors' folder and format: mozzie_eval.policies, their reader).
 CHECKPOINTS_DIR = "checkpoints"
 RUN_JSON = "run.json"
 PROGRESS_JSONL = "progress.jsonl"
