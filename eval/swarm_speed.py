@@ -3,7 +3,8 @@
 Usage::
 
     mozzie-swarm-speed [--kr 0.1 0.2 ... 0.9] [--w W ...] [--w-range 0.1 20 25]
-        [--envs 16] [--settle 10] [--measure 30] [--seed 0] [--workers N] [--out results]
+        [--envs 16] [--settle 10] [--measure 30] [--seed 0] [--workers N | --ray ADDRESS]
+        [--out results]
     mozzie-swarm-speed --refit results/swarm_speed/swarm_speed.json   # fits only
 
 §5.3.2 picks, for each magnitude K_r of the random force (5.17), the intensity W of its Brownian
@@ -40,7 +41,8 @@ import mozzie_envs
 from mozzie_envs.guardians.batch import GuardiansBatch
 from mozzie_envs.guardians.config import GuardiansConfig
 from mozzie_eval.io import read_json, save_figure_atomic, write_json_atomic
-from mozzie_eval.sweep import default_workers, make_executor
+from mozzie_eval.ray_backend import add_ray_argument, open_executor
+from mozzie_eval.sweep import default_workers
 
 DEFAULT_KR = tuple(round(0.1 * i, 1) for i in range(1, 10))
 DEFAULT_W_RANGE = (0.1, 20.0, 25)
@@ -165,6 +167,7 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     parser.add_argument("--measure", type=float, default=30.0, help="measured time (s)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--workers", type=int, default=None, help="processes (default: cores)")
+    add_ray_argument(parser)
     parser.add_argument("--out", type=Path, default=Path("results"))
     parser.add_argument("--refit", type=Path, metavar="JSON",
                         help="redo the fits and the figure from the rows of an earlier run's JSON "
@@ -202,11 +205,8 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     else:
         jobs = [(k, w, args.envs, args.settle, args.measure, args.seed) for k in args.kr
                 for w in args.w]
-        if args.workers > 1 and len(jobs) > 1:
-            with make_executor(min(args.workers, len(jobs))) as pool:
-                rows = list(pool.map(_run, jobs))
-        else:
-            rows = [_run(job) for job in jobs]
+        with open_executor(min(args.workers, len(jobs)), args.ray) as pool:
+            rows = list(pool.map(_run, jobs)) if pool else [_run(job) for job in jobs]
         seconds = time.perf_counter() - start
     best = {}
     for k in args.kr:

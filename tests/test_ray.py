@@ -14,7 +14,7 @@ import pytest
 
 from mozzie_envs.guardians.config import GuardiansConfig
 from mozzie_envs.tasks import get_task
-from mozzie_eval import guardians_sweep, payoff_matrix, tune
+from mozzie_eval import capture_regions, guardians_sweep, payoff_matrix, swarm_speed, tune
 from mozzie_eval.evaluate import evaluate
 from mozzie_eval.io import to_jsonable
 from mozzie_eval.policies import make_policy
@@ -94,6 +94,25 @@ def test_ray_tuner_equals_the_local_run(tmp_path, ray_executor):
     local = tune.tune(task, "RandomSwarming", tmp_path / "local", **tiny)
     remote = tune.tune(task, "RandomSwarming", tmp_path / "ray", executor=ray_executor, **tiny)
     assert remote["history"] == local["history"] and remote["spec"] == local["spec"]
+
+
+def test_ray_swarm_speed_equals_the_local_run(tmp_path, ray_session):
+    argv = ["--kr", "0.5", "--w-range", "0.5", "5", "3", "--envs", "2", "--settle", "0.5",
+            "--measure", "1"]
+    local = swarm_speed.main(argv + ["--workers", "1", "--out", str(tmp_path / "local")])
+    remote = swarm_speed.main(argv + ["--ray", "auto", "--out", str(tmp_path / "ray")])
+    assert remote["rows"] == local["rows"] and remote["dict_literal"] == local["dict_literal"]
+
+
+def test_ray_capture_regions_equal_the_local_run(tmp_path, ray_session):
+    local = capture_regions.main(["--quick", "--workers", "1", "--out", str(tmp_path / "l")])
+    remote = capture_regions.main(["--quick", "--ray", "auto", "--out", str(tmp_path / "r")])
+
+    def outcomes(report):
+        return [{k: v for k, v in p.items() if k != "seconds"} for p in report["points"]]
+
+    assert outcomes(remote) == outcomes(local)
+    assert any(p["simulated"] for p in local["points"])
 
 
 def test_ray_open_executor_picks_the_backend(ray_session):
