@@ -69,8 +69,8 @@ missing; ``pip install -e ".[bench]"`` has them all):
 Then the project's targets are checked on these numbers (:func:`evaluate_targets`; PASS, FAIL or
 SKIP per target, printed with the numbers) and everything — machine, library versions, settings,
 all rows, targets — goes to ``<out>/throughput/summary.json``. ``--quick`` shrinks the defaults
-(sizes 1 1024, 100 steps, 3 repeats and rounds, 5,120 PPO timesteps × 2): about 10 s on 2
-cores, against about 100 s for the default run.
+(sizes 1 1024, 100 steps, 3 repeats and rounds, 5,120 PPO timesteps × 2, 3,000 guardians a
+batch on the N_P curve, 400 RLlib steps a row).
 
 :func:`measure_throughput` and :class:`Bench` are the reusable part: any batched environment (or
 face) becomes a benchmark by wrapping its reset and step.
@@ -107,10 +107,14 @@ DEFAULT_SIZES = (1, 32, 1024, 8192)
 ENVS = ("pursuit", "guardians")
 #: Distinct pre-generated guardian actions, cycled (see :class:`CyclicActions`).
 ACTION_POOL = 16
+#: The swarm sizes of the N_P curve, and the guardians per batch at each (B = agents // N_P).
+NP_CURVE = (10, 30, 100, 300)
+NP_CURVE_AGENTS = 10_240
 #: Options whose defaults ``--quick`` shrinks: name → (full default, quick default).
 SIZED_DEFAULTS: dict[str, tuple[Any, Any]] = {
     "sizes": (list(DEFAULT_SIZES), [1, 1024]), "steps": (500, 100), "repeats": (5, 3),
     "ppo_timesteps": (20_000, 5_120), "ppo_repeats": (5, 2), "curve_rounds": (20, 3),
+    "np_agents": (NP_CURVE_AGENTS, 3_000),
 }
 #: Distributions whose versions are recorded with the machine.
 LIBRARIES = ("numpy", "gymnasium", "pettingzoo", "mpe2", "supersuit", "stable-baselines3",
@@ -124,9 +128,6 @@ GIB = 2**30
 # The project's targets (checked by :func:`evaluate_targets`).
 #: "Batched" means B >= this.
 BATCHED_MIN_ENVS = 1024
-#: The swarm sizes of the N_P curve, and the guardians per batch at each (B = agents // N_P).
-NP_CURVE = (10, 30, 100, 300)
-NP_CURVE_AGENTS = 10_240
 #: The cost per agent-step at the largest N_P over the smallest's stays below this.
 NP_COST_RATIO = 2.0
 #: Guardians batch agent-steps/s over MPE simple_tag agent-steps/s.
@@ -360,38 +361,43 @@ def measure_np_curve(sizes: Sequence[int], agents: int, steps: int, repeats: int
         median = statistics.median(seconds)
         agent_steps = bench.num_envs * bench.agents_per_env * steps / median
         rows.append({"neighbours": search, "n_guardians": int(n), "num_envs": bench.num_envs,
-                     "steps": steps, "repeats": repeats, "seconds": seconds,
+                     "steps": steps, "repeats": repeats, "interleaved": True,
+                     "seconds": seconds, "median_seconds": median,
                      "agent_steps_per_s": agent_steps, "ns_per_agent_step": 1e9 / agent_steps})
     return rows
 
 
 def format_np_curve(rows: list[dict[str, Any]]) -> str:
-    """One line per N_P: B, ns per agent-step with each search, and the default's cost over the
-    smallest swarm's."""
+    """One line per N_P: B, ns per agent-step with each search (medians), and the default's cost
+    over the smallest swarm's (the median of the rounds' ratios, :func:`paired_ratio`)."""
     by = {(r["neighbours"], r["n_guardians"]): r for r in rows}
     sizes = sorted({r["n_guardians"] for r in rows})
-    base = by[("auto", sizes[0])]["ns_per_agent_step"]
     lines = [[str(n), str(by[("auto", n)]["num_envs"]),
               f"{by[('auto', n)]['ns_per_agent_step']:.0f}",
               f"{by[('all_pairs', n)]['ns_per_agent_step']:.0f}",
-              f"{by[('auto', n)]['ns_per_agent_step'] / base:.2f}"] for n in sizes]
+              f"{1 / paired_ratio(by[('auto', n)], by[('auto', sizes[0])])[0]:.2f}"]
+             for n in sizes]
     return format_table(["N_P", "B", "ns/agent-step (default)", "ns/agent-step (all pairs)",
                          f"cost vs N_P={sizes[0]}"], lines)
 
 
 def np_curve_target(rows: list[dict[str, Any]] | None) -> dict[str, Any]:
     """The swarm-size target: the default search's cost per agent-step at the largest N_P over
-    the smallest's, below NP_COST_RATIO."""
+    the smallest's, below NP_COST_RATIO, as the median over the rounds of the ratio within a
+    round (:func:`paired_ratio`: the two ran back to back, under the same load)."""
     auto = sorted((r for r in rows or [] if r["neighbours"] == "auto"),
                   key=lambda r: r["n_guardians"])
     name = "guardians cost per agent-step at the largest N_P / at the smallest"
     if len(auto) < 2:
         return _target(name, None, NP_COST_RATIO, "x", False, "no N_P curve in this run")
     small, large = auto[0], auto[-1]
-    return _target(name, large["ns_per_agent_step"] / small["ns_per_agent_step"],
-                   NP_COST_RATIO, "x", False,
-                   f"{large['ns_per_agent_step']:.0f} ns at N_P = {large['n_guardians']} vs "
-                   f"{small['ns_per_agent_step']:.0f} ns at N_P = {small['n_guardians']}")
+    rate, interval = paired_ratio(large, small)
+    spread = ("" if interval is None else f"median of {len(large['seconds'])} rounds' ratios, "
+              f"95 % interval [{1 / interval[1]:.2f}, {1 / interval[0]:.2f}]; ")
+    return _target(name, 1.0 / rate, NP_COST_RATIO, "x", False,
+                   f"{spread}medians {large['ns_per_agent_step']:.0f} ns at N_P = "
+                   f"{large['n_guardians']} vs {small['ns_per_agent_step']:.0f} ns at N_P = "
+                   f"{small['n_guardians']}")
 
 
 def library_versions() -> dict[str, str | None]:
@@ -923,9 +929,9 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     parser.add_argument("--np-curve", type=int, nargs="+", default=list(NP_CURVE),
                         help="swarm sizes N_P of the guardians' cost curve (default: "
                              f"{' '.join(map(str, NP_CURVE))}); --np-curve 0 skips it")
-    parser.add_argument("--np-agents", type=int, default=NP_CURVE_AGENTS,
+    parser.add_argument("--np-agents", type=int, default=None,
                         help="guardians per batch on the N_P curve, B = this // N_P (default: "
-                             f"{NP_CURVE_AGENTS:,})")
+                             f"{NP_CURVE_AGENTS:,}; --quick: 3,000)")
     parser.add_argument("--memory-envs", type=int, default=MEMORY_ENVS,
                         help=f"B of the memory measurement (default: {MEMORY_ENVS})")
     parser.add_argument("--memory-steps", type=int, default=5,
@@ -1133,11 +1139,12 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
         # (GiBs allocated and freed) the same B = 1 code ran up to 1.5x slower in one process.
         out["mpe"] = run_mpe(args)
         face = run_face(args)
+        # Before the large batches too: after them the N_P curve's small batches ran slower.
+        out["np_curve"] = run_np_curve(args)
     if "pursuit" in args.envs:
         out["pursuit"] = run_pursuit(args, machine)
     if "guardians" in args.envs:
         out["guardians"] = run_guardians(args, machine, face)
-        out["np_curve"] = run_np_curve(args)
         out["rllib"] = run_rllib(args)
         out["memory"] = run_memory(args)
         out["ppo"] = run_ppo(args)

@@ -439,6 +439,16 @@ class GuardiansBatch:
         NP = self.n_guardians
         return self.vel[:, None, NP:] - self.vel[:, :NP, None]
 
+    def _intruder_rel_speed(self, where: np.ndarray) -> np.ndarray:
+        """(B, N_P, N_T): ‖v_j − v_i‖ where ``where`` (B, N_P, N_T) holds, NaN elsewhere (the
+        values of ``norm(_intruder_rel_vel())``, worked out for those pairs only: in a large
+        swarm they are a few of the N_P·N_T)."""
+        NP = self.n_guardians
+        b, i, j = np.nonzero(where)
+        speed = np.full(where.shape, np.nan)
+        speed[b, i, j] = norm(self.vel[b, NP + j] - self.vel[b, i])
+        return speed
+
     @property
     def resolved(self) -> np.ndarray:
         """(B, N_T): the intruder is out of the game (captured or gone)."""
@@ -485,7 +495,9 @@ class GuardiansBatch:
         t = self.time[:, None]
         dist = self._to_intruders  # (B, N_P, N_T)
         close = (dist < cfg.rho_p) & ~self.retired[..., None]
-        rel_speed = norm(self._intruder_rel_vel()) if close.any() or self.lock.any() else None
+        # Only the close (encounters) and locked (captures) pairs' relative speeds are read.
+        needed = close | self.lock
+        rel_speed = self._intruder_rel_speed(needed) if needed.any() else None
         new_encounter = (self._book_encounters(present, close, dist, rel_speed, t)
                          if close.any() else none)
         new_intrusion, value = self._book_intrusions(present, previous, t_before)
@@ -500,19 +512,35 @@ class GuardiansBatch:
         return payoff.team_rewards(cfg, new_capture, new_encounter, new_intrusion, value, voided)
 
     def _book_encounters(self, present, close, dist, rel_speed, t) -> np.ndarray:
-        """First close encounters (< ρ_p): P_enctr, and P_align from each guardian's own."""
+        """First close encounters (< ρ_p): P_enctr, and P_align from each guardian's own.
+
+        Worked out on the close pairs only (a few of the N_P·N_T in a large swarm), with the
+        values the dense form gives: the nearest close guardian of an intruder is the first of
+        the nearest (``argmin``'s), an encounter is counted once per guardian."""
         rec, v0 = self._records, self.config.v0
-        new_encounter = present & (rec["encounter"] == 0) & close.any(axis=1)
-        nearest = np.argmin(np.where(close, dist, np.inf), axis=1)  # (B, N_T)
-        speed_at = np.take_along_axis(rel_speed, nearest[:, None, :], axis=1)[:, 0]
+        b, i, j = np.nonzero(close)
+        shape = (self.num_envs, self.n_intruders)
+        any_close = np.zeros(shape, bool)
+        any_close[b, j] = True
+        new_encounter = present & (rec["encounter"] == 0) & any_close
+        # The nearest close guardian of each intruder: by distance, then guardian index.
+        d = dist[b, i, j]
+        order = np.lexsort((i, d, j, b))
+        first = order[np.r_[True, (b[order][1:] != b[order][:-1])
+                            | (j[order][1:] != j[order][:-1])]]
+        speed_at = np.full(shape, np.nan)
+        speed_at[b[first], j[first]] = rel_speed[b[first], i[first], j[first]]
         rec["encounter_speed"] = np.where(new_encounter, speed_at, rec["encounter_speed"])
         rec["encounter_time"] = np.where(new_encounter, t, rec["encounter_time"])
         rec["encounter"] = np.where(new_encounter, 1.0, rec["encounter"])
         # §5.3.1: each guardian's own close encounter may come aligned, ‖v_T/i‖ ≤ v0 (5.6).
-        first_meeting = close & ~self._met & present[:, None, :]
-        self._met |= first_meeting
-        rec["encounters"] += first_meeting.sum(axis=1)
-        aligned_now = (first_meeting & (rel_speed <= v0)).any(axis=1)
+        meeting = ~self._met[b, i, j] & present[b, j]
+        b, i, j = b[meeting], i[meeting], j[meeting]
+        self._met[b, i, j] = True
+        np.add.at(rec["encounters"], (b, j), 1.0)
+        aligned = rel_speed[b, i, j] <= v0
+        aligned_now = np.zeros(shape, bool)
+        aligned_now[b[aligned], j[aligned]] = True
         rec["aligned"] = np.where(aligned_now, 1.0, rec["aligned"])
         return new_encounter
 
