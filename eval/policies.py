@@ -238,7 +238,7 @@ RLLIB_ACTORS_DIR = "mozzie_actors"
 RLLIB_CHECKPOINT_JSON = "checkpoint.json"
 RLLIB_ACTOR_FORMAT = "mozzie-rllib-actor"
 #: Activations an exported actor may use, by the name it records.
-_ACTOR_ACTIVATIONS = ("Tanh", "ReLU", "SiLU", "ELU", "Sigmoid", "GELU")
+RLLIB_ACTOR_ACTIVATIONS = ("Tanh", "ReLU", "SiLU", "ELU", "Sigmoid", "GELU")
 #: A team's first agent in its PettingZoo face (for the space check).
 _TEAM_AGENT = {"guardians": "guardian_0", "intruders": "intruder_0", "pursuer": "pursuer",
                "target": "target", "males": "male_0", "females": "female_0"}
@@ -301,11 +301,11 @@ def actor_network(state: dict[str, Any]) -> Any:
             modules.append(linear)
         elif kind == "LeakyReLU":
             modules.append(torch.nn.LeakyReLU(float(layer["slope"])))
-        elif kind in _ACTOR_ACTIVATIONS:
+        elif kind in RLLIB_ACTOR_ACTIVATIONS:
             modules.append(getattr(torch.nn, kind)())
         else:
             raise ValueError(f"actor layer kind {kind!r} is not one of linear, LeakyReLU, "
-                             f"{_ACTOR_ACTIVATIONS}")
+                             f"{RLLIB_ACTOR_ACTIVATIONS}")
     return torch.nn.Sequential(*modules).eval()
 
 

@@ -75,7 +75,7 @@ except ImportError as err:  # pragma: no cover - exercised in the dev environmen
 
 from gymnasium import spaces
 
-from mozzie_envs.core.validation import check_seed, require_int
+from mozzie_envs.core.validation import check_seed, require_int, stack_actions
 from mozzie_envs.guardians import layout
 from mozzie_envs.guardians.batch import GuardiansBatch
 from mozzie_envs.guardians.config import GuardiansConfig
@@ -499,15 +499,11 @@ class BatchedTaskVectorEnv(VectorMultiAgentEnv):
                       zero: np.ndarray) -> np.ndarray:
         """(B, n, A) from the per-environment dicts; agents without an action get zeros (the
         departed, and every agent of an environment being reset)."""
-        rows = [d.get(a, zero) for d in actions for a in team.ids]
-        arr = np.asarray(rows, dtype=np.float64)
-        shape = (self.num_envs * team.n, team.act_size)
-        if arr.shape != shape:
-            raise ValueError(f"actions of team {team.name!r} stack to shape {arr.shape}, but "
-                             f"should be {shape} (one action of shape ({team.act_size},) per "
-                             "agent)")
-        if not np.isfinite(arr).all():
-            raise ValueError(f"actions of team {team.name!r} contain NaN or inf")
+        # Every environment's rows stacked and checked at once (stack_actions, as the faces
+        # do): a bad action's error names its agent as (environment, agent id).
+        ids = [(b, a) for b in range(self.num_envs) for a in team.ids]
+        rows = {key: actions[key[0]].get(key[1], zero) for key in ids}
+        arr = stack_actions(rows, ids, (team.act_size,))
         return arr.reshape(self.num_envs, team.n, team.act_size)
 
     def _repeat(self, actions: list[np.ndarray], restart: np.ndarray):

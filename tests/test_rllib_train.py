@@ -237,3 +237,17 @@ def test_rllib_run_directories_are_found_by_the_report(tmp_path):
                                         "--iterations 2")
     policy = make_policy(str(found.model), found.team, task.config, task.action_repeat)
     assert policy(np.zeros((2, 10, 74), np.float32)).shape == (2, 10, 3)
+
+
+def test_rllib_batched_env_bad_actions_name_the_agent(ray_session):
+    from mozzie_envs.rllib import BatchedTaskVectorEnv
+
+    env = BatchedTaskVectorEnv("guardians-gamma0.9", 2)
+    obs, _ = env.reset(seed=0)
+    actions = [{agent: np.zeros(3) for agent in o} for o in obs]
+    actions[1]["guardian_3"] = np.array([np.nan, 0.0, 0.0])
+    with pytest.raises(ValueError, match=r"agent \(1, 'guardian_3'\) contains NaN"):
+        env.step(actions)
+    actions[1]["guardian_3"] = np.zeros(2)
+    with pytest.raises(ValueError, match=r"agent \(1, 'guardian_3'\) has shape \(2,\)"):
+        env.step(actions)

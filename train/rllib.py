@@ -67,6 +67,7 @@ import numpy as np
 
 from mozzie_envs.tasks import Task
 from mozzie_eval.io import read_json, to_jsonable, write_json_atomic, write_with_atomic
+from mozzie_eval.policies import RLLIB_ACTOR_ACTIVATIONS
 from mozzie_eval.policies import RLLIB_ACTOR_FORMAT as ACTOR_FORMAT
 from mozzie_eval.policies import RLLIB_ACTORS_DIR as ACTORS_DIR
 from mozzie_eval.policies import RLLIB_CHECKPOINT_JSON as CHECKPOINT_JSON
@@ -194,7 +195,9 @@ def build_config(task: Task, settings: dict[str, Any], seed: int) -> Any:
 
 
 # ------------------------------------------------------------------------ actor export
-_ACTIVATIONS = ("Tanh", "ReLU", "SiLU", "ELU", "Sigmoid", "GELU", "LeakyReLU", "Identity")
+#: What an actor may hold besides Linear layers: the loader's activations, LeakyReLU (its slope
+#: recorded) and Identity (left out).
+_ACTIVATIONS = RLLIB_ACTOR_ACTIVATIONS + ("LeakyReLU", "Identity")
 
 
 def _mlp_layers(sequential: Any) -> list[dict[str, Any]]:
