@@ -434,15 +434,10 @@ class GuardiansBatch:
         return kernels.guardian_visibility_numpy(self.dist, self.retired, self.present,
                                                  cfg.rho_s, cfg.full_observation)
 
-    def _intruder_rel_vel(self) -> np.ndarray:
-        """(B, N_P, N_T, 2): [i, j] = v_j − v_i for every guardian i and intruder j."""
-        NP = self.n_guardians
-        return self.vel[:, None, NP:] - self.vel[:, :NP, None]
-
     def _intruder_rel_speed(self, where: np.ndarray) -> np.ndarray:
-        """(B, N_P, N_T): ‖v_j − v_i‖ where ``where`` (B, N_P, N_T) holds, NaN elsewhere (the
-        values of ``norm(_intruder_rel_vel())``, worked out for those pairs only: in a large
-        swarm they are a few of the N_P·N_T)."""
+        """(B, N_P, N_T): ‖v_j − v_i‖ of guardian i and intruder j where ``where`` (B, N_P, N_T)
+        holds, NaN elsewhere (worked out for those pairs only: in a large swarm the pairs that
+        are read are a few of the N_P·N_T)."""
         NP = self.n_guardians
         b, i, j = np.nonzero(where)
         speed = np.full(where.shape, np.nan)
@@ -464,9 +459,9 @@ class GuardiansBatch:
         """Φ (B,) of ``certificate_shaping``: Σ_j −min(V_j/(½ρ_s²), CAP), 0 for captured j."""
         cfg = self.config
         dist = self._to_intruders  # (B, N_P, N_T)
-        speed = norm(self._intruder_rel_vel())
-        scaled = (0.5 * dist**2 + speed**2 / (2 * cfg.certificate_gain)) / (0.5 * cfg.rho_s**2)
         seen = (dist < cfg.rho_s) & ~self.retired[..., None] & present[:, None, :]
+        speed = self._intruder_rel_speed(seen)  # NaN where unseen, which the CAP replaces
+        scaled = (0.5 * dist**2 + speed**2 / (2 * cfg.certificate_gain)) / (0.5 * cfg.rho_s**2)
         phi = -np.minimum(np.where(seen, scaled, POTENTIAL_CAP).min(axis=1), POTENTIAL_CAP)
         return np.where(self._records["captured"] > 0, 0.0, phi).sum(axis=1)
 
