@@ -7,6 +7,7 @@ Usage::
         [--workers N | --ray ADDRESS] [--out results]
     mozzie-tune --task pursuit-tracking [--strategy BioInspired ...] [...]
     mozzie-tune --write-task-baselines [--out results] [--baselines-file FILE] [--no-merge]
+    MOZZIE_TUNED_BASELINES=results/tuned_baselines.json mozzie-report ...   # use them
 
 The tunable strategies are the guardian strategies (Static, RandomSwarming, VelocityAlignment,
 Orbiting, Circling; Chapter 5) and the pursuit laws of ``mozzie_baselines.pursuit``
@@ -56,27 +57,43 @@ Outputs under ``<out>/tune/<task id>/``, written atomically:
 - ``<strategy>.json``: the best spec string (usable wherever a baseline spec is, e.g.
   ``"RandomSwarming:k_r=0.31,w=1.2"``), its parameters and validation score with its 95 %
   interval, the default's, the search space, the budget and the whole search history;
-- ``<strategy>.state.pkl``: the search state, rewritten after every evaluation (the history, the
-  CMA-ES object between ``ask`` and ``tell`` with NumPy's global random state, which ``cma``
-  samples from). A run killed at any point resumes from it when started again with the same
-  arguments, loses at most the evaluation in progress and ends with the same result as an
-  uninterrupted run; other arguments are refused (use another ``--out`` or delete the file).
-  The state is a pickle: resume only from files you wrote.
+- ``<strategy>.state.json``: the search state, rewritten after every evaluation: the settings,
+  the history of scored candidates and, for every finished CMA-ES generation, the candidates it
+  asked and the losses it was told. It is plain JSON, never code: no CMA-ES object is stored.
+  A run killed at any point resumes from it when started again with the same arguments: the
+  strategy is rebuilt from its seed and options and replayed generation by generation (every
+  candidate it asks again is looked up in the history, not replayed), which reproduces its
+  state exactly (the stored candidates check that it does), so the run loses at most the
+  evaluation in progress and ends with the same result as an uninterrupted run. Other
+  arguments are refused (use another ``--out`` or delete the file). A ``<strategy>.state.pkl``
+  of an older version (a pickle, which could run code when loaded) is never loaded: it is
+  ignored with a one-line warning (delete it to silence the warning).
 
 ``--write-task-baselines`` collects every ``<out>/tune/<task id>/<strategy>.json`` into
-``mozzie_envs/tuned_baselines.json`` (or ``--baselines-file``), which :mod:`mozzie_envs.tasks`
-reads: each task's tuned specs join the baselines of the side they were tuned for. It merges:
-the file's entries for tasks and strategies that ``<out>`` does not hold are kept as they are
-(so the pursuit laws can be tuned into a fresh ``--out`` without dropping the guardians'
-entries); ``--no-merge`` writes ``<out>``'s results alone.
+``<out>/tuned_baselines.json`` (or ``--baselines-file``), never into the package: the shipped
+``mozzie_envs/tuned_baselines.json`` is read-only (naming it is refused). Each task's tuned
+specs join the baselines of the side they were tuned for (those ``mozzie-report`` and
+``mozzie-game`` play, and ``mozzie-report``'s learning curves draw) once the tasks read that
+file: set the environment variable ``MOZZIE_TUNED_BASELINES`` to it (see
+:mod:`mozzie_envs.tasks`); a spec itself is a ``mozzie-evaluate --policy``::
+
+    mozzie-tune --write-task-baselines --out results
+    MOZZIE_TUNED_BASELINES=results/tuned_baselines.json mozzie-report --tasks guardians-gamma0.9
+
+It merges: the entries for tasks and strategies that ``<out>`` does not hold are kept as they
+are, taken from the file itself when it exists and else from the shipped file (so the override
+holds every task's tuned baselines, and the pursuit laws can be tuned into a fresh ``--out``
+without dropping the guardians' entries); ``--no-merge`` writes ``<out>``'s results alone. The
+tuned baselines shipped with the package are changed only in a source checkout, by copying the
+written file over ``mozzie_envs/tuned_baselines.json`` and committing it.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
-import pickle
 import time
+import warnings
 from collections.abc import Callable, Sequence
 from concurrent.futures import Executor
 from pathlib import Path
@@ -84,9 +101,17 @@ from typing import Any
 
 import numpy as np
 
-from mozzie_envs.tasks import TUNED_BASELINES_FILE, VALIDATION_OFFSET, Side, Task, get_task
+from mozzie_envs.tasks import (
+    TUNED_BASELINES_ENV,
+    TUNED_BASELINES_FILE,
+    VALIDATION_OFFSET,
+    Side,
+    Task,
+    get_task,
+)
 from mozzie_eval.evaluate import evaluate
-from mozzie_eval.io import read_json, remove_stale_temps, write_bytes_atomic, write_json_atomic
+from mozzie_eval.extras import require_extra
+from mozzie_eval.io import read_json, remove_stale_temps, to_jsonable, write_json_atomic
 from mozzie_eval.policies import make_policy, parse_spec
 from mozzie_eval.ray_backend import add_ray_argument, open_executor
 
@@ -131,6 +156,12 @@ GUARDIAN_STRATEGIES = tuple(_GUARDIAN_SPACES)
 TUNABLE = (*GUARDIAN_STRATEGIES, *PURSUIT_LAWS)
 #: Budget of a run without flags.
 DEFAULT_EPISODES, DEFAULT_GENERATIONS, DEFAULT_POPSIZE = 200, 10, 8
+#: Version of the ``<strategy>.state.json`` layout; a state of another layout is refused.
+STATE_FORMAT = 1
+#: Suffix of a search state beside its result ``<strategy>.json``.
+STATE_SUFFIX = ".state.json"
+#: Name of the file ``--write-task-baselines`` writes under ``--out`` by default.
+TASK_BASELINES_NAME = "tuned_baselines.json"
 
 
 # ---------------------------------------------------------------------------- search space
@@ -275,11 +306,49 @@ def score_candidate(task: Task, spec: str, team: str, episodes: int, workers: in
             "ci": [float(c) for c in result["score"]["ci"]]}
 
 
-class Search:
-    """One strategy's search on one task, checkpointed to ``state_path`` after every evaluation.
+def _cma_version() -> str | None:
+    try:
+        import cma
+    except ImportError:
+        return None
+    return str(getattr(cma, "__version__", "unknown"))
 
-    ``settings`` (task, strategy, budget, seed) are stored with the state; resuming with other
-    settings raises ``ValueError``.
+
+def load_state(path: Path, settings: dict[str, Any]) -> dict[str, Any]:
+    """The search state in the JSON file ``path``, checked against ``settings``.
+
+    JSON only: reading it runs no code whatever the file holds. A file of another layout, of
+    another search (other settings) or of the wrong shape raises ``ValueError`` naming it.
+    """
+    state = read_json(path)
+    if state.get("format") != STATE_FORMAT:
+        raise ValueError(f"{path} is not a mozzie-tune search state of format {STATE_FORMAT} "
+                         f"(format {state.get('format')!r}); delete it or use another --out")
+    if state.get("settings") != to_jsonable(settings):
+        raise ValueError(f"{path} holds a search with other settings "
+                         f"({state.get('settings')}); delete it or use another --out")
+    history, generations = state.get("history"), state.get("generations")
+    if (not isinstance(history, list) or not isinstance(generations, list)
+            or not all(isinstance(r, dict) and isinstance(r.get("spec"), str)
+                       and isinstance(r.get("phase"), str)
+                       and isinstance(r.get("estimate"), (int, float)) for r in history)
+            or not all(isinstance(g, dict) and isinstance(g.get("asked"), list)
+                       for g in generations)):
+        raise ValueError(f"{path} is damaged: its history or generations are not those "
+                         "mozzie-tune writes; delete it or use another --out")
+    return state
+
+
+class Search:
+    """One strategy's search on one task, checkpointed to ``state_path`` (JSON) after every
+    evaluation.
+
+    The state (:func:`load_state`) holds the settings (task, strategy, budget, seed), the
+    history of scored candidates and, per finished CMA-ES generation, the candidates asked and
+    the losses told; resuming with other settings raises ``ValueError``. It holds no CMA-ES
+    object: a resumed search rebuilds the strategy from its seed and options and replays it
+    (see the module docstring). A pickled state of an older version beside it
+    (``<strategy>.state.pkl``) is ignored with a warning, never loaded.
     """
 
     def __init__(self, task: Task, strategy: str, team: str, settings: dict[str, Any],
@@ -288,24 +357,27 @@ class Search:
         self.settings, self.state_path, self.workers = settings, Path(state_path), workers
         self.executor = executor
         self.sign = 1.0 if task.side(team).higher_is_better else -1.0
-        self.state: dict[str, Any] = {"settings": settings, "history": [], "es": None,
-                                      "pending": None, "numpy_state": None, "generation": 0}
+        self.state: dict[str, Any] = {"format": STATE_FORMAT, "settings": to_jsonable(settings),
+                                      "cma": _cma_version(), "history": [], "generations": []}
+        legacy = self.state_path.with_name(f"{strategy}.state.pkl")
+        if legacy.exists():
+            # Unpickling a file runs whatever code it names: a planted file must stay inert.
+            warnings.warn(f"ignoring {legacy}: an older mozzie-tune's pickled search state, "
+                          f"never loaded (unpickling can run code); the search state is now "
+                          f"{self.state_path.name}", stacklevel=2)
         if self.state_path.exists():
-            with open(self.state_path, "rb") as handle:
-                state = pickle.load(handle)
-            if state.get("settings") != settings:
-                raise ValueError(f"{self.state_path} holds a search with other settings "
-                                 f"({state.get('settings')}); delete it or use another --out")
-            self.state = state
+            self.state = load_state(self.state_path, settings)
         self.cache = {rec["spec"]: rec for rec in self.state["history"]}
         self.evaluated = 0  # evaluations played by this process (not looked up)
+        self._stream: Any = None  # NumPy's global random state as CMA-ES last left it
 
     @property
     def history(self) -> list[dict[str, Any]]:
+        """Every scored candidate, in the order scored."""
         return self.state["history"]
 
     def _save(self) -> None:
-        write_bytes_atomic(self.state_path, pickle.dumps(self.state))
+        write_json_atomic(self.state_path, self.state)
 
     def score(self, phase: str, params: dict[str, float]) -> dict[str, Any]:
         """Score ``params`` (looked up when already scored); appended to the history."""
@@ -320,10 +392,10 @@ class Search:
             self._save()
         return self.cache[spec]
 
-    def best(self) -> dict[str, Any]:
-        """The best record so far (the earliest among equals)."""
-        return max(self.history, key=lambda r: (self.sign * r["estimate"],
-                                                -self.history.index(r)))
+    def best(self, records: list[dict[str, Any]] | None = None) -> dict[str, Any]:
+        """The best of ``records`` (default: the history so far; the earliest among equals)."""
+        records = self.history if records is None else records
+        return max(records, key=lambda r: (self.sign * r["estimate"], -records.index(r)))
 
     def run(self) -> dict[str, Any]:
         config = self.task.config
@@ -338,40 +410,55 @@ class Search:
         for x in points:
             self.score("random", decode(self.strategy, x, config))
         generations = self.settings["generations"]
-        while self.state["generation"] < generations:
-            self._generation(config)
+        if generations:
+            es = self._strategy(config)
+            for generation in range(generations):
+                self._generation(es, generation, config)
         return self.best()
 
     def _start_point(self, config: Any) -> np.ndarray:
-        params = {**defaults(self.strategy, config), **self.best()["params"]}
+        # The best point before CMA-ES (a resumed history holds CMA-ES records too).
+        before = [r for r in self.history if not r["phase"].startswith("cma")]
+        params = {**defaults(self.strategy, config), **self.best(before)["params"]}
         return encode(self.strategy, params, config)
 
-    def _generation(self, config: Any) -> None:
+    def _strategy(self, config: Any) -> Any:
+        """A fresh CMA-ES strategy from the search's start point, seed and options."""
         import cma
 
-        state = self.state
-        if state["pending"] is None:
-            if state["es"] is None:
-                # cma samples from NumPy's global stream, which its "seed" option seeds; it
-                # reads 0 (and None) as "seed from the clock", hence the + 1.
-                state["es"] = cma.CMAEvolutionStrategy(
-                    self._start_point(config), SIGMA0,
-                    {"bounds": [0.0, 1.0], "popsize": self.settings["popsize"],
-                     "seed": cma_seed(self.settings["seed"]), "verbose": -9})
-            else:
-                np.random.set_state(state["numpy_state"])  # noqa: NPY002
-            state["pending"] = [np.asarray(x) for x in state["es"].ask()]
-            state["numpy_state"] = np.random.get_state()  # noqa: NPY002
-            self._save()
-        phase = f"cma{state['generation']}"
+        # cma samples from NumPy's global stream, which its "seed" option seeds; it reads 0
+        # (and None) as "seed from the clock", hence the + 1.
+        es = cma.CMAEvolutionStrategy(
+            self._start_point(config), SIGMA0,
+            {"bounds": [0.0, 1.0], "popsize": self.settings["popsize"],
+             "seed": cma_seed(self.settings["seed"]), "verbose": -9})
+        self._stream = np.random.get_state()  # noqa: NPY002
+        return es
+
+    def _generation(self, es: Any, generation: int, config: Any) -> None:
+        """Ask, score (look up what is scored already) and tell one generation; a generation
+        finished before a resume is replayed, and must ask the candidates it asked then."""
+        # Between its own calls CMA-ES gets back the global stream as it left it, so whatever
+        # the evaluations draw from it, a replayed search draws the same candidates.
+        np.random.set_state(self._stream)  # noqa: NPY002
+        asked = [np.asarray(x, float) for x in es.ask()]
+        self._stream = np.random.get_state()  # noqa: NPY002
+        done = self.state["generations"]
+        if generation < len(done) and not np.array_equal(np.asarray(done[generation]["asked"]),
+                                                         np.asarray(asked)):
+            raise ValueError(
+                f"{self.state_path}: replaying CMA-ES generation {generation} asks other "
+                f"candidates than the run that wrote it (cma {_cma_version()} here, "
+                f"{self.state.get('cma')} there); delete it or use another --out")
+        phase = f"cma{generation}"
         losses = [-self.sign * self.score(phase, decode(self.strategy, x, config))["estimate"]
-                  for x in state["pending"]]
-        np.random.set_state(state["numpy_state"])  # noqa: NPY002 (same stream if resumed)
-        state["es"].tell(state["pending"], losses)
-        state["pending"] = None
-        state["numpy_state"] = np.random.get_state()  # noqa: NPY002
-        state["generation"] += 1
-        self._save()
+                  for x in asked]
+        np.random.set_state(self._stream)  # noqa: NPY002
+        es.tell(asked, losses)
+        self._stream = np.random.get_state()  # noqa: NPY002
+        if generation == len(done):
+            done.append({"asked": [x.tolist() for x in asked], "losses": losses})
+            self._save()
 
 
 def cma_seed(seed: int) -> int:
@@ -412,7 +499,7 @@ def tune(task: Task | str, strategy: str, out: str | Path, *, team: str | None =
                 "initial_samples": initial_samples,
                 "validation_seed": validation_seed(task)}
     start = time.perf_counter()
-    search = Search(task, strategy, side.team, settings, folder / f"{strategy}.state.pkl",
+    search = Search(task, strategy, side.team, settings, folder / f"{strategy}{STATE_SUFFIX}",
                     workers, executor)
     best = search.run()
     history = search.history
@@ -444,9 +531,12 @@ def tune(task: Task | str, strategy: str, out: str | Path, *, team: str | None =
 
 # ------------------------------------------------------------------------- task baselines
 def collect_tuned(out: str | Path) -> dict[str, Any]:
-    """The tuned baselines of every ``<out>/tune/<task id>/<strategy>.json``, by task name."""
+    """The tuned baselines of every ``<out>/tune/<task id>/<strategy>.json`` (not the search
+    states beside them), by task name."""
     tasks: dict[str, Any] = {}
     for path in sorted(Path(out).glob("tune/*/*.json")):
+        if path.name.endswith(STATE_SUFFIX):  # a search state, not a result
+            continue
         result = read_json(path)
         task = get_task(result["task"])  # a stale version raises here
         parse_spec(result["spec"])
@@ -482,17 +572,35 @@ def merge_tuned(old: dict[str, Any], new: dict[str, Any]) -> dict[str, Any]:
     return {name: merged[name] for name in sorted(merged)}
 
 
-def write_task_baselines(out: str | Path, path: str | Path = TUNED_BASELINES_FILE,
-                         merge: bool = True) -> Path:
-    """Write :func:`collect_tuned` to ``path`` (the file :mod:`mozzie_envs.tasks` reads).
+def _is_shipped(path: Path) -> bool:
+    """Whether ``path`` is the package's shipped tuned-baselines file (or a link to it)."""
+    try:
+        return path.resolve() == TUNED_BASELINES_FILE.resolve()
+    except OSError:
+        return False
 
-    With ``merge`` (the default) the entries already in ``path`` that ``out`` does not tune
-    are kept as they are (:func:`merge_tuned`), so that tuning one family into a fresh ``out``
-    does not drop the others; ``merge=False`` writes ``out``'s results alone.
+
+def write_task_baselines(out: str | Path, path: str | Path | None = None,
+                         merge: bool = True) -> Path:
+    """Write :func:`collect_tuned` to ``path`` (default ``<out>/tuned_baselines.json``), a file
+    the tasks read when ``MOZZIE_TUNED_BASELINES`` names it (:mod:`mozzie_envs.tasks`).
+
+    The shipped :data:`~mozzie_envs.tasks.TUNED_BASELINES_FILE` is package data, read-only:
+    naming it raises ``ValueError``. With ``merge`` (the default) the entries that ``out`` does
+    not tune are kept as they are (:func:`merge_tuned`), from ``path`` when it exists and else
+    from the shipped file, so that the file stands in for the shipped one whole and tuning one
+    family into a fresh ``out`` does not drop the others; ``merge=False`` writes ``out``'s
+    results alone.
     """
+    path = Path(out) / TASK_BASELINES_NAME if path is None else Path(path)
+    if _is_shipped(path):
+        raise ValueError(f"{path} is the package's shipped tuned-baselines file, which is not "
+                         "written; write under --out (the default) and point "
+                         f"{TUNED_BASELINES_ENV} at that file")
     collected = collect_tuned(out)
-    if merge and Path(path).is_file():
-        existing = read_json(path)
+    base = path if path.is_file() else TUNED_BASELINES_FILE
+    if merge and base.is_file():
+        existing = read_json(base)
         collected = {**existing, "about": existing.get("about", _ABOUT),
                      "tasks": merge_tuned(existing.get("tasks", {}), collected["tasks"])}
     return write_json_atomic(path, collected)
@@ -518,8 +626,13 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     add_ray_argument(parser)
     parser.add_argument("--out", type=Path, default=Path("results"))
     parser.add_argument("--write-task-baselines", action="store_true",
-                        help="collect <out>/tune/ into the tasks' tuned-baselines file")
-    parser.add_argument("--baselines-file", type=Path, default=Path(TUNED_BASELINES_FILE))
+                        help=f"collect <out>/tune/ into <out>/{TASK_BASELINES_NAME} (the "
+                             "shipped file is never written); the tasks read it when "
+                             f"{TUNED_BASELINES_ENV}=<out>/{TASK_BASELINES_NAME} is set (e.g. "
+                             f"{TUNED_BASELINES_ENV}=results/{TASK_BASELINES_NAME} mozzie-report)")
+    parser.add_argument("--baselines-file", type=Path, default=None,
+                        help="with --write-task-baselines: the file to write instead of "
+                             f"<out>/{TASK_BASELINES_NAME}")
     parser.add_argument("--no-merge", action="store_true",
                         help="with --write-task-baselines: replace the file instead of keeping "
                              "its entries for the tasks and strategies not under <out>/tune/")
@@ -546,6 +659,8 @@ def main(argv: Sequence[str] | None = None,
          echo: Callable[[str], None] = print) -> list[dict[str, Any]]:
     """CLI entry point: tune each strategy, print best vs default; or write the task file."""
     args = parse_args(argv)
+    if args.task is not None:  # the search is CMA-ES; writing the task file needs no cma
+        require_extra("cma", "tune", "mozzie-tune")
     results = []
     if args.task is not None:
         task = get_task(args.task)
@@ -558,7 +673,8 @@ def main(argv: Sequence[str] | None = None,
                 results.append(r)
                 _report(echo, task, strategy, r, args.episodes)
     if args.write_task_baselines:
-        echo(f"wrote {write_task_baselines(args.out, args.baselines_file, not args.no_merge)}")
+        path = write_task_baselines(args.out, args.baselines_file, not args.no_merge)
+        echo(f"wrote {path}; the tasks read it with {TUNED_BASELINES_ENV}={path}")
     return results
 
 

@@ -26,12 +26,29 @@ Metrics (per episode, then averaged):
 - ``J``: the pursuit cost ∫ r² dt of Fig. 4.7 over the horizon (lower is better).
 - ``J_G``: the guardians' payoff −Σ_i J_i of (6.1) (the intruders' side is ``J_I`` = −J_G).
 - ``p_couple``: a learning male coupled with a female (Definition 3.1) within the episode.
+
+Tuned baselines: each side's baselines are followed by the specs tuned for it on the validation
+episodes (``mozzie-tune``), read from the package's shipped ``mozzie_envs/tuned_baselines.json``
+(:data:`TUNED_BASELINES_FILE`, which the code never writes). To use your own tuned baselines,
+write them under your results folder and point the environment variable
+``MOZZIE_TUNED_BASELINES`` at that file before the process starts, e.g.::
+
+    mozzie-tune --task guardians-gamma0.9 --out results
+    mozzie-tune --write-task-baselines --out results      # writes results/tuned_baselines.json
+    export MOZZIE_TUNED_BASELINES=results/tuned_baselines.json
+    mozzie-report --tasks guardians-gamma0.9 --no-train   # the tuned specs among the baselines
+
+The override replaces the shipped file (``mozzie-tune --write-task-baselines`` starts its file
+from the shipped entries, so the tasks it did not tune keep theirs); it is read when this module
+is first imported (:func:`tuned_baselines_file`). :func:`tuned_entries` and
+:func:`tuned_baselines` also take a ``path`` to read another file explicitly.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import json
+import os
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -45,9 +62,11 @@ FAMILIES = ("pursuit", "guardians", "game", "mating")
 #: Validation episode t (training, tuning) is seeded ``task.seed + VALIDATION_OFFSET + t``; the
 #: test episodes of the protocol are ``task.seed + t``, t < 1,000,000, so the two never meet.
 VALIDATION_OFFSET = 1_000_000
-#: Tuned scripted baselines per task (package data), written by ``mozzie-tune
-#: --write-task-baselines`` from validation-episode searches (:mod:`mozzie_eval.tune`).
+#: Tuned scripted baselines per task, shipped with the package: read-only (``mozzie-tune
+#: --write-task-baselines`` writes under its ``--out``; :mod:`mozzie_eval.tune`).
 TUNED_BASELINES_FILE = Path(__file__).with_name("tuned_baselines.json")
+#: Environment variable naming a tuned-baselines file that replaces :data:`TUNED_BASELINES_FILE`.
+TUNED_BASELINES_ENV = "MOZZIE_TUNED_BASELINES"
 #: metric name -> (kind, higher_is_better); "proportion" metrics get Wilson intervals.
 METRICS: dict[str, tuple[str, bool]] = {
     "p_cap": ("proportion", True),
@@ -220,14 +239,31 @@ def _guardian_side() -> tuple[Side, ...]:
     return (Side(team="guardians", metric="p_cap", baselines=GUARDIAN_BASELINES),)
 
 
-def tuned_entries(task_id: str, path: str | Path = TUNED_BASELINES_FILE) -> tuple[dict, ...]:
+def tuned_baselines_file() -> Path:
+    """The tuned-baselines file the tasks read: ``$MOZZIE_TUNED_BASELINES`` when set (it must
+    exist: a mistyped override is an error, not silently the shipped file), else the shipped
+    :data:`TUNED_BASELINES_FILE`."""
+    override = os.environ.get(TUNED_BASELINES_ENV, "").strip()
+    if not override:
+        return TUNED_BASELINES_FILE
+    path = Path(override).expanduser()
+    if not path.is_file():
+        raise FileNotFoundError(f"{TUNED_BASELINES_ENV}={override}: no such file (write it with "
+                                "mozzie-tune --write-task-baselines --out DIR, or unset the "
+                                "variable to use the shipped tuned baselines)")
+    return path
+
+
+def tuned_entries(task_id: str, path: str | Path | None = None) -> tuple[dict, ...]:
     """The tuned-baseline entries (``{"spec": ..., "strategy": ..., ...}``) of the task
-    ``task_id`` (``name-vN``) in ``path``.
+    ``task_id`` (``name-vN``) in ``path`` (default: the file :data:`TASKS` was built from,
+    :func:`tuned_baselines_file` at import: the ``MOZZIE_TUNED_BASELINES`` override or the
+    shipped file).
 
     The file maps task names to ``{"id": <task id>, "baselines": [{"spec": ...}, ...]}``;
     entries tuned for another version of the task give nothing (they solved another problem).
     """
-    path = Path(path)
+    path = _TUNED_FILE if path is None else Path(path)
     if not path.is_file():
         return ()
     name = task_id.rsplit("-v", 1)[0]
@@ -250,7 +286,7 @@ def _for_side(entry: dict, side: Side) -> bool:
     return strategy in {_spec_name(spec) for spec in side.baselines}
 
 
-def tuned_baselines(task_id: str, path: str | Path = TUNED_BASELINES_FILE,
+def tuned_baselines(task_id: str, path: str | Path | None = None,
                     side: Side | None = None) -> tuple[str, ...]:
     """The tuned baseline specs of the task ``task_id`` (``name-vN``) in ``path``
     (:func:`tuned_entries`); with ``side``, only those tuned for that side."""
@@ -258,9 +294,10 @@ def tuned_baselines(task_id: str, path: str | Path = TUNED_BASELINES_FILE,
                  if side is None or _for_side(e, side))
 
 
-def _with_tuned(task: Task, path: str | Path = TUNED_BASELINES_FILE) -> Task:
+def _with_tuned(task: Task, path: str | Path | None = None) -> Task:
     """``task`` with the tuned baselines of each of its sides (guardian strategies, pursuit
-    laws, …; :data:`TUNED_BASELINES_FILE`) appended to that side's baselines."""
+    laws, …; in ``path``, default :func:`tuned_entries`'s) appended to that side's
+    baselines."""
     entries = tuned_entries(task.id, path)
     sides = tuple(dataclasses.replace(side, baselines=side.baselines + tuple(dict.fromkeys(
                       str(e["spec"]) for e in entries
@@ -347,6 +384,8 @@ _SUITE = (
          episodes=1000, quick_episodes=100, action_repeat=MATING_ACTION_REPEAT),
 )
 
+#: The tuned-baselines file of this process (read once, so that TASKS and tuned_entries agree).
+_TUNED_FILE = tuned_baselines_file()
 #: Every task by name (unversioned), with its tuned baselines.
 TASKS: dict[str, Task] = {task.name: _with_tuned(task) for task in _SUITE}
 
@@ -373,5 +412,6 @@ def get_task(name: str) -> Task:
     raise ValueError(f"task={name!r} must be one of {sorted(TASKS)}")
 
 
-__all__ = ["FAMILIES", "METRICS", "STALE_REASONS", "TUNED_BASELINES_FILE", "VALIDATION_OFFSET",
-           "Side", "TASKS", "Task", "get_task", "tuned_baselines", "tuned_entries"]
+__all__ = ["FAMILIES", "METRICS", "STALE_REASONS", "TUNED_BASELINES_ENV", "TUNED_BASELINES_FILE",
+           "VALIDATION_OFFSET", "Side", "TASKS", "Task", "get_task", "tuned_baselines",
+           "tuned_baselines_file", "tuned_entries"]

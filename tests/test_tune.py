@@ -1,21 +1,30 @@
-"""mozzie-tune: the K_r grid and CMA-ES search, resume, common random numbers, bounds, the
-task-baselines file (merged, per side), Orbiting/Circling as task baselines, and the pursuit laws
-(their spaces, the direction of J, their tuned specs as task baselines)."""
+"""mozzie-tune: the K_r grid and CMA-ES search, resume (a JSON state replayed; a planted pickle
+never loaded), common random numbers, bounds, the task-baselines file (merged, per side, under
+--out, never the shipped one; the MOZZIE_TUNED_BASELINES override), Orbiting/Circling as task
+baselines, and the pursuit laws (their spaces, the direction of J, their tuned specs as task
+baselines)."""
 
 from __future__ import annotations
 
 import json
+import os
+import pickle
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
+from mozzie_envs import tasks as tasks_mod
 from mozzie_envs.tasks import (
     PURSUIT_BASELINES,
+    TUNED_BASELINES_ENV,
+    TUNED_BASELINES_FILE,
     VALIDATION_OFFSET,
     _with_tuned,
     get_task,
     tuned_baselines,
+    tuned_baselines_file,
     tuned_entries,
 )
 from mozzie_eval import tune as tune_mod
@@ -67,14 +76,17 @@ def test_common_random_numbers_same_candidate_same_score():
     assert first["estimate"] == val["score"]["estimate"]
 
 
-def test_resume_continues_and_matches_an_uninterrupted_run(tmp_path, short_grid, monkeypatch):
+@pytest.mark.parametrize("crash_at", [3, 6])  # inside the first, the second CMA-ES generation
+def test_resume_continues_and_matches_an_uninterrupted_run(tmp_path, short_grid, monkeypatch,
+                                                           crash_at):
     whole = tune_mod.tune(TASK, "Orbiting", tmp_path / "whole", **TINY)
+    assert len(whole["history"]) > crash_at
     real = tune_mod.score_candidate
     calls = {"n": 0}
 
     def crashing(*args, **kwargs):
         calls["n"] += 1
-        if calls["n"] == 3:  # inside the first CMA-ES generation
+        if calls["n"] == crash_at:
             raise KeyboardInterrupt
         return real(*args, **kwargs)
 
@@ -82,8 +94,10 @@ def test_resume_continues_and_matches_an_uninterrupted_run(tmp_path, short_grid,
     with pytest.raises(KeyboardInterrupt):
         tune_mod.tune(TASK, "Orbiting", tmp_path / "cut", **TINY)
     monkeypatch.setattr(tune_mod, "score_candidate", real)
-    before = len(json.loads(json.dumps(_state_history(tmp_path / "cut"))))
-    assert before == 2
+    before = len(_state(tmp_path / "cut")["history"])
+    assert before == crash_at - 1
+    # A crash in the second generation leaves the first told: the resume replays it.
+    assert len(_state(tmp_path / "cut")["generations"]) == (crash_at > 4)
     counted = {"n": 0}
 
     def counting(*args, **kwargs):
@@ -94,13 +108,63 @@ def test_resume_continues_and_matches_an_uninterrupted_run(tmp_path, short_grid,
     resumed = tune_mod.tune(TASK, "Orbiting", tmp_path / "cut", **TINY)
     assert counted["n"] == len(whole["history"]) - before  # continued, not restarted
     assert _without_time(resumed) == _without_time(whole)
+    assert _state(tmp_path / "cut") == _state(tmp_path / "whole")  # the same search state
 
 
-def _state_history(out):
-    import pickle
+def _state(out, strategy="Orbiting"):
+    """The JSON search state of ``strategy`` under ``out``."""
+    return json.loads((out / "tune" / TASK.id / f"{strategy}.state.json").read_text())
 
-    with open(out / "tune" / TASK.id / "Orbiting.state.pkl", "rb") as handle:
-        return pickle.load(handle)["history"]
+
+def test_search_state_is_plain_json_and_a_planted_pickle_is_never_loaded(tmp_path):
+    folder = tmp_path / "tune" / TASK.id
+    folder.mkdir(parents=True)
+    marker = tmp_path / "pwned"
+
+    class Planted:  # unpickling it creates the file it names
+        def __init__(self, path):
+            self.path = path
+
+        def __reduce__(self):
+            return (Path.touch, (self.path,))
+
+    probe = tmp_path / "probe"
+    pickle.loads(pickle.dumps(Planted(probe)))
+    assert probe.exists()  # the planted file is live: loading it would run code
+    (folder / "Circling.state.pkl").write_bytes(pickle.dumps(Planted(marker)))
+    kwargs = {"episodes": 2, "generations": 1, "popsize": 2, "initial_samples": 0}
+    with pytest.warns(UserWarning, match=r"ignoring .*Circling\.state\.pkl.*never loaded") as got:
+        result = tune_mod.tune(TASK, "Circling", tmp_path, **kwargs)
+    assert [len(str(w.message).splitlines()) for w in got] == [1]  # one line
+    assert not marker.exists()
+    state = _state(tmp_path, "Circling")
+    assert state["format"] == tune_mod.STATE_FORMAT and state["history"] == result["history"]
+    assert len(state["generations"]) == 1 and len(state["generations"][0]["asked"]) == 2
+    # Resuming (here: all done, every candidate looked up) does not load the pickle either.
+    with pytest.warns(UserWarning, match="never loaded"):
+        again = tune_mod.tune(TASK, "Circling", tmp_path, **kwargs)
+    assert _without_time(again) == _without_time(result) and not marker.exists()
+    # A planted state that is not one mozzie-tune writes is refused, naming the file.
+    (folder / "Circling.state.json").write_text(json.dumps({"format": 1, "settings": 0}))
+    with pytest.warns(UserWarning, match="never loaded"), pytest.raises(
+            ValueError, match=r"Circling\.state\.json"):
+        tune_mod.tune(TASK, "Circling", tmp_path, **kwargs)
+    (folder / "Circling.state.json").write_text(json.dumps({**state, "history": [[1]]}))
+    with pytest.warns(UserWarning, match="never loaded"), pytest.raises(
+            ValueError, match=r"Circling\.state\.json is damaged"):
+        tune_mod.tune(TASK, "Circling", tmp_path, **kwargs)
+    assert not marker.exists()
+
+
+def test_a_replay_that_asks_other_candidates_is_refused(tmp_path):
+    kwargs = {"episodes": 2, "generations": 1, "popsize": 2, "initial_samples": 0}
+    tune_mod.tune(TASK, "Circling", tmp_path, **kwargs)
+    path = tmp_path / "tune" / TASK.id / "Circling.state.json"
+    state = json.loads(path.read_text())
+    state["generations"][0]["asked"][0][0] += 0.01  # as if another cma had written it
+    path.write_text(json.dumps(state))
+    with pytest.raises(ValueError, match="replaying CMA-ES generation 0"):
+        tune_mod.tune(TASK, "Circling", tmp_path, **kwargs)
 
 
 def test_resume_with_other_settings_is_refused(tmp_path):
@@ -126,13 +190,95 @@ def test_decode_respects_bounds_and_feasibility():
 
 def test_write_task_baselines_feeds_the_tasks(tmp_path):
     tune_mod.tune(TASK, "Circling", tmp_path, episodes=2, generations=1, popsize=2)
-    path = tune_mod.write_task_baselines(tmp_path, tmp_path / "tuned.json")
+    path = tune_mod.write_task_baselines(tmp_path, tmp_path / "tuned.json", merge=False)
     data = json.loads(path.read_text())
     spec = data["tasks"][TASK.name]["baselines"][0]["spec"]
     assert tuned_baselines(TASK.id, path) == (spec,)
+    # merged (the default), a new file starts from the shipped entries: Circling's replaced
+    merged = tune_mod.write_task_baselines(tmp_path, tmp_path / "merged.json")
+    shipped = tuned_entries(TASK.id, TUNED_BASELINES_FILE)
+    expected = sorted({e["strategy"]: e["spec"] for e in shipped}.items())
+    expected = [spec if name == "Circling" else s for name, s in
+                sorted(dict(expected, Circling=spec).items())]
+    assert list(tuned_baselines(TASK.id, merged)) == expected
     assert tuned_baselines("guardians-gamma0.9-v7", path) == ()  # another version: ignored
     with pytest.raises(ValueError, match="no tuning results"):
         tune_mod.collect_tuned(tmp_path / "empty")
+
+
+def test_write_task_baselines_writes_under_out_never_the_shipped_file(tmp_path):
+    shipped = TUNED_BASELINES_FILE.read_bytes()
+    tune_mod.tune(TASK, "Circling", tmp_path, episodes=2, generations=1, popsize=2,
+                  initial_samples=0)
+    lines = []
+    tune_mod.main(["--write-task-baselines", "--out", str(tmp_path)], echo=lines.append)
+    assert TUNED_BASELINES_FILE.read_bytes() == shipped  # package data: untouched
+    written = tmp_path / "tuned_baselines.json"
+    assert written.is_file() and str(written) in lines[0] and TUNED_BASELINES_ENV in lines[0]
+    data = json.loads(written.read_text())
+    circling = [b for b in data["tasks"][TASK.name]["baselines"] if b["strategy"] == "Circling"]
+    assert circling[0]["spec"] == json.loads(
+        (tmp_path / "tune" / TASK.id / "Circling.json").read_text())["spec"]
+    # merged from the shipped file: the tasks and strategies not tuned here keep their entries
+    old = json.loads(shipped)["tasks"]
+    assert set(data["tasks"]) == set(old)
+    assert data["tasks"]["pursuit-noisy"] == old["pursuit-noisy"]
+    for path in (TUNED_BASELINES_FILE, tmp_path / "link.json"):
+        if path.name == "link.json":
+            path.symlink_to(TUNED_BASELINES_FILE)
+        with pytest.raises(ValueError, match="shipped"):
+            tune_mod.main(["--write-task-baselines", "--out", str(tmp_path),
+                           "--baselines-file", str(path)], echo=lines.append)
+    assert TUNED_BASELINES_FILE.read_bytes() == shipped
+    # --no-merge: the results under --out alone
+    tune_mod.main(["--write-task-baselines", "--out", str(tmp_path), "--no-merge"],
+                  echo=lines.append)
+    assert list(json.loads(written.read_text())["tasks"]) == [TASK.name]
+
+
+_PRINT_BASELINES = ("from mozzie_envs.tasks import get_task, tuned_entries; "
+                    "t = get_task('guardians-gamma0.9'); print(t.side().baselines[-1]); "
+                    "print(len(tuned_entries(t.id)))")
+
+
+def _with_env(value):
+    env = {k: v for k, v in os.environ.items() if k != TUNED_BASELINES_ENV}
+    return env if value is None else {**env, TUNED_BASELINES_ENV: str(value)}
+
+
+def test_the_tasks_read_the_override_file_when_it_is_set(tmp_path):
+    override = tmp_path / "tuned_baselines.json"
+    override.write_text(json.dumps({"tasks": {TASK.name: {"id": TASK.id, "baselines": [
+        {"spec": "Circling:radius=0.4321", "strategy": "Circling", "team": "guardians"}]}}}))
+    run = [sys.executable, "-c", _PRINT_BASELINES]
+    proc = subprocess.run(run, env=_with_env(override), capture_output=True, text=True,
+                          timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split() == ["Circling:radius=0.4321", "1"]
+    # unset: the shipped file's entries
+    proc = subprocess.run(run, env=_with_env(None), capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    shipped = _with_tuned(TASK, TUNED_BASELINES_FILE).side().baselines[-1]
+    assert proc.stdout.split() == [shipped, str(len(tuned_entries(TASK.id, TUNED_BASELINES_FILE)))]
+    # a mistyped override is an error naming the variable, not silently the shipped file
+    proc = subprocess.run(run, env=_with_env(tmp_path / "nope.json"), capture_output=True,
+                          text=True, timeout=120)
+    assert proc.returncode != 0 and f"{TUNED_BASELINES_ENV}=" in proc.stderr
+    assert "nope.json: no such file" in proc.stderr
+
+
+def test_tuned_baselines_file_follows_the_variable(tmp_path, monkeypatch):
+    monkeypatch.delenv(TUNED_BASELINES_ENV, raising=False)
+    assert tuned_baselines_file() == TUNED_BASELINES_FILE
+    override = tmp_path / "mine.json"
+    override.write_text("{}")
+    monkeypatch.setenv(TUNED_BASELINES_ENV, str(override))
+    assert tuned_baselines_file() == override
+    monkeypatch.setenv(TUNED_BASELINES_ENV, str(tmp_path / "missing.json"))
+    with pytest.raises(FileNotFoundError, match="missing.json"):
+        tuned_baselines_file()
+    assert "MOZZIE_TUNED_BASELINES" in tune_mod.__doc__  # documented in --help
+    assert "MOZZIE_TUNED_BASELINES" in tasks_mod.__doc__
 
 
 @pytest.mark.parametrize("spec", ["Orbiting", "Circling"])
@@ -218,7 +364,7 @@ def test_tiny_pursuit_run_writes_a_spec_usable_as_a_baseline(tmp_path):
     assert result["default"]["spec"] == "SlidingMode"
     scored = evaluate(task, result["spec"], episodes=3, seed=task.seed + VALIDATION_OFFSET)
     assert scored["score"]["estimate"] == result["score"]["estimate"]  # the spec as scored
-    path = tune_mod.write_task_baselines(tmp_path, tmp_path / "tuned.json")
+    path = tune_mod.write_task_baselines(tmp_path, tmp_path / "tuned.json", merge=False)
     entry = json.loads(path.read_text())["tasks"][task.name]["baselines"][0]
     assert entry["spec"] == result["spec"] and entry["team"] == "pursuer"
     tuned = _with_tuned(task, path)
