@@ -18,6 +18,7 @@ import dataclasses
 
 import numpy as np
 
+from mozzie_envs.core.validation import require_bool
 from mozzie_envs.mosquito.mating import MatingModelConfig, pursuit_force, swarming_force
 
 __all__ = ["Chapter3Male", "MALE_POLICIES"]
@@ -28,6 +29,7 @@ class Chapter3Male:
 
     def __init__(self, config: MatingModelConfig | None = None, alignment: bool = True):
         config = config if config is not None else MatingModelConfig(n_learners=1)
+        alignment = require_bool("alignment", alignment)
         self.config = config if alignment else dataclasses.replace(config, nu_a=0.0)
         self.alignment = alignment
 

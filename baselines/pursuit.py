@@ -4,7 +4,7 @@ Every policy maps pursuer observations ``[x1, x2, x3, vPr, vPt]`` -- the measure
 x = [r, ṙ, rθ̇] of (4.2) and the pursuer's own velocity in the LOS frame -- to a normalised
 action u_P / command_limit. Shapes: (B, 5) -> (B, 2), a single (5,) row -> (2,).
 
-Sign conventions (MODEL.md): u = u_T − u_P is the relative acceleration of (4.1)–(4.2); a law
+Sign conventions (docs/model.md): u = u_T − u_P is the relative acceleration of (4.1)–(4.2); a law
 returns the pursuer's own acceleration u_P = [μ_P, σ_P] in the LOS frame, e.g. u_A = −u_des (4.8).
 (4.25) and (4.26) are printed as the pursuer's acceleration already: their radial extra terms G
 of (4.27) are (4.29)–(4.30).
@@ -26,6 +26,13 @@ import math
 
 import numpy as np
 
+from mozzie_envs.core.validation import (
+    require,
+    require_bool,
+    require_bounded,
+    require_nonnegative,
+    require_positive,
+)
 from mozzie_envs.pursuit import OBS_DIM
 
 # §4.2.4 parameters
@@ -34,8 +41,15 @@ KAPPA = 400.0
 U_T_BAR = 0.5
 
 
+def require_closing_speed(v_cl: float) -> float:
+    """v_cl must be a finite number < 0 (a closing speed, m/s); returns it as a float."""
+    v_cl = require_bounded("v_cl", v_cl)
+    require(v_cl < 0, "v_cl", v_cl, "be < 0 (a closing speed)")
+    return v_cl
+
+
 def sat(x: np.ndarray) -> np.ndarray:
-    """Saturation (4.23): x for |x| ≤ 1, sign(x) otherwise (MODEL.md's reading)."""
+    """Saturation (4.23): x for |x| ≤ 1, sign(x) otherwise (docs/model.md's reading)."""
     return np.clip(x, -1.0, 1.0)
 
 
@@ -115,16 +129,14 @@ class PursuitLaw:
     m/s² (LOS [μ_P, σ_P]); calling the policy returns u_P / command_limit, not clipped -- the
     environment clips to [−1, 1] and rescales by its ``command_limit`` (keep the two equal).
     Inside the laws x1 is replaced by max(x1, range_floor) (m), because the x3²/x1 and x2x3/x1
-    terms blow up in near misses (MODEL.md).
+    terms blow up in near misses (docs/model.md).
     """
 
     def __init__(self, *, command_limit: float = 10.0, range_floor: float = 0.1):
-        if not command_limit > 0:
-            raise ValueError(f"command_limit={command_limit!r} must be > 0")
-        if not range_floor > 0:
-            raise ValueError(f"range_floor={range_floor!r} must be > 0")
-        self.command_limit = float(command_limit)
-        self.range_floor = float(range_floor)
+        # Every gain is checked here, as the environments check their fields, so that a bad
+        # one fails alike from Python and from a spec ("Naive:mu_star=inf"), naming it.
+        self.command_limit = require_positive("command_limit", command_limit)
+        self.range_floor = require_positive("range_floor", range_floor)
 
     def acceleration(self, obs: np.ndarray) -> np.ndarray:
         """Pursuer acceleration u_P (m/s², LOS [μ_P, σ_P]) for observations (..., 5)."""
@@ -163,13 +175,15 @@ class BioInspired(PursuitLaw):
                  n_theta_prime: float = 0.5, saturated: bool = True, n_r: float | None = None,
                  n_theta: float | None = None, **kwargs):
         super().__init__(**kwargs)
-        if not v_cl < 0:
-            raise ValueError(f"v_cl={v_cl!r} must be < 0 (a closing speed)")
-        self.v_cl, self.kappa, self.saturated = float(v_cl), float(kappa), bool(saturated)
-        self.n_r_prime, self.n_theta_prime = float(n_r_prime), float(n_theta_prime)
+        self.v_cl = require_closing_speed(v_cl)
+        self.kappa = require_positive("kappa", kappa)  # √κ: the scale of x3 in (4.5)
+        self.saturated = require_bool("saturated", saturated)
+        self.n_r_prime = require_nonnegative("n_r_prime", n_r_prime)
+        self.n_theta_prime = require_nonnegative("n_theta_prime", n_theta_prime)
         speed, root = abs(self.v_cl), math.sqrt(self.kappa)
-        self.n_r = self.n_r_prime / speed if n_r is None else float(n_r)
-        self.n_theta = self.n_theta_prime * root / speed if n_theta is None else float(n_theta)
+        self.n_r = self.n_r_prime / speed if n_r is None else require_nonnegative("n_r", n_r)
+        self.n_theta = (self.n_theta_prime * root / speed if n_theta is None
+                        else require_nonnegative("n_theta", n_theta))
 
     def desired_relative_acceleration(self, x: np.ndarray) -> np.ndarray:
         """u_des of (4.24) (saturated) or (4.6) for states x (..., ≥3), x1 floored."""
@@ -196,7 +210,10 @@ class PartialStability(PursuitLaw):
     def __init__(self, *, nu: float = 0.1, n: float = 2.0, eta1: float = 0.5, eta2: float = 0.5,
                  epsilon: float = 0.1, **kwargs):
         super().__init__(**kwargs)
-        self.nu, self.n, self.eta1, self.eta2, self.epsilon = nu, n, eta1, eta2, epsilon
+        self.nu, self.n, self.epsilon = (require_positive(name, value) for name, value in
+                                         (("nu", nu), ("n", n), ("epsilon", epsilon)))
+        self.eta1 = require_nonnegative("eta1", eta1)
+        self.eta2 = require_nonnegative("eta2", eta2)
 
     def _law(self, x1, x2, x3, v_r, v_t):
         mu = x3**2 / x1 - self.nu * x2 + self.eta1
@@ -215,7 +232,11 @@ class SlidingMode(PursuitLaw):
     def __init__(self, *, v_cl: float = V_CL, n: float = 2.0, eta1: float = 0.5,
                  eta2: float = 0.5, epsilon: float = 0.1, **kwargs):
         super().__init__(**kwargs)
-        self.v_cl, self.n, self.eta1, self.eta2, self.epsilon = v_cl, n, eta1, eta2, epsilon
+        self.v_cl = require_closing_speed(v_cl)
+        self.n = require_positive("n", n)
+        self.epsilon = require_positive("epsilon", epsilon)
+        self.eta1 = require_nonnegative("eta1", eta1)
+        self.eta2 = require_nonnegative("eta2", eta2)
 
     def _law(self, x1, x2, x3, v_r, v_t):
         mu = x3**2 / x1 + self.eta1 * sat((x2 - self.v_cl) / self.epsilon)
@@ -234,7 +255,7 @@ class Naive(PursuitLaw):
     def __init__(self, *, mu_star: float = 0.4, v_cl: float = V_CL, kappa: float = KAPPA,
                  n_theta_prime: float = 0.5, **kwargs):
         super().__init__(**kwargs)
-        self.mu_star = float(mu_star)
+        self.mu_star = require_bounded("mu_star", mu_star)  # m/s², either sign
         self._normal = BioInspired(v_cl=v_cl, kappa=kappa, n_theta_prime=n_theta_prime,
                                    **kwargs)
 
@@ -269,7 +290,8 @@ class PurePursuit(PursuitLaw):
 
     def __init__(self, *, gain: float = 2.0, speed: float = 2.0, **kwargs):
         super().__init__(**kwargs)
-        self.gain, self.speed = float(gain), float(speed)
+        self.gain = require_positive("gain", gain)
+        self.speed = require_nonnegative("speed", speed)
 
     def _law(self, x1, x2, x3, v_r, v_t):
         return np.stack([self.gain * (self.speed - v_r), -self.gain * v_t], axis=-1)
@@ -286,7 +308,9 @@ class ProportionalNavigation(PursuitLaw):
 
     def __init__(self, *, n_pn: float = 3.0, k_r: float = 1.0, v_cl: float = V_CL, **kwargs):
         super().__init__(**kwargs)
-        self.n_pn, self.k_r, self.v_cl = float(n_pn), float(k_r), float(v_cl)
+        self.n_pn = require_positive("n_pn", n_pn)
+        self.k_r = require_positive("k_r", k_r)
+        self.v_cl = require_closing_speed(v_cl)
 
     def _law(self, x1, x2, x3, v_r, v_t):
         sigma = self.n_pn * (-x2) * (x3 / x1)

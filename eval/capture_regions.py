@@ -43,6 +43,7 @@ import numpy as np
 import mozzie_envs
 from mozzie_envs import analysis
 from mozzie_envs.guardians.config import GuardiansConfig
+from mozzie_eval.extras import require_extra
 from mozzie_eval.io import save_figure_atomic, write_json_atomic
 from mozzie_eval.ray_backend import add_ray_argument, open_executor
 from mozzie_eval.sweep import capture_probability, default_workers
@@ -53,6 +54,10 @@ DEFAULT_GAMMA = (0.5, 1.0, 1.25, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0)
 #: warm-up is the intruder's travel time to O, which depends on v_T and so on Γ).
 ENV = {"arrival_spread": 2.0, "intruder_distance": 4.0}
 QUICK_ENV = {"arrival_spread": 0.5, "intruder_distance": 2.0}
+#: Defaults of the grid options, and those of --quick (a smoke test); given values are kept.
+FULL_GRID = {"alpha": DEFAULT_ALPHA, "gamma": DEFAULT_GAMMA, "trials": 200, "chunk": 100,
+             "static_np": 10}
+QUICK_GRID = {"alpha": (0.5,), "gamma": (0.5, 3.0), "trials": 4, "chunk": 4, "static_np": 4}
 #: Contour levels of the required number of circling guardians (A.8).
 NP_LEVELS = (3, 4, 5, 6, 8, 10, 15, 20, 40)
 
@@ -203,32 +208,48 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(prog="mozzie-capture-regions",
                                      description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", type=Path, default=Path("results"))
-    parser.add_argument("--trials", type=int, default=200, help="episodes per point")
-    parser.add_argument("--alpha", type=float, nargs="+", default=list(DEFAULT_ALPHA))
-    parser.add_argument("--gamma", type=float, nargs="+", default=list(DEFAULT_GAMMA))
-    parser.add_argument("--static-np", type=int, default=10, help="N_P of the static ring")
+    parser.add_argument("--trials", type=int, default=None,
+                        help="episodes per point (default 200; --quick: 4)")
+    parser.add_argument("--alpha", type=float, nargs="+", default=None,
+                        help=f"α values, finite, in (0, 1] (default {list(DEFAULT_ALPHA)}; "
+                        f"--quick: {QUICK_GRID['alpha']})")
+    parser.add_argument("--gamma", type=float, nargs="+", default=None,
+                        help=f"Γ values, finite, > 0 (default {list(DEFAULT_GAMMA)}; --quick: "
+                        f"{QUICK_GRID['gamma']})")
+    parser.add_argument("--static-np", type=int, default=None,
+                        help="N_P of the static ring (default 10; --quick: 4)")
     parser.add_argument("--max-np", type=int, default=40, help="cap on circling N_P")
-    parser.add_argument("--chunk", type=int, default=100, help="episodes per batch")
+    parser.add_argument("--chunk", type=int, default=None,
+                        help="episodes per batch (default 100; --quick: 4)")
     parser.add_argument("--workers", type=int, default=None, help="processes (default: cores)")
     add_ray_argument(parser)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--quick", action="store_true",
-                        help="smoke test: α 0.5, Γ 0.5 3, 4 trials, very short episodes")
+                        help="smoke test: very short episodes, and the defaults of --alpha, "
+                        "--gamma, --trials, --chunk and --static-np become α 0.5, Γ 0.5 3, 4 "
+                        "trials, chunks of 4, 4 static guardians; values you give are kept")
     args = parser.parse_args(argv)
-    if args.quick:
-        args.alpha, args.gamma = [0.5], [0.5, 3.0]
-        args.trials, args.chunk, args.static_np = min(args.trials, 4), 4, 4
+    # --quick changes defaults only: a value the user gave is never replaced behind their back.
+    defaults = QUICK_GRID if args.quick else FULL_GRID
+    for name, value in defaults.items():
+        if getattr(args, name) is None:
+            setattr(args, name, list(value) if isinstance(value, tuple) else value)
     args.workers = default_workers() if args.workers is None else max(1, args.workers)
     if min(args.trials, args.chunk, args.static_np, args.max_np) < 1:
         parser.error("--trials, --chunk, --static-np and --max-np must be >= 1")
-    if any(not 0 < a <= 1 for a in args.alpha) or min(args.gamma) <= 0:
-        parser.error("--alpha values must be in (0, 1] and --gamma values > 0")
+    for a in args.alpha:  # NaN fails every comparison: test for what is valid
+        if not (math.isfinite(a) and 0 < a <= 1):
+            raise ValueError(f"--alpha {a!r}: each α must be a finite number in (0, 1]")
+    for g in args.gamma:
+        if not (math.isfinite(g) and g > 0):
+            raise ValueError(f"--gamma {g!r}: each Γ must be a finite number > 0")
     return args
 
 
 def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     """Compute the closed-form map, simulate the coarse grid, write JSON + PNG."""
     args = parse_args(argv)
+    require_extra("matplotlib", "plot", "mozzie-capture-regions")  # the figure, at the end
     env = dict(QUICK_ENV if args.quick else ENV)
     points = simulation_points(args.alpha, args.gamma, args.static_np, args.max_np)
     start = time.perf_counter()

@@ -1,12 +1,16 @@
 """Console scripts of the distribution (``mozzie-report``, ``mozzie-train``, …).
 
 Each runs one module's ``main()``. A user's mistake (a ``ValueError`` such as an unknown task or a
-bad ``--set`` value, or a missing file) is printed as one line on stderr with exit status 2, the
-way argparse reports a bad flag; ``MOZZIE_TRACEBACK=1`` shows the full traceback instead.
+bad ``--set`` value, a missing optional extra (:mod:`mozzie_eval.extras`), a missing file, or an
+``OSError`` about a path: an output folder that is a file, read-only or on a full disk) is
+printed as one line on stderr with exit status 2, the way argparse reports a bad flag;
+``MOZZIE_TRACEBACK=1`` shows the full traceback instead. The commands check what they can
+(options, output folders, extras) before any work, so that a refused command writes nothing.
 """
 
 from __future__ import annotations
 
+import errno
 import os
 import sys
 from collections.abc import Callable
@@ -36,22 +40,53 @@ COMMANDS = {
 }
 
 
+#: Errors of the file system that a user's choice of path causes (a file where a folder
+#: should be, a read-only or full disk, …): reported as one line naming the path, like a
+#: ValueError, rather than as a traceback.
+PATH_ERRNOS = frozenset({errno.ENOENT, errno.ENOTDIR, errno.EISDIR, errno.EACCES, errno.EPERM,
+                         errno.EROFS, errno.ENOSPC, errno.EDQUOT, errno.EEXIST,
+                         errno.ENAMETOOLONG, errno.EFBIG})
+
+
 def run(main: Callable[[], Any], prog: str | None = None) -> int:
-    """Run ``main()``; a user's mistake becomes one line on stderr and exit status 2."""
+    """Run ``main()``; a user's mistake becomes one line on stderr and exit status 2.
+
+    Mistakes are a ``ValueError`` (a bad value, a missing optional extra), a missing file, and
+    an ``OSError`` about a path in :data:`PATH_ERRNOS` (the line names the path).
+    """
     prog = prog or os.path.basename(sys.argv[0])
     try:
         main()
-    except (ValueError, FileNotFoundError) as exc:
-        if os.environ.get("MOZZIE_TRACEBACK"):
+    except (ValueError, OSError) as exc:
+        if os.environ.get("MOZZIE_TRACEBACK") or not _user_error(exc):
             raise
-        print(f"{prog}: error: {exc}", file=sys.stderr)
+        print(f"{prog}: error: {_one_line(exc)}", file=sys.stderr)
         return 2
     return 0
 
 
+def _user_error(exc: BaseException) -> bool:
+    """A ValueError, or an OSError about a path the user chose (see :data:`PATH_ERRNOS`)."""
+    if isinstance(exc, (ValueError, FileNotFoundError)):
+        return True
+    return isinstance(exc, OSError) and exc.errno in PATH_ERRNOS and exc.filename is not None
+
+
+def _one_line(exc: BaseException) -> str:
+    """The error as one line: an OSError as ``<path>: <reason>``, others their message with
+    any line breaks folded."""
+    if isinstance(exc, OSError) and exc.filename is not None:
+        text = f"{exc.filename}: {exc.strerror or exc}"
+    else:
+        text = str(exc)
+    return " ".join(text.split())
+
+
 def _command(module: str) -> Callable[[], int]:
     def command() -> int:
-        return run(import_module(module).main)
+        # Imported inside run: an import-time mistake (e.g. a MOZZIE_TUNED_BASELINES file that
+        # is not there) is one line too.
+        return run(lambda: import_module(module).main())
 
     command.__doc__ = f"Run ``{module}.main()`` as a console script."
     return command

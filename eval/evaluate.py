@@ -19,8 +19,9 @@ A model file is a pickle: loading it runs whatever code it holds, so pass only m
 shape is not the side's (trained for another task) is refused before it plays.
 
 Writes, atomically, ``<out>/evaluate/<task id>/<team>__<policy label>.json`` (everything) and
-``.csv`` (one row per metric). :func:`evaluate` is the same computation from Python: the CLI
-reproduces its numbers exactly.
+``.csv`` (one row per metric); a label too long for a file name (a long spec) is cut and ends
+in a hash of the whole label. ``--out`` is checked writable before the episodes are played.
+:func:`evaluate` is the same computation from Python: the CLI reproduces its numbers exactly.
 
 Metrics by family (proportions with 95 % Wilson intervals, means with mean ± 1.96 s/√n):
 
@@ -38,6 +39,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import hashlib
 import io
 import math
 import time
@@ -48,8 +50,9 @@ from typing import Any
 
 import numpy as np
 
-from mozzie_envs.tasks import METRICS, Task, get_task
-from mozzie_eval.io import write_json_atomic, write_text_atomic
+from mozzie_envs.core.validation import check_memory, require_int
+from mozzie_envs.tasks import METRICS, TASKS, Task, get_task
+from mozzie_eval.io import check_output_dir, write_json_atomic, write_text_atomic
 from mozzie_eval.payoff_matrix import PROBABILITIES, guardian_payoff, mean_interval, run_cells
 from mozzie_eval.policies import is_model_path, policy_label, task_policy
 from mozzie_eval.ray_backend import add_ray_argument, open_executor
@@ -134,6 +137,33 @@ def _game_metrics(task: Task, guardians: Any, intruders: Any, episodes: int, see
     return out, int(records["steps"].sum())
 
 
+#: Bytes kept per episode of the guardian families (its records: captures, times, payoffs of
+#: each intruder), whose episodes are played in chunks but all recorded.
+EPISODE_RECORD_BYTES = 512
+
+
+def check_episodes_fit(task: Task, episodes: int) -> None:
+    """Refuse ``episodes`` whose arrays would not fit in memory, naming ``episodes``: the
+    pursuit and mating families play every episode in one batch; the guardian families keep
+    every episode's records."""
+    if task.family == "pursuit":
+        from mozzie_envs.pursuit.batch import bytes_per_env
+
+        per_episode = bytes_per_env(task.config)
+    elif task.family == "mating":
+        from mozzie_envs.mosquito.mating import bytes_per_swarm
+
+        per_episode = bytes_per_swarm(task.config)
+    else:
+        per_episode = EPISODE_RECORD_BYTES * task.config.n_intruders
+    check_memory(episodes * per_episode, f"episodes={episodes} of task {task.id!r}")
+
+
+def game_task_names() -> list[str]:
+    """The tasks whose evaluation plays an opponent (``--opponent``)."""
+    return [name for name, task in TASKS.items() if task.family == "game"]
+
+
 # ------------------------------------------------------------------------------------- public
 def evaluate(task: Task | str, policy: Any, team: str | None = None, opponent: Any = None,
              episodes: int | None = None, seed: int | None = None, workers: int = 1,
@@ -154,6 +184,12 @@ def evaluate(task: Task | str, policy: Any, team: str | None = None, opponent: A
     if isinstance(episodes, bool) or not float(episodes).is_integer() or episodes < 1:
         raise ValueError(f"episodes={episodes!r} must be an integer >= 1")
     episodes = int(episodes)
+    require_int("workers", workers, 1)
+    if opponent is not None and task.family != "game":
+        raise ValueError(f"opponent={opponent!r}: task {task.id!r} has no opponent to play (its "
+                         "other team, if any, is scripted inside the environment); only the "
+                         f"game tasks take one ({', '.join(game_task_names())})")
+    check_episodes_fit(task, episodes)
     seed = task.seed if seed is None else int(seed)
     start = time.perf_counter()
     own = task_policy(policy, side.team, task)
@@ -207,13 +243,28 @@ def csv_text(result: dict[str, Any]) -> str:
     return buffer.getvalue()
 
 
+#: Longest file-name stem :func:`output_stem` gives: well under the 255 bytes most file systems
+#: allow a name, leaving room for a suffix and the atomic writers' temporary ``.<name>.<random>``.
+MAX_STEM = 120
+
+
 def output_stem(result: dict[str, Any]) -> str:
-    """``<team>__<policy label>`` with path separators and keyword syntax made file-safe."""
+    """``<team>__<policy label>`` with path separators and keyword syntax made file-safe.
+
+    A stem longer than :data:`MAX_STEM` (a long scripted spec) is cut and ends in a hash of
+    the whole label instead, so that its file can be written ("File name too long" otherwise,
+    after the evaluation) and two long specs that differ only at the end do not collide.
+    """
     label = result["policy"]
     if result["opponent"]:
         label += f"__vs__{result['opponent']}"
-    safe = "".join(c if c.isalnum() or c in "-_.=" else "_" for c in label)
-    return f"{result['team']}__{safe}"
+    # ASCII only: a non-ASCII letter takes several bytes of the name's limit.
+    safe = "".join(c if (c.isascii() and c.isalnum()) or c in "-_.=" else "_" for c in label)
+    stem = f"{result['team']}__{safe}"
+    if len(stem) <= MAX_STEM:
+        return stem
+    digest = hashlib.sha256(label.encode("utf-8")).hexdigest()[:16]
+    return f"{stem[:MAX_STEM - len(digest) - 2]}__{digest}"
 
 
 def write_result(result: dict[str, Any], out: Path) -> list[Path]:
@@ -241,15 +292,18 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
                         help="episodes to play, >= 1 (default: the task's protocol)")
     parser.add_argument("--seed", type=int, default=None, help="seed of episode 0")
     parser.add_argument("--quick", action="store_true", help="the task's quick_episodes")
-    parser.add_argument("--workers", type=int, default=1)
+    parser.add_argument("--workers", type=int, default=1,
+                        help="processes for the episodes of scripted policies, >= 1")
     add_ray_argument(parser)
-    parser.add_argument("--out", type=Path, default=Path("results"))
+    parser.add_argument("--out", type=Path, default=Path("results"),
+                        help="results folder (checked writable before the episodes)")
     return parser.parse_args(argv)
 
 
 def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     """CLI entry point: evaluate, print the metrics, write JSON and CSV."""
     args = parse_args(argv)
+    check_output_dir(args.out)  # before the episodes, whose result it would then lose
     with open_executor(args.workers, args.ray) as executor:
         result = evaluate(args.task, args.policy, team=args.team, opponent=args.opponent,
                           episodes=args.episodes, seed=args.seed, workers=args.workers,

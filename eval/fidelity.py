@@ -14,7 +14,7 @@ rollouts of :mod:`mozzie_eval.pursuit_table`, the speed runs of :mod:`mozzie_eva
 the cells of :mod:`mozzie_eval.payoff_matrix` — and judges it "held" or "not held", with the
 reason where not. Every environment is the environment's default configuration apart from what
 the claim sets (Γ, α, N_P, the strategy), so the report follows the project's protocol; the one
-thing a claim sets beyond those is the steady state of Figs. 5.9 and 5.11 (MODEL.md): their
+thing a claim sets beyond those is the steady state of Figs. 5.9 and 5.11 (docs/model.md): their
 cells use the warm-up :data:`STEADY_WARMUP` instead of the environment's 10 s. Where the text's
 sentence and its own table or figure disagree, the claim follows what the table prints and says
 so (Table 4.2).
@@ -683,7 +683,7 @@ FIG_5_9_NP = (6, 10, 14)
 FIG_5_11_CELLS = ((0.8, 10), (0.9, 10), (0.7, 12), (0.7, 14))
 FIG_5_11_BOUNDARY = (0.7, 10)
 #: Warm-up (earliest arrival, s) of the Fig. 5.9 / 5.11 cells. Both figures are steady-state
-#: results (MODEL.md), and the environment's 10 s leaves the crystallised lattice (K_r = 0) still
+#: results (docs/model.md); the environment's 10 s leaves the crystallised lattice (K_r = 0) still
 #: ringing down from the disc start: its mean guardian speed is 0.088 m/s at 10 s, 0.013 at 20 s,
 #: 0.002 at 30 s (decay time ≈ 5 s; 100 swarms, N_P = 10). At 10 s velocity alignment (Γ = 0.7,
 #: N_P = 10) missed 5 of 4000 intruders, all arriving within 1.6 s of the warm-up, which a longer

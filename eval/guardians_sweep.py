@@ -44,7 +44,14 @@ from typing import Any
 
 import mozzie_envs
 from mozzie_envs.guardians.config import GuardiansConfig
-from mozzie_eval.io import read_json, remove_stale_temps, save_figure_atomic, write_json_atomic
+from mozzie_eval.extras import require_extra
+from mozzie_eval.io import (
+    check_output_dir,
+    read_json,
+    remove_stale_temps,
+    save_figure_atomic,
+    write_json_atomic,
+)
 from mozzie_eval.ray_backend import add_ray_argument, open_executor
 from mozzie_eval.sweep import CaptureResult, capture_probability, default_workers
 
@@ -264,6 +271,9 @@ def protocol_env(args: argparse.Namespace) -> dict[str, Any]:
 def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     """Run (or resume) the sweep, print one line per cell, write JSON and the figure."""
     args = parse_args(argv)
+    if not args.no_plot:  # before the cells, not after minutes of them
+        require_extra("matplotlib", "plot", "mozzie-guardians-sweep", "pass --no-plot")
+    check_output_dir(args.out)
     env = protocol_env(args)
     cells = grid(args.kr, args.gamma, args.n_guardians, args.layout, args.ref_gamma, args.ref_np)
     path = args.out / "guardians_sweep" / f"{args.strategy}.json"

@@ -43,10 +43,50 @@ def _atomic_target(path: str | os.PathLike, mode: str) -> Iterator[IO]:
         # Keep the permissions of a file being replaced; new files get the usual 0644.
         os.chmod(tmp, path.stat().st_mode & 0o777 if path.exists() else _NEW_FILE_MODE)
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as err:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
+        if isinstance(err, OSError) and err.filename is None:
+            # e.g. ENOSPC from write or fsync, which name no file: say which one it was.
+            raise OSError(err.errno, err.strerror, str(path)) from err
         raise
+
+
+#: Free space below which :func:`check_output_dir` calls a file system full: a command would
+#: compute for minutes and then fail to write its first result.
+MIN_FREE_BYTES = 2**20
+
+
+def check_output_dir(path: str | os.PathLike, name: str = "--out") -> Path:
+    """Refuse, before any work, an output folder that cannot be written; returns it as a Path.
+
+    ``path`` need not exist (the writers create it), but it must not be a file, nor lie under
+    one, and the folder it is (or its nearest existing parent) must be writable, not on a
+    read-only file system, and have at least :data:`MIN_FREE_BYTES` free. Creates nothing; a
+    refusal is a ValueError naming ``name`` and the path (one line from the console scripts).
+    """
+    path = Path(path)
+    existing = path
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if not existing.is_dir():
+        where = "is a file" if existing == path else f"lies under the file {existing}"
+        raise ValueError(f"{name}={str(path)!r} {where}, not a folder")
+    problem = None
+    try:
+        stats = os.statvfs(existing)
+    except (AttributeError, OSError):  # pragma: no cover - non-POSIX: no such check
+        stats = None
+    if stats is not None and stats.f_flag & os.ST_RDONLY:
+        problem = f"{existing} is on a read-only file system"
+    elif not os.access(existing, os.W_OK | os.X_OK):
+        problem = f"{existing} is not writable by this user (permission denied)"
+    elif stats is not None and stats.f_bavail * stats.f_frsize < MIN_FREE_BYTES:
+        problem = (f"the file system of {existing} is full "
+                   f"({stats.f_bavail * stats.f_frsize:,} bytes free)")
+    if problem:
+        raise ValueError(f"{name}={str(path)!r} cannot be written: {problem}")
+    return path
 
 
 def write_text_atomic(path: str | os.PathLike, text: str) -> Path:

@@ -29,6 +29,7 @@ import numpy as np
 from mozzie_envs.mosquito import SwarmModelConfig, random_walk, simulate_swarm
 from mozzie_envs.swarm_analysis import R_STAR, Trajectories, correlation_matrix, pair_values
 from mozzie_eval.evaluate import mean
+from mozzie_eval.extras import require_extra
 from mozzie_eval.io import save_figure_atomic, write_json_atomic
 
 #: Model label → how to make one swarm's trajectories from (males, frames, seed).
@@ -109,6 +110,7 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
 def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     """CLI entry point: measure, print the fractions, write the JSON and the figure."""
     args = parse_args(argv)
+    require_extra("matplotlib", "plot", "mozzie-mosquito-swarms")  # the figure, at the end
     report = measure(args.swarms, args.frames, args.males, args.seed)
     out = args.out / "mosquito_swarms"
     for label, result in report["models"].items():

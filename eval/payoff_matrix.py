@@ -73,6 +73,7 @@ import numpy as np
 
 import mozzie_envs
 from mozzie_envs.guardians.config import PAYOFF_PRESETS, GuardiansConfig
+from mozzie_eval.extras import require_extra
 from mozzie_eval.io import save_figure_atomic, write_json_atomic, write_text_atomic
 from mozzie_eval.policies import parse_spec
 from mozzie_eval.ray_backend import add_ray_argument, open_executor
@@ -469,6 +470,8 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
 def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     """Run every (guardian × intruder) cell, print one line per cell, write the result files."""
     args = parse_args(argv)
+    if not args.no_plot:  # the heat map, drawn after every cell
+        require_extra("matplotlib", "plot", "mozzie-payoff-matrix", "pass --no-plot")
     env = dict(QUICK_ENV) if args.quick else {}
     base = base_config(args.gamma, args.alpha, args.n_guardians, args.n_intruders, args.eta,
                        args.tau, env)

@@ -109,16 +109,37 @@ def is_model_path(spec: Any) -> bool:
         return False
 
 
-def model_algorithm(path: str | Path) -> str:
-    """The SB3 algorithm ("ppo", "sac", …) of a saved model, read from its ``data`` entry."""
+#: Entries every Stable-Baselines3 model zip has: its JSON attributes and the policy weights.
+MODEL_ENTRIES = ("data", "policy.pth")
+
+
+def model_data(path: str | Path) -> dict[str, Any]:
+    """The JSON ``data`` entry of a saved SB3 model, after checking the zip holds what SB3
+    needs (:data:`MODEL_ENTRIES`); a missing, foreign or damaged file is a ValueError naming
+    the file and what is wrong with it."""
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"policy={str(path)!r}: no such model file")
     try:
         with zipfile.ZipFile(path) as archive:
+            missing = [name for name in MODEL_ENTRIES if name not in archive.namelist()]
+            if missing:
+                raise ValueError(f"policy={str(path)!r} is not a Stable-Baselines3 model zip: "
+                                 f"it has no {' and no '.join(missing)} entry")
             data = json.loads(archive.read("data"))
-    except (zipfile.BadZipFile, KeyError, json.JSONDecodeError) as err:
-        raise ValueError(f"policy={str(path)!r} is not a Stable-Baselines3 model zip") from err
+    except (zipfile.BadZipFile, json.JSONDecodeError, UnicodeDecodeError, OSError) as err:
+        raise ValueError(f"policy={str(path)!r} is not a Stable-Baselines3 model zip, or is "
+                         f"damaged ({type(err).__name__}: {err})") from err
+    if not isinstance(data, dict) or not isinstance(data.get("policy_class", {}), dict):
+        raise ValueError(f"policy={str(path)!r}: its 'data' entry holds a "
+                         f"{type(data).__name__} where SB3 writes an object of the model's "
+                         "attributes: not a Stable-Baselines3 model, or damaged")
+    return data
+
+
+def model_algorithm(path: str | Path) -> str:
+    """The SB3 algorithm ("ppo", "sac", …) of a saved model, read from its ``data`` entry."""
+    data = model_data(path)
     module = str(data.get("policy_class", {}).get("__module__", ""))
     for algo in ALGORITHMS:
         if f".{algo}." in f".{module}.":
@@ -140,8 +161,35 @@ def load_model(path: str | Path, device: str = "cpu") -> Any:
     warn_untrusted(path)
     try:
         return getattr(stable_baselines3, algo.upper()).load(str(path), device=device)
-    except (zipfile.BadZipFile, EOFError, KeyError, RuntimeError) as err:
-        raise ValueError(f"policy={str(path)!r}: cannot load the model ({err})") from err
+    except Exception as err:  # a damaged entry: torch and SB3 raise many kinds of errors
+        raise ValueError(f"policy={str(path)!r}: cannot load the model: "
+                         f"{_damaged_entries(path) or 'SB3 refuses it'} "
+                         f"({type(err).__name__}: {_first_line(err)})") from err
+
+
+def _damaged_entries(path: str | Path) -> str:
+    """Which ``.pth`` entries of a model zip torch cannot read (only called after a failed
+    load, to name the entry at fault), e.g. ``"its policy.pth is damaged"``; '' if none."""
+    import io
+
+    import torch
+
+    bad = []
+    with zipfile.ZipFile(path) as archive:
+        for name in archive.namelist():
+            if name.endswith(".pth"):
+                try:
+                    torch.load(io.BytesIO(archive.read(name)), map_location="cpu",
+                               weights_only=True)
+                except Exception:  # any failure means torch cannot read the entry
+                    bad.append(name)
+    return f"its {' and '.join(bad)} {'is' if len(bad) == 1 else 'are'} damaged" if bad else ""
+
+
+def _first_line(err: BaseException) -> str:
+    """The first line of an error's message (torch's run over several lines)."""
+    text = str(err).strip()
+    return text.splitlines()[0] if text else ""
 
 
 def team_spaces(config: Any, team: str) -> tuple[Any, Any]:
@@ -170,7 +218,9 @@ def check_model_spaces(model: Any, config: Any, team: str, name: Any) -> None:
 
 
 def _make_scripted(cls: type, kwargs: dict[str, Any], spec: Any) -> Any:
-    """``cls(**kwargs)``; an unknown keyword or a value of the wrong type is a ValueError."""
+    """``cls(**kwargs)``; an unknown keyword, a value of the wrong type or out of the range the
+    baseline's constructor checks (a NaN or infinite gain, a bool for a number) is a
+    ValueError naming the spec and the keyword."""
     parameters = inspect.signature(cls).parameters
     if not any(p.kind is p.VAR_KEYWORD for p in parameters.values()):
         unknown = sorted(set(kwargs) - set(parameters))
@@ -179,7 +229,7 @@ def _make_scripted(cls: type, kwargs: dict[str, Any], spec: Any) -> Any:
                              f"keywords: {sorted(parameters)}")
     try:
         return cls(**kwargs)
-    except TypeError as err:
+    except (TypeError, ValueError) as err:  # the constructors check their own gains
         raise ValueError(f"policy {spec!r}: {err}") from err
 
 

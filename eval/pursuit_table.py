@@ -17,7 +17,7 @@ rest at O, target at [2, 0] with [−0.5, 0.7] m/s) until the first close encoun
 The deterministic conditions (``ideal``, ``saturated``, the near miss) run one episode with the
 control period ``--dt`` (default :data:`CONTROL_DT`, where their figures have converged); the
 noisy one keeps the 10 ms sample of its measurement model (:data:`NOISE_DT`). Energies and
-maxima are of the *commanded* acceleration, as Table 4.2 reports them (MODEL.md); the applied
+maxima are of the *commanded* acceleration, as Table 4.2 reports them (docs/model.md); the applied
 E_tot stands beside. T_cap is averaged over the captured episodes only; the ``captured`` column
 counts them.
 
@@ -49,12 +49,13 @@ import mozzie_envs
 from mozzie_baselines.pursuit import PURSUIT_LAWS, Naive
 from mozzie_envs.pursuit.batch import METRICS, PURSUER, TARGET
 from mozzie_envs.pursuit.config import FIG_4_6_INITIAL_STATE, PursuitConfig
+from mozzie_eval.extras import require_extra
 from mozzie_eval.io import new_figure, save_figure_atomic, write_json_atomic, write_text_atomic
 from mozzie_eval.rollout import RolloutResult, rollout
 
 #: Control period (s) of the deterministic conditions. The laws are continuous-time and the core
 #: integrates exactly under a zero-order hold, so dt is the laws' sampling period (sub-stepping
-#: the physics under a held command would change nothing). MODEL.md (Chapter 5 readings) asks for
+#: the physics under a held command would change nothing). docs/model.md asks for
 #: figures at a dt where they have converged: the ideal Fig. 4.6 figures move < 2 % from 0.01 on,
 #: but after the near miss of Fig. 4.7 SlidingMode's E_tot is 1393 at 0.01, 52 at 0.001, 27.8 at
 #: 0.0002, 26.7 at 0.0001 and 26.2 at 0.00005 (first order: ≈ 4 % above its limit here; J and
@@ -440,6 +441,8 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
 def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     """Run the comparison, print the tables, write the files; returns the JSON report."""
     args = parse_args(argv)
+    if not args.no_plots:  # the figures, drawn after the runs
+        require_extra("matplotlib", "plot", "mozzie-pursuit-table", "pass --no-plots")
     out = args.out / "pursuit_table"
     configs = condition_configs(args.dt)
     results = run_all(configs, args.seeds, args.seed, record=not args.no_plots)

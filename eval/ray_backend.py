@@ -28,6 +28,8 @@ import contextlib
 from collections.abc import Callable, Iterator
 from typing import Any
 
+from mozzie_eval.extras import require_extra
+
 #: What ``--ray`` says in every script's help.
 RAY_HELP = ("run the chunks on a Ray cluster: 'auto' (the cluster this machine joined with "
             "`ray start`), its head's HOST:PORT or ray://HOST:10001, or 'local' (a Ray "
@@ -35,12 +37,11 @@ RAY_HELP = ("run the chunks on a Ray cluster: 'auto' (the cluster this machine j
 
 
 def import_ray() -> Any:
-    """The ``ray`` module, or an ImportError that says how to install it."""
-    try:
-        import ray
-    except ImportError as error:  # pragma: no cover - depends on the environment
-        raise ImportError("--ray needs Ray: pip install \"ray>=2.61,<3\" (or the project's "
-                          "rllib extra: pip install -e \".[rllib]\")") from error
+    """The ``ray`` module, or a :class:`~mozzie_eval.extras.MissingExtraError` (a ValueError)
+    that names the extra to install."""
+    require_extra("ray", "rllib", "--ray")
+    import ray
+
     return ray
 
 
@@ -84,9 +85,23 @@ class RayExecutor(concurrent.futures.Executor):
         self._owned = False
 
 
+class RayAddress(argparse.Action):
+    """``--ray ADDRESS``, stored once Ray is known to import: a missing Ray is refused while
+    the command line is read, before any work, as a
+    :class:`~mozzie_eval.extras.MissingExtraError` (one line from the console scripts; an
+    argparse type error would print the usage too)."""
+
+    def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace,
+                 values: Any, option_string: str | None = None) -> None:
+        """Check that Ray imports, then store the address."""
+        require_extra("ray", "rllib", option_string or "--ray")
+        setattr(namespace, self.dest, values)
+
+
 def add_ray_argument(parser: argparse.ArgumentParser) -> None:
     """The scripts' ``--ray ADDRESS`` option (default: none, the local run)."""
-    parser.add_argument("--ray", metavar="ADDRESS", default=None, help=RAY_HELP)
+    parser.add_argument("--ray", metavar="ADDRESS", default=None, action=RayAddress,
+                        help=RAY_HELP)
 
 
 @contextlib.contextmanager

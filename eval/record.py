@@ -47,6 +47,7 @@ import numpy as np
 from mozzie_envs.core.validation import require_int
 from mozzie_envs.tasks import Task, get_task
 from mozzie_eval.evaluate import add_policy_arguments, output_stem
+from mozzie_eval.extras import require_extra
 from mozzie_eval.io import write_bytes_atomic, write_with_atomic
 from mozzie_eval.policies import policy_label, task_policy
 from mozzie_eval.sweep import prepare_policy
@@ -382,6 +383,10 @@ def main(argv: Sequence[str] | None = None) -> Path:
     """CLI entry point: record one episode and write it; returns the file's path."""
     args = parse_args(argv)
     fmt = check_format(args.format)
+    # Before the episode is played: the frames are drawn with pygame, an mp4 by matplotlib.
+    require_extra("pygame", "render", "mozzie-record")
+    if fmt == "mp4":
+        require_extra("matplotlib", "plot", "mozzie-record --format mp4")
     fps = _check_fps(args.fps)
     if fmt == "gif" and fps > MAX_GIF_FPS:
         raise ValueError(f"--fps {args.fps:g}: GIF players show at most {MAX_GIF_FPS} frames/s")

@@ -10,8 +10,8 @@ Usage::
 §5.3.2 picks, for each magnitude K_r of the random force (5.17), the intensity W of its Brownian
 heading (5.18) that maximises the guardians' mean speed in the swarming phase (average over
 agents and time), using Table 5.1 and Table 5.3's nominal parameters. Here W is the
-continuous-time intensity of MODEL.md (θ += W √dt N(0, 1), rad/√s), so the result does not depend
-on dt.
+continuous-time intensity of docs/model.md (θ += W √dt N(0, 1), rad/√s), so the result does not
+depend on dt.
 
 Each (K_r, W) runs ``--envs`` environments of the nominal configuration with
 ``RandomSwarming(k_r=K_r, w=W)`` for ``--settle`` + ``--measure`` seconds, the intruder scheduled
@@ -40,6 +40,7 @@ import numpy as np
 import mozzie_envs
 from mozzie_envs.guardians.batch import GuardiansBatch
 from mozzie_envs.guardians.config import GuardiansConfig
+from mozzie_eval.extras import require_extra
 from mozzie_eval.io import read_json, save_figure_atomic, write_json_atomic
 from mozzie_eval.ray_backend import add_ray_argument, open_executor
 from mozzie_eval.sweep import default_workers
@@ -189,6 +190,7 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
 def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     """Measure every (K_r, W), print the maximisers and the dict literal, write JSON + PNG."""
     args = parse_args(argv)
+    require_extra("matplotlib", "plot", "mozzie-swarm-speed")  # the figure, at the end
     start = time.perf_counter()
     if args.refit is not None:
         previous = read_json(args.refit)

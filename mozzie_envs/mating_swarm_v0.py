@@ -69,7 +69,7 @@ from pettingzoo import ParallelEnv
 
 from mozzie_envs.core.validation import check_seed, stack_actions
 from mozzie_envs.faces import aec_factories, check_step_actions, finite, parallel_metadata
-from mozzie_envs.mosquito.mating import MatingModelConfig, MatingSwarm
+from mozzie_envs.mosquito.mating import MatingModelConfig, MatingSwarm, check_swarm_memory
 
 __all__ = ["MatingSwarmParallelEnv", "parallel_env", "env", "raw_env"]
 
@@ -92,6 +92,9 @@ class MatingSwarmParallelEnv(ParallelEnv):
                              f"{cfg.n_female_learners}: the environment needs at least one "
                              "learner (the scripted model alone is mozzie_envs.mosquito."
                              "MatingSwarm)")
+        # Here, not at the first reset (which builds the swarm): a swarm too large for memory
+        # is refused naming its sizes when the environment is made, as the other families do.
+        check_swarm_memory(cfg, 1)
         self.render_mode = None
         self.males = [f"male_{i}" for i in range(cfg.n_learners)]
         self.females = [f"female_{j}" for j in range(cfg.n_female_learners)]

@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import re
+import time
 
 import gymnasium
 import numpy as np
@@ -13,11 +14,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mozzie_envs import guardians_v1, pursuit_v0
+from mozzie_envs import guardians_v1, mating_swarm_v0, pursuit_v0
 from mozzie_envs.core import kernels, validation
 from mozzie_envs.guardians import GuardiansConfig
 from mozzie_envs.guardians.batch import GuardiansBatch
 from mozzie_envs.guardians.intruders import BreakAway
+from mozzie_envs.mosquito.mating import MatingModelConfig, MatingSwarm
 from mozzie_envs.pursuit import PursuitConfig
 from mozzie_envs.pursuit.batch import PursuitBatch
 from mozzie_envs.pursuit.gym_env import PursuitEnv, PursuitVectorEnv
@@ -112,6 +114,33 @@ def test_dt_longer_than_the_horizon_is_refused_alike(cls):
     assert cls(dt=0.5, max_time=0.5).max_steps == 1
 
 
+def test_mating_swarm_dt_longer_than_the_horizon_is_refused_like_the_others():
+    with pytest.raises(ValueError, match=re.escape(
+            "dt=5 must be <= the episode horizon max_time=1 s")):
+        mating_swarm_v0.parallel_env(dt=5, max_time=1)
+    with pytest.raises(ValueError, match=re.escape("dt=1.0 must be <= the episode horizon")):
+        MatingModelConfig(dt=1.0, max_time=0.5)
+    assert MatingModelConfig(dt=0.5, max_time=0.5).max_steps == 1
+
+
+@pytest.mark.parametrize("make, name", [
+    (lambda: guardians_v1.parallel_env(n_guardians=10**12), "n_guardians=1000000000000"),
+    (lambda: guardians_v1.parallel_env(n_guardians=10**9, intruders="agents"),
+     "n_guardians=1000000000"),
+    (lambda: mating_swarm_v0.parallel_env(n_males=10**12), "n_males=1000000000000"),
+    (lambda: mating_swarm_v0.parallel_env(n_females=10**12), "n_females=1000000000000"),
+    (lambda: mating_swarm_v0.parallel_env(k_neighbors=10**12), "k_neighbors=1000000000000"),
+    (lambda: MatingSwarm(MatingModelConfig(n_males=10**7), 1), "n_males=10000000"),
+])
+def test_a_swarm_larger_than_memory_is_refused_at_once_naming_its_size(make, name):
+    # Before the per-agent names, the spaces or any array are built (a MemoryError after
+    # 43 s, or a raw numpy one, before).
+    start = time.perf_counter()
+    with pytest.raises(ValueError, match=re.escape(name) + r".*more than this machine's"):
+        make()
+    assert time.perf_counter() - start < 5
+
+
 def test_a_batch_larger_than_memory_is_refused_naming_its_sizes(monkeypatch):
     monkeypatch.setattr(validation, "physical_memory", lambda: 10**6)
     with pytest.raises(ValueError, match=r"num_envs=1000 with n_guardians=10, .*more than "
@@ -120,6 +149,9 @@ def test_a_batch_larger_than_memory_is_refused_naming_its_sizes(monkeypatch):
     with pytest.raises(ValueError, match=r"num_envs=100 with latency=5 s \(500 steps\)"):
         PursuitBatch(PursuitConfig(latency=5.0), 100)
     GuardiansBatch(GuardiansConfig(), 1)  # small enough
+    with pytest.raises(ValueError, match=r"num_swarms=1000 with n_males=10, n_females=1, "):
+        MatingSwarm(MatingModelConfig(), 1000)
+    MatingSwarm(MatingModelConfig(), 1)
     monkeypatch.setattr(validation, "physical_memory", lambda: None)  # unknown: no check
     PursuitBatch(PursuitConfig(latency=5.0), 100)
 

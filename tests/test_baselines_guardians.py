@@ -259,7 +259,7 @@ def test_random_swarming_forces():
 
 @pytest.mark.parametrize("cls", [RandomSwarming, VelocityAlignment])
 def test_an_unrecognised_intruder_is_not_a_swarm_neighbour(cls):
-    """(5.16) ranges over the swarm (MODEL.md): an intruder perceived within ρ_s but not yet
+    """(5.16) ranges over the swarm (docs/model.md): an intruder perceived within ρ_s but not yet
     recognised (flag ½) adds no spacing force, and is not pursued; a guardian in its slot would
     push, and a recognised intruder (flag 1) switches to pursuit (5.9)."""
     config = ALERT_CONFIG if cls is VelocityAlignment else CONFIG

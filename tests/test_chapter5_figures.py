@@ -1,9 +1,9 @@
 """Figs. 5.9 and 5.11 under the default protocol, with the dissertation's claims as oracles.
 
-Both figures are steady-state results (MODEL.md): the default start, at rest uniform in a disc
+Both figures are steady-state results (docs/model.md): the default start, at rest uniform in a disc
 the formed swarm's size, must give the P_cap of a long warm-up, whichever strategy plays. The
 trial budgets are small; each bound is one the claim makes and a wrong default would break
-(measured at 200–300 trials in the README).
+(measured at 200–300 trials in docs/results.md).
 """
 
 from __future__ import annotations

@@ -134,7 +134,7 @@ def fig_5_9(curves, n=1000):
     return {"kr": list(fidelity.FIG_5_9_KR), "curves": {k: curve(v, n) for k, v in curves.items()}}
 
 
-# P_cap per mille on the 0–0.9 grid, shaped like the steady-state measurements (README).
+# P_cap per mille on the 0–0.9 grid, shaped like the steady-state measurements (docs/results.md).
 PEAK_03 = [0, 180, 470, 590, 570, 460, 430, 350, 260, 230]
 PEAK_05 = [0, 0, 30, 180, 257, 268, 265, 222, 150, 170]
 FLAT_TOP = [0, 0, 0, 0, 32, 85, 100, 93, 98, 90]

@@ -63,10 +63,13 @@ from pathlib import Path
 from typing import Any
 
 import mozzie_envs
+from mozzie_envs.core.validation import require_int
 from mozzie_envs.sb3 import FrozenPolicy
 from mozzie_envs.tasks import Task, get_task
 from mozzie_eval.evaluate import evaluate
+from mozzie_eval.extras import require_extra
 from mozzie_eval.io import (
+    check_output_dir,
     read_json,
     remove_stale_temps,
     to_jsonable,
@@ -83,7 +86,7 @@ from mozzie_eval.payoff_matrix import (
 from mozzie_eval.policies import is_model_path, make_policy, policy_label, task_policy
 from mozzie_train.pool import PolicyPool
 from mozzie_train.runs import CHECKPOINT_ZIP, git_state, now, versions
-from mozzie_train.sb3 import ALGORITHMS, set_dotted, train
+from mozzie_train.sb3 import ALGORITHMS, effective_hyperparams, set_dotted, train
 
 DEFAULT_TASK = "guardians-vs-intruders"
 TEAMS = ("guardians", "intruders")
@@ -368,8 +371,9 @@ def train_game(task: Task | str = DEFAULT_TASK, algo: str = "ppo", rounds: int |
     algo = str(algo).lower()
     if algo not in ALGORITHMS:
         raise ValueError(f"algo={algo!r} must be one of {tuple(ALGORITHMS)}")
-    seed = int(seed)
+    seed = require_int("seed", seed, 0)
     game_dir = Path(run_dir) if run_dir is not None else default_run_dir(task, algo, seed)
+    check_output_dir(game_dir, "run_dir")
     state_path = game_dir / STATE_FILE
     remove_stale_temps(game_dir)  # of a write that a killed game left unfinished
     settings = {"timesteps": timesteps, "hyperparams": hyperparams}
@@ -395,6 +399,9 @@ def train_game(task: Task | str = DEFAULT_TASK, algo: str = "ppo", rounds: int |
                    or task.quick_episodes)
     if episodes < 1:
         raise ValueError(f"episodes={episodes} must be >= 1")
+    # Every phase's settings, checked before game.json exists: a refused game leaves no files
+    # (train() would refuse them only at the first phase, after the game's records).
+    effective_hyperparams(algo, task, hyperparams, timesteps)
     if state["rounds"] != rounds:
         state["complete"] = False
     state["rounds"], config["episodes"] = rounds, episodes
@@ -528,6 +535,7 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
 def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     """CLI entry point: train the rounds, run the cross-play, print the J_G table."""
     args = parse_args(argv)
+    require_extra("matplotlib", "plot", "mozzie-game")  # the cross-play heat map, at the end
     result = train_game(args.task, args.algo, rounds=args.rounds, timesteps=args.timesteps,
                         seed=args.seed, run_dir=args.run_dir, resume=args.resume,
                         episodes=args.episodes, hyperparams=args.hyperparams,

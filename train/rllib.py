@@ -66,6 +66,7 @@ from typing import Any
 import numpy as np
 
 from mozzie_envs.tasks import Task
+from mozzie_eval.extras import require_extra
 from mozzie_eval.io import read_json, to_jsonable, write_json_atomic, write_with_atomic
 from mozzie_eval.policies import RLLIB_ACTOR_ACTIVATIONS
 from mozzie_eval.policies import RLLIB_ACTOR_FORMAT as ACTOR_FORMAT
@@ -93,12 +94,9 @@ ENV_NAME = "mozzie_task"
 
 
 def _require_ray() -> None:
-    try:
-        import ray  # noqa: F401
-        import ray.rllib  # noqa: F401
-    except ImportError as err:
-        raise ImportError("train.rllib needs RLlib: pip install -e '.[rllib]' (ray[rllib] 2.61 "
-                          "pins gymnasium 1.2.2: use an environment of its own)") from err
+    """RLlib must import (one line naming the extra otherwise, before any work); ray[rllib]
+    2.61 pins gymnasium 1.2.2, so it is best installed in an environment of its own."""
+    require_extra("ray.rllib", "rllib", "mozzie-train-rllib")
 
 
 # ---------------------------------------------------------------------------- settings

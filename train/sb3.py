@@ -105,9 +105,10 @@ from stable_baselines3.common.noise import NormalActionNoise
 from stable_baselines3.common.utils import LinearSchedule
 from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
+from mozzie_envs.core.validation import require
 from mozzie_envs.sb3 import SharedVecEnv
 from mozzie_envs.tasks import TASKS, VALIDATION_OFFSET, Task, get_task
-from mozzie_eval.io import remove_stale_temps, to_jsonable, write_text_atomic
+from mozzie_eval.io import check_output_dir, remove_stale_temps, to_jsonable, write_text_atomic
 from mozzie_eval.policies import make_policy, policy_label, task_policy, warn_untrusted
 from mozzie_eval.sweep import prepare_policy
 from mozzie_train import extractors, warm_start
@@ -176,14 +177,29 @@ _Loader.add_implicit_resolver(
     list("-+0123456789."))
 
 
-def parse_yaml(text: str) -> Any:
-    """YAML text (safe; ``3e-4`` is a float)."""
-    return yaml.load(text, Loader=_Loader)  # safe: _Loader is a SafeLoader
+def parse_yaml(text: str, source: str = "YAML") -> Any:
+    """YAML text (safe; ``3e-4`` is a float). Malformed text, or a tag the safe loader refuses
+    (``!!python/object/apply:…``: it would run code), is a one-line ValueError naming
+    ``source`` (the file, or the ``--set`` assignment) and the line."""
+    try:
+        return yaml.load(text, Loader=_Loader)  # safe: _Loader is a SafeLoader
+    except yaml.YAMLError as err:
+        mark = getattr(err, "problem_mark", None)
+        where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark is not None else ""
+        problem = getattr(err, "problem", None) or str(err).splitlines()[0]
+        raise ValueError(f"{source}: not valid YAML for the safe loader: {problem}{where}"
+                         ) from err
 
 
 def load_yaml(path: str | Path) -> dict[str, Any]:
     """A YAML file holding a mapping (an empty file is an empty mapping)."""
-    data = parse_yaml(Path(path).read_text(encoding="utf-8")) or {}
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except UnicodeDecodeError as err:
+        raise ValueError(f"{path}: not a YAML text file ({err})") from err
+    except IsADirectoryError as err:
+        raise ValueError(f"{path} is a folder, not a YAML file") from err
+    data = parse_yaml(text, str(path)) or {}
     if not isinstance(data, dict):
         raise ValueError(f"{path}: expected a mapping of hyperparameters, not "
                          f"{type(data).__name__}")
@@ -232,7 +248,7 @@ def set_dotted(mapping: dict[str, Any], assignment: str) -> dict[str, Any]:
         node = node.setdefault(part, {})
         if not isinstance(node, dict):
             raise ValueError(f"--set {assignment!r}: {part!r} is not a mapping")
-    node[last] = parse_yaml(text)
+    node[last] = parse_yaml(text, f"--set {assignment!r}")
     return mapping
 
 
@@ -249,12 +265,26 @@ def _integer(hp: dict[str, Any], key: str, minimum: int, optional: bool = False)
 
 
 def _activation(value: Any) -> type[torch.nn.Module]:
+    """The activation class of ``policy_kwargs.activation_fn``: a name of
+    :data:`ACTIVATIONS` or of a torch.nn module that SB3 can build with no arguments and that
+    maps a tensor to one of its shape (an element-wise activation); otherwise a ValueError
+    naming the key, not an error from inside SB3 that names only the class."""
     if isinstance(value, type) and issubclass(value, torch.nn.Module):
-        return value
-    cls = ACTIVATIONS.get(str(value).lower()) or getattr(torch.nn, str(value), None)
+        cls = value
+    else:
+        cls = ACTIVATIONS.get(str(value).lower()) or getattr(torch.nn, str(value), None)
+    rule = f"must be one of {sorted(ACTIVATIONS)} or a torch.nn activation's class name"
     if not (isinstance(cls, type) and issubclass(cls, torch.nn.Module)):
-        raise ValueError(f"activation_fn={value!r} must be one of {sorted(ACTIVATIONS)} or a "
-                         "torch.nn class name")
+        raise ValueError(f"policy_kwargs.activation_fn={value!r} {rule}")
+    try:  # SB3 calls activation_fn() and applies it between the layers
+        probe = torch.zeros(2, 3)
+        ok = cls()(probe).shape == probe.shape
+    except Exception:  # a module that needs arguments, or is no element-wise function
+        ok = False
+    if not ok:
+        raise ValueError(f"policy_kwargs.activation_fn={value!r} is not an activation "
+                         f"(torch.nn.{cls.__name__}() does not map a tensor to one of its "
+                         f"shape): it {rule}")
     return cls
 
 
@@ -264,6 +294,11 @@ def _activation_name(cls: type[torch.nn.Module]) -> str:
 
 #: Hyperparameters that must be integers >= 1 (SB3 asserts some, fails late on others).
 POSITIVE_INTEGERS = ("n_steps", "batch_size", "n_epochs", "buffer_size")
+#: Hyperparameters that are fractions: (key, whether 0 is allowed); all are at most 1. A
+#: discount γ > 1 makes returns diverge; SB3 would train on without a word.
+FRACTIONS = (("gamma", False), ("gae_lambda", True), ("tau", False))
+#: Torch device types mozzie-train runs on (with "auto": CUDA if there is a GPU, else CPU).
+DEVICE_TYPES = ("cpu", "cuda", "mps")
 
 
 def _check_types(hp: dict[str, Any], cls: type[BaseAlgorithm]) -> None:
@@ -338,6 +373,11 @@ def check_hyperparams(hp: dict[str, Any], algo: str) -> dict[str, Any]:
         raise ValueError(f"hyperparameters {unknown} are neither mozzie-train's {list(TRAIN_KEYS)} "
                          f"nor keyword arguments of {cls.__name__}: {sorted(accepted)}")
     _check_types(hp, cls)
+    for key, zero in FRACTIONS:
+        if key in hp:
+            value = hp[key]
+            require((0 <= value if zero else 0 < value) and value <= 1, key, value,
+                    f"be in {'[' if zero else '('}0, 1]")
     starts = inspect.signature(cls.__init__).parameters.get("learning_starts")
     if starts is not None:
         learning_starts = hp.get("learning_starts", starts.default)
@@ -445,6 +485,41 @@ def _effective_hyperparams(algo: str, task: Task, recorded: dict[str, Any] | Non
     return hp
 
 
+def effective_hyperparams(algo: str, task: Task, hyperparams: dict[str, Any] | None = None,
+                          timesteps: int | None = None) -> dict[str, Any]:
+    """The checked hyperparameters a new :func:`train` run of ``algo`` on ``task`` would use
+    (the YAML entry, ``hyperparams`` over it, ``timesteps`` over both); ValueError names a bad
+    one. For callers that start several runs and must refuse bad settings before writing."""
+    return _effective_hyperparams(algo, task, None, hyperparams, {"n_timesteps": timesteps})
+
+
+def check_device(device: Any) -> str:
+    """The torch device to train on, checked before any work: ``"auto"`` (CUDA when a GPU is
+    available, else CPU: returned resolved, so that ``run.json`` records the device used),
+    ``"cpu"``, ``"cuda"``/``"cuda:N"`` with that GPU present, or ``"mps"`` where available.
+    Anything else is a one-line ValueError naming ``device`` (not a torch RuntimeError, nor a
+    run that records a GPU it never had)."""
+    text = str(device)
+    if text == "auto":
+        return "cuda" if torch.cuda.is_available() else "cpu"
+    try:
+        dev = torch.device(text)
+    except (RuntimeError, TypeError, ValueError) as err:
+        raise ValueError(f"device={text!r} is not a torch device; use one of 'auto', "
+                         f"{', '.join(repr(t) for t in DEVICE_TYPES)} (or 'cuda:N')") from err
+    require(dev.type in DEVICE_TYPES, "device", text, f"be 'auto' or of type {DEVICE_TYPES}")
+    if dev.type == "cuda":
+        gpus = torch.cuda.device_count() if torch.cuda.is_available() else 0
+        require((dev.index or 0) < gpus, "device", text,
+                f"name a CUDA GPU of this machine, which has {gpus} "
+                f"(torch {torch.__version__}{'' if torch.version.cuda else ', a CPU-only build'})"
+                "; use --device cpu")
+    if dev.type == "mps":
+        require(torch.backends.mps.is_available(), "device", text,
+                "be available (this machine has no usable MPS device); use --device cpu")
+    return text
+
+
 def default_run_dir(task: Task | str, algo: str, seed: int, team: str) -> Path:
     """``runs/<task id>/<algo>_<team>_seed<seed>`` (relative to the working directory)."""
     task = get_task(task) if isinstance(task, str) else task
@@ -473,6 +548,7 @@ def train(task: Task | str, algo: str = "ppo", *, timesteps: int | None = None, 
             or torch_threads < 1:
         raise ValueError(f"torch_threads={torch_threads!r} must be an integer >= 1")
     torch.set_num_threads(int(torch_threads))
+    device = check_device(device)
     task = get_task(task) if isinstance(task, str) else task
     algo, cls = _algorithm(algo)
     team = task.side(team).team
@@ -480,6 +556,7 @@ def train(task: Task | str, algo: str = "ppo", *, timesteps: int | None = None, 
         raise ValueError(f"seed={seed!r} must be an integer >= 0")
     seed = int(seed)
     run_dir = Path(run_dir) if run_dir is not None else default_run_dir(task, algo, seed, team)
+    check_output_dir(run_dir, "run_dir")  # before the training it would then lose
     has_checkpoint = (run_dir / CHECKPOINT_ZIP).exists()
     if resume and not has_checkpoint:
         raise ValueError(f"resume: {run_dir} holds no {CHECKPOINT_ZIP} to resume from")
@@ -593,13 +670,16 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
                         help="YAML mapping merged over the task's entry")
     parser.add_argument("--set", dest="assignments", action="append", default=[],
                         metavar="KEY=VALUE", help="override one hyperparameter (YAML value)")
-    parser.add_argument("--eval-freq", type=int, default=None)
+    parser.add_argument("--eval-freq", type=int, default=None,
+                        help="validate every N timesteps, >= 0 (0: only at the end)")
     parser.add_argument("--eval-episodes", type=int, default=None)
     parser.add_argument("--checkpoint-freq", type=int, default=None)
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--no-tensorboard", action="store_true", help="no tb/ logs")
     parser.add_argument("--verbose", action="store_true", help="SB3's logs on stdout")
-    parser.add_argument("--device", default="cpu")
+    parser.add_argument("--device", default="cpu",
+                        help="torch device: cpu (default), cuda, cuda:N, mps or auto; refused "
+                        "where this machine does not have it")
     parser.add_argument("--torch-threads", type=int, default=1,
                         help="PyTorch intra-op threads (default 1; 2 speeds up the slot encoder's "
                         "updates by ~1.4x on an otherwise idle 2-core machine, and slows "

@@ -15,7 +15,8 @@ from mozzie_envs.guardians.pursuit import PURSUIT_DAMPING_RATIO  # noqa: F401 (r
 
 
 def require_direction(direction: int) -> int:
-    if direction not in (1, -1):
+    """An orbit's direction: +1 or -1 (not True, which equals 1)."""
+    if isinstance(direction, (bool, np.bool_)) or direction not in (1, -1):
         raise ValueError(f"direction={direction!r} must be +1 (counter-clockwise) or -1")
     return int(direction)
 
@@ -33,7 +34,7 @@ class GuardianPolicy:
     2·PURSUIT_DAMPING_RATIO·√c. The text leaves both open; with Table 5.1 the defaults are
     c = ū_P/ρ_s = 2.7 s⁻², the bound of (5.3) (the stiffest spring Prop. 5.2 allows, and the c of
     the capture certificate), and b = 4√c ≈ 6.6 s⁻¹, damping ratio 2 (over-damped, §5.2.2);
-    with them random swarming and velocity alignment reproduce Figs. 5.9 and 5.11 (README).
+    with them random swarming and velocity alignment reproduce Figs. 5.9 and 5.11 (docs/results.md).
     """
 
     def __init__(self, *, c: float | None = None, b: float | None = None):

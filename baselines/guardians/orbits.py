@@ -11,7 +11,7 @@ import numpy as np
 from mozzie_baselines.guardians.base import GuardianPolicy, require_direction
 from mozzie_envs import analysis
 from mozzie_envs.core.dynamics import saturate_norm
-from mozzie_envs.core.validation import require_nonnegative, require_positive
+from mozzie_envs.core.validation import require_nonnegative, require_positive, require_range
 from mozzie_envs.core.vectors import cross, norm, perp, unit
 from mozzie_envs.guardians.config import GuardianInit, GuardiansConfig
 
@@ -87,9 +87,8 @@ class Orbiting(GuardianPolicy):
         self._r_min = None if r_min is None else require_nonnegative("r_min", r_min)
         self._v_max = None if v_max is None else require_positive("v_max", v_max)
         self.eps_orb = None if eps_orb is None else require_positive("eps_orb", eps_orb)
-        self.omega_orb = omega_orb
-        if omega_orb is not None and not 0.0 <= float(omega_orb) <= 1.0:
-            raise ValueError(f"omega_orb={omega_orb!r} must be in [0, 1]")
+        self.omega_orb = None if omega_orb is None else require_range("omega_orb", omega_orb,
+                                                                      0.0, 1.0)
         self.k_c = require_positive("k_c", k_c)
         self.steer_gain = require_nonnegative("steer_gain", steer_gain)
         self.direction = require_direction(direction)

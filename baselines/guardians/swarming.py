@@ -10,13 +10,19 @@ import numpy as np
 
 from mozzie_baselines.guardians.base import GuardianPolicy
 from mozzie_envs.core import kernels
-from mozzie_envs.core.validation import require_nonnegative, require_positive
+from mozzie_envs.core.validation import (
+    require,
+    require_bounded,
+    require_nonnegative,
+    require_positive,
+    require_range,
+)
 from mozzie_envs.guardians.layout import GuardianObservation
 
 #: Speed-maximising noise intensity W (rad/√s, continuous time: θ += W √dt N(0, 1)) of the random
 #: force (5.17)–(5.18) for each K_r, found as Fig. 5.7 does by ``mozzie-swarm-speed``
 #: (Table 5.1/5.3 nominal swarm, 32 swarms × 40 s per point, dt = 0.02 s). The maxima sit near
-#: √2 rad/√s for every K_r; Table 5.3's W = 0.13 per 0.01 s step is ≈ 1.3 rad/√s (MODEL.md).
+#: √2 rad/√s for every K_r; Table 5.3's W = 0.13 per 0.01 s step is ≈ 1.3 rad/√s (docs/model.md).
 #: Rerun with the float32 observations it finds the same within 0.02 rad/√s but at K_r = 0.1
 #: (1.58, where the speed curve is flat about its maximum); the table is kept.
 SPEED_MAXIMISING_W: dict[float, float] = {
@@ -38,16 +44,18 @@ class RandomSwarming(GuardianPolicy):
 
     * (5.15) F_cent = −k_c r − b_c v;
     * (5.16) F_spac = −k_s Σ_{j: ‖r_i/j‖ ≤ ρ_0} (1 − x_0/‖r_i/j‖) r_i/j − b_s Σ_j v_i/j, with the
-      b_s term inside the sum (MODEL.md), r_i/j = −``rel_pos``, v_i/j = −``rel_vel``, over the
+      b_s term inside the sum (docs/model.md), r_i/j = −``rel_pos``, v_i/j = −``rel_vel``, over the
       perceived guardians only: a perceived intruder, recognised or not, is not a member of the
-      swarm (MODEL.md; otherwise the spacing push moves a static lattice along the intruder's
+      swarm (docs/model.md; otherwise the spacing push moves a static lattice along the intruder's
       path before recognition and K_r = 0 captures below Γ = 1, against Prop. 5.1);
     * (5.17) F_rand = K_r ū_P [cos θ_i, sin θ_i], (5.18) θ_i Brownian: θ uniform at the first
-      call after reset, then θ += W √dt N(0, 1) each call, W in rad/√s (MODEL.md's
+      call after reset, then θ += W √dt N(0, 1) each call, W in rad/√s (docs/model.md's
       continuous-time reading of Table 5.3's W = 0.13 per 0.01 s step ≈ 1.3 rad/√s).
 
     Table 5.3 defaults: k_c = 1, b_c = 0.5, ρ_0 = ρ_s, k_s = 4, x_0 = ρ_s, b_s = 0, K_r = 0.5;
     ``w="speed-maximising"`` interpolates :data:`SPEED_MAXIMISING_W` in K_r, or give a number.
+    K_r is in [0, 1]: the random force K_r ū_P is at most the acceleration bound ū_P (Figs.
+    5.9 and 5.11 sweep that range); every gain is checked, naming it (ValueError).
     With x_0 = ρ_0 the spacing term is purely repulsive within ρ_s.
     """
 
@@ -56,7 +64,7 @@ class RandomSwarming(GuardianPolicy):
                  k_s: float = 4.0, x_0: float | None = None, b_s: float = 0.0,
                  c: float | None = None, b: float | None = None):
         super().__init__(c=c, b=b)
-        self.k_r = require_nonnegative("k_r", k_r)
+        self.k_r = require_range("k_r", k_r, 0.0, 1.0)
         if isinstance(w, str):
             if w != "speed-maximising":
                 raise ValueError(f"w={w!r} must be a number or 'speed-maximising'")
@@ -119,12 +127,9 @@ class Elongated(RandomSwarming):
 
     def __init__(self, *, psi_hat: float = math.pi / 4, sigma: float = 2.0, **kwargs: Any):
         super().__init__(**kwargs)
-        self.psi_hat = float(psi_hat)
-        if not math.isfinite(self.psi_hat):
-            raise ValueError(f"psi_hat={psi_hat!r} must be finite")
-        self.sigma = float(sigma)
-        if not (math.isfinite(self.sigma) and self.sigma > 1.0):
-            raise ValueError(f"sigma={sigma!r} must be > 1 (5.21)")
+        self.psi_hat = require_bounded("psi_hat", psi_hat)
+        self.sigma = require_bounded("sigma", sigma)
+        require(self.sigma > 1.0, "sigma", sigma, "be > 1 (5.21)")
         cos, sin = math.cos(self.psi_hat), math.sin(self.psi_hat)
         rot = np.array([[cos, sin], [-sin, cos]])  # (5.20)
         self.shaping = rot.T @ np.diag([1.0 / self.sigma, self.sigma]) @ rot
@@ -141,7 +146,7 @@ class VelocityAlignment(RandomSwarming):
     saturation (5.19); it leaves that phase when no alerted neighbour is seen, or pursues when it
     has the intruder locked. Its alert bit is raised while pursuing or aligning (the set
     S^(alert)). Directional filtering (5.29)–(5.30) is done by the environment's channel
-    (config ``phi1``/``phi2``, read as cones per MODEL.md), not here; so is the range.
+    (config ``phi1``/``phi2``, read as cones per docs/model.md), not here; so is the range.
     Defaults: b_a = 10 s⁻¹, which the text leaves open: §5.3.5 asks for a b_a that dominates the
     other terms (one neighbour 0.3 m/s off already asks for ū_P = 2.7 m/s²), b_a·dt·(K−1) < 2
     keeps the discrete consensus stable at dt = 0.02 s, and it gives Fig. 5.11's P_cap = 1 at

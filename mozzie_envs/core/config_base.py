@@ -42,6 +42,12 @@ def steps_in(horizon: float, dt: float) -> int:
     return int(math.ceil(horizon / dt - _STEP_TOLERANCE))
 
 
+def require_step_fits(dt: float, horizon: float) -> None:
+    """One control step ``dt`` must fit in the episode horizon ``max_time`` (s): every family's
+    rule, so that an episode has at least one whole step."""
+    require(horizon >= dt, "dt", dt, f"be <= the episode horizon max_time={horizon:g} s")
+
+
 class EnvConfig:
     """Mixin for the frozen configuration dataclasses (fields ``dt`` and ``latency``, and a
     ``horizon`` in seconds)."""
@@ -72,8 +78,7 @@ class EnvConfig:
 
     def _check_time_scales(self) -> None:
         """One step fits in the horizon, and the actuation delay does too, in whole steps."""
-        require(self.horizon >= self.dt, "dt", self.dt,
-                f"be <= the episode horizon max_time={self.horizon:g} s")
+        require_step_fits(self.dt, self.horizon)
         require(self.latency <= self.horizon, "latency", self.latency,
                 f"be <= the episode horizon max_time={self.horizon:g} s")
         delay_steps(self.latency, self.dt)

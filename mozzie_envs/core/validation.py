@@ -66,6 +66,19 @@ def require_nonnegative(name: str, value: Any) -> float:
     return float(value)
 
 
+def require_range(name: str, value: Any, low: float, high: float) -> float:
+    """The value must be a number in [low, high]; returns it as a float."""
+    require_finite(name, value)
+    require(low <= value <= high, name, value, f"be in [{low:g}, {high:g}]")
+    return float(value)
+
+
+def require_bool(name: str, value: Any) -> bool:
+    """The value must be a bool (numpy bools included; not 0/1 or a string); returns it."""
+    require(isinstance(value, (bool, np.bool_)), name, value, "be a bool (True or False)")
+    return bool(value)
+
+
 def bounded(arr: np.ndarray) -> bool:
     """Every entry is finite with magnitude <= MAX_MAGNITUDE."""
     return bool(np.all(np.abs(arr) <= MAX_MAGNITUDE))  # False for NaN too

@@ -10,8 +10,8 @@ One step k → k+1 (time t = k·dt):
    :mod:`pursuit`); it enters the latency buffer and the one
    commanded d steps ago is applied, plus the guardian's constant bias (§5.4.2);
 2. alert bits (if the channel is on) are sent over the links that exist now: range, directional
-   cones (5.29)–(5.30) read as in MODEL.md, random drops; they arrive ``alert_delay`` steps later
-   (0: in the next observation);
+   cones (5.29)–(5.30) read as in docs/model.md, random drops; they arrive ``alert_delay`` steps
+   later (0: in the next observation);
 3. intruders in the game accelerate (‖a‖ ≤ ū_T, from their actions or their scripted flight
    policy), with speed ≤ v_T; each appears on schedule, flying at v_T toward O;
 4. everything is integrated exactly (zero-order hold);
@@ -83,6 +83,44 @@ class StepResult:
     intruder_reward: np.ndarray  # (B,) shared by the intruders (zero-sum with the guardians)
 
 
+def plain_channel(cfg: GuardiansConfig) -> bool:
+    """Whether the alert channel has no cones, drops or delay (it then keeps no (N_P, N_P)
+    array of bits in flight)."""
+    return (cfg.phi1 is None and cfg.phi2 is None and cfg.alert_delay == 0
+            and not (cfg.alert and cfg.alert_drop > 0))
+
+
+def bytes_per_env(cfg: GuardiansConfig) -> int:
+    """A rough count of one environment's array bytes, to refuse what cannot fit.
+
+    Sensing keeps, per guardian and intruder, distances, locks and the bookkeeping's
+    temporaries (at most about 64 bytes; what each guardian perceives among the guardians is
+    worked out with its observation, no (N_P, N) array is kept); observations 4 bytes per
+    entry, twice (the buffer and a copy), intruder observations 8 (with their temporaries,
+    and their distances to every agent); an alert channel with cones, drops or delay a bit
+    per guardian pair per step of delay (and random-drop chunks); the latency buffer 16
+    bytes per guardian per step of delay.
+    """
+    NP, NT = cfg.n_guardians, cfg.n_intruders
+    N = NP + NT
+    drops = 8 * DEFAULT_CHUNK if cfg.alert and cfg.alert_drop > 0 else 0
+    channel = 0 if plain_channel(cfg) else NP * NP * (2 + cfg.alert_delay + drops)
+    return (64 * NP * NT + 40 * NT * N + 8 * NP * layout.observation_size(cfg.k_neighbors)
+            + 8 * NT * layout.intruder_observation_size(cfg.intruder_k_neighbors) + channel
+            + 16 * NP * cfg.delay + 64 * N)
+
+
+def check_batch_memory(cfg: GuardiansConfig, num_envs: int) -> None:
+    """Refuse (ValueError naming the sizes) ``num_envs`` environments of ``cfg`` whose arrays
+    would not fit in this machine's memory. Called before anything of their size is built
+    (the faces call it before their per-agent names and spaces)."""
+    check_memory(num_envs * bytes_per_env(cfg),
+                 f"num_envs={num_envs} with n_guardians={cfg.n_guardians}, n_intruders="
+                 f"{cfg.n_intruders}, k_neighbors={cfg.k_neighbors}, intruder_k_neighbors="
+                 f"{cfg.intruder_k_neighbors}, latency={cfg.latency:g} s ({cfg.delay} steps), "
+                 f"alert_delay={cfg.alert_delay}")
+
+
 class GuardiansBatch:
     """B guardian-swarm environments stepped in array operations.
 
@@ -115,13 +153,8 @@ class GuardiansBatch:
         # The plain channel (no cones, drops or delay) keeps what its bits were sent from (the
         # link is worked out for the slots only, in kernels.guardian_slots); the others keep
         # the bits arriving now, (B, N_P, N_P) [sender, receiver].
-        self._plain_channel = (cfg.phi1 is None and cfg.phi2 is None and cfg.alert_delay == 0
-                               and not (cfg.alert and cfg.alert_drop > 0))
-        check_memory(B * self._bytes_per_env(),
-                     f"num_envs={B} with n_guardians={NP}, n_intruders={NT}, "
-                     f"k_neighbors={cfg.k_neighbors}, intruder_k_neighbors="
-                     f"{cfg.intruder_k_neighbors}, latency={cfg.latency:g} s ({cfg.delay} steps), "
-                     f"alert_delay={cfg.alert_delay}")
+        self._plain_channel = plain_channel(cfg)
+        check_batch_memory(cfg, B)
         self.pos = np.zeros((B, N, 2))
         self.vel = np.zeros((B, N, 2))
         self.steps = np.zeros(B, dtype=np.int64)
@@ -161,24 +194,6 @@ class GuardiansBatch:
                                                     cfg.pursuit_b)
         self._was_reset = False
         self._sense()
-
-    def _bytes_per_env(self) -> int:
-        """A rough count of one environment's array bytes, to refuse what cannot fit.
-
-        Sensing keeps, per guardian and intruder, distances, locks and the bookkeeping's
-        temporaries (at most about 64 bytes; what each guardian perceives among the guardians is
-        worked out with its observation, no (N_P, N) array is kept); observations 4 bytes per
-        entry, twice (the buffer and a copy), intruder observations 8 (with their temporaries,
-        and their distances to every agent); an alert channel with cones, drops or delay a bit
-        per guardian pair per step of delay (and random-drop chunks); the latency buffer 16
-        bytes per guardian per step of delay.
-        """
-        cfg, NP, NT = self.config, self.n_guardians, self.n_intruders
-        N = NP + NT
-        drops = 8 * DEFAULT_CHUNK if cfg.alert and cfg.alert_drop > 0 else 0
-        channel = 0 if self._plain_channel else NP * NP * (2 + cfg.alert_delay + drops)
-        return (64 * NP * NT + 40 * NT * N + 8 * NP * self.obs_size
-                + 8 * NT * self.intruder_obs_size + channel + 16 * NP * cfg.delay + 64 * N)
 
     # ------------------------------------------------------------------ reset
     def reset(self, seed: int | Sequence[int | None] | None = None,

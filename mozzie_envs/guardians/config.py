@@ -193,7 +193,7 @@ class GuardiansConfig(EnvConfig):
     initial_layout: str = "disc"
     """Without ``guardian_init``, the guardians start at rest: "disc", uniform in a disc of radius
     ``initial_radius`` drawn each episode, the size of the formed swarm, which then reaches its
-    steady state within the warm-up (Figs. 5.9 and 5.11 are steady-state results, MODEL.md);
+    steady state within the warm-up (Figs. 5.9 and 5.11 are steady-state results, docs/model.md);
     "ring", on a uniform ring of radius ``initial_radius``, a start still forming at the
     intruder's arrival (the text gives no initial state)."""
     initial_radius: float | None = None

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from mozzie_envs.core.validation import require_nonnegative
 from mozzie_envs.core.vectors import norm, perp, unit
 from mozzie_envs.guardians.layout import unpack_intruder
 
@@ -103,7 +104,7 @@ class BreakAway(IntruderPolicy):
     """
 
     def __init__(self, gain: float = 4.0):
-        self.gain = gain
+        self.gain = require_nonnegative("gain", gain)
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         view = unpack_intruder(np.asarray(obs, dtype=float))  # float32 observations, float64 maths

@@ -20,7 +20,7 @@ index          meaning                                                     units
 
 Slots are ordered nearest first; empty slots are all zeros. An intruder that is perceived but
 not yet recognised (flag ½) is not a member of the swarm: the swarming forces range over the
-guardians only (MODEL.md's reading of (5.16)), and only a recognised one (flag 1) is pursued
+guardians only (docs/model.md's reading of (5.16)), and only a recognised one (flag 1) is pursued
 (A3). It stays in the observation, so that a learner may use what it perceives. Agents out of
 the game fill no slot, already in the observations of the step they leave: a guardian that
 captured (it left with its intruder), that intruder, an intruder that has gone. The

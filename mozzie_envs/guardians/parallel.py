@@ -20,7 +20,7 @@ from mozzie_envs.faces import (
     parallel_metadata,
 )
 from mozzie_envs.guardians import layout
-from mozzie_envs.guardians.batch import GuardiansBatch
+from mozzie_envs.guardians.batch import GuardiansBatch, check_batch_memory
 from mozzie_envs.guardians.config import GuardiansConfig
 
 
@@ -36,6 +36,9 @@ class GuardiansParallelEnv(StatefulFace, ParallelEnv):
     def __init__(self, config: GuardiansConfig | None = None, render_mode: str | None = None,
                  **kwargs: Any):
         self.config = cfg = GuardiansConfig.from_kwargs(config, **kwargs)
+        # Before the per-agent names: for a swarm too large for memory they alone would take
+        # minutes to build and then fail with a bare MemoryError.
+        check_batch_memory(cfg, 1)
         self.guardians = [f"guardian_{i}" for i in range(cfg.n_guardians)]
         self.intruders = ([f"intruder_{j}" for j in range(cfg.n_intruders)]
                           if cfg.intruders == "agents" else [])

@@ -43,11 +43,12 @@ from typing import Any
 
 import numpy as np
 
-from mozzie_envs.core.config_base import steps_in
+from mozzie_envs.core.config_base import require_step_fits, steps_in
 from mozzie_envs.core.dynamics import integrate_zoh
-from mozzie_envs.core.streams import ChunkedStream, env_generators
+from mozzie_envs.core.streams import DEFAULT_CHUNK, ChunkedStream, env_generators
 from mozzie_envs.core.validation import (
     check_known_keys,
+    check_memory,
     real_array,
     require,
     require_int,
@@ -57,7 +58,7 @@ from mozzie_envs.core.validation import (
 from mozzie_envs.swarm_analysis.coupling import pursuit_metrics
 
 __all__ = ["MatingModelConfig", "MatingSwarm", "SWARMING", "ALIGNMENT", "PURSUIT",
-           "swarming_force", "pursuit_force"]
+           "swarming_force", "pursuit_force", "check_swarm_memory"]
 
 #: Male states (§3.4.3).
 SWARMING, ALIGNMENT, PURSUIT = 0, 1, 2
@@ -144,6 +145,7 @@ class MatingModelConfig:
         require_positive("accel_limit", self.accel_limit)
         require_int("k_neighbors", self.k_neighbors, 0)
         require_positive("max_time", self.max_time)
+        require_step_fits(self.dt, self.max_time)
 
     @property
     def obs_size(self) -> int:
@@ -190,6 +192,35 @@ class MatingModelConfig:
     def prop_3_1_gain_condition(self) -> bool:
         """(3.11): (b_p + d) v_dur > c_f ρ_f + 2w."""
         return (self.b_p + self.d) * self.v_dur > self.c_f * self.rho_f + 2 * self.noise
+
+
+def bytes_per_swarm(config: MatingModelConfig) -> int:
+    """A rough count of one swarm's array bytes, to refuse what cannot fit.
+
+    The random streams keep DEFAULT_CHUNK steps of D + 1 draws per particle; the state a few
+    numbers per particle; the males' forces (3.6)–(3.7) pairwise arrays of every male against
+    every particle (relative positions and velocities, distances, masks and temporaries,
+    about 4D + 4 numbers a pair), the females' (3.9) D + 2 a female–male pair; each learner's
+    observation is float32 (twice: the buffer and a face's copy) built from its own
+    relative-position temporaries to every male.
+    """
+    n, m, d = config.n_males, config.n_females, config.dims
+    particles = n + m
+    learners = (config.n_learners * config.obs_size
+                + config.n_female_learners * config.female_obs_size)
+    temporaries = (config.n_learners + config.n_female_learners) * n * (3 * d + 2)
+    return (8 * DEFAULT_CHUNK * particles * (d + 1) + 8 * particles * (2 * d + 6)
+            + 8 * n * particles * (4 * d + 4) + 8 * m * n * (d + 2) + 12 * learners
+            + 8 * temporaries)
+
+
+def check_swarm_memory(config: MatingModelConfig, num_swarms: int) -> None:
+    """Refuse (ValueError naming the sizes) ``num_swarms`` swarms of ``config`` whose arrays
+    would not fit in this machine's memory, before anything of their size is built."""
+    check_memory(num_swarms * bytes_per_swarm(config),
+                 f"num_swarms={num_swarms} with n_males={config.n_males}, n_females="
+                 f"{config.n_females}, dims={config.dims}, k_neighbors={config.k_neighbors}, "
+                 f"n_learners={config.n_learners}, n_female_learners={config.n_female_learners}")
 
 
 def swarming_force(own_pos: np.ndarray, rel: np.ndarray, rel_v: np.ndarray,
@@ -266,6 +297,7 @@ class MatingSwarm:
     def __init__(self, config: MatingModelConfig = MatingModelConfig(), num_swarms: int = 1,
                  seed: int | Sequence[int | None] | None = None):
         require_int("num_swarms", num_swarms, 1)
+        check_swarm_memory(config, num_swarms)
         self.config, self.num_swarms = config, num_swarms
         particles = config.n_males + config.n_females
         # One normal (direction) and one uniform (radius) draw per particle and step: the noise

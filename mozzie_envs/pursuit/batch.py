@@ -50,15 +50,20 @@ class StepResult:
     truncated: np.ndarray  # (B,) bool
 
 
+def bytes_per_env(config: PursuitConfig) -> int:
+    """A rough count of one environment's array bytes, to refuse what cannot fit: the latency
+    buffer (d commands of 2 floats) and the random streams' chunks dominate; a few hundred
+    bytes of state besides."""
+    return 16 * config.delay + 16 * 3 * DEFAULT_CHUNK + 1024
+
+
 class PursuitBatch:
     """B pursuit environments in arrays shaped (B, 2, 2): [env, agent, x/y]."""
 
     def __init__(self, config: PursuitConfig, num_envs: int):
         self.config = config
         self.num_envs = B = require_int("num_envs", num_envs, 1)
-        # Per environment: the latency buffer (d commands of 2 floats) and the random streams'
-        # chunks dominate; a few hundred bytes of state besides.
-        check_memory(B * (16 * config.delay + 16 * 3 * DEFAULT_CHUNK + 1024),
+        check_memory(B * bytes_per_env(config),
                      f"num_envs={B} with latency={config.latency:g} s ({config.delay} steps)")
         self.pos = np.zeros((B, 2, 2))
         self.vel = np.zeros((B, 2, 2))

@@ -14,7 +14,7 @@ from mozzie_envs.core.los import los_to_inertial
 def sinusoid(t: np.ndarray, amplitude: float) -> np.ndarray:
     """Open-loop maneuver of Fig. 4.6: u_T(t) = A [sin(0.4πt + 0.3π), sin(πt + 0.4π)].
 
-    Read as inertial x, y components (MODEL.md); A = ū_T gives the printed 0.5 m/s².
+    Read as inertial x, y components (docs/model.md); A = ū_T gives the printed 0.5 m/s².
     """
     return amplitude * np.stack(
         [np.sin(0.4 * np.pi * t + 0.3 * np.pi), np.sin(np.pi * t + 0.4 * np.pi)], axis=-1
