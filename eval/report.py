@@ -27,8 +27,10 @@ guardians' P_cap next to velocity alignment and random swarming at Γ = 0.9 and 
 
 ``--quick`` (the README's main job) plays each task's ``quick_episodes``, a coarse sweep grid,
 and first trains PPO on ``--train-task`` (default pursuit-intercept) for ``--train-timesteps``
-(default 250,000) into ``<out>/runs`` so that the report has a learned policy and a learning
-curve to show. Default ``--out``: ``results/report`` (``results/report_quick`` with --quick).
+(default 250,000) on ``--train-seeds`` seeds (default 2, side by side on ``--workers`` cores)
+into ``<out>/runs``, so that the report has learned policies and learning curves to show, and
+says how many of the seeds learned to intercept (P_cap ≥ 0.9 on the test episodes). Default
+``--out``: ``results/report`` (``results/report_quick`` with --quick).
 
 Resumable: each evaluation is cached in ``<out>/cache.json`` under a key of everything it
 depends on (task id, team, policy, the model file's SHA-256, opponent, episodes, seed), rewritten
@@ -44,11 +46,14 @@ load before loading any, and each one loaded is named in an ``UntrustedModelWarn
 from __future__ import annotations
 
 import argparse
+import concurrent.futures
 import dataclasses
 import functools
 import hashlib
 import json
 import math
+import multiprocessing
+import os
 import shlex
 import sys
 import time
@@ -63,7 +68,9 @@ from mozzie_envs.guardians.config import GuardiansConfig
 from mozzie_envs.swarm_analysis import R_STAR
 from mozzie_envs.tasks import TASKS, Task, get_task, tuned_entries
 from mozzie_eval.evaluate import evaluate, format_interval
+from mozzie_eval.extras import require_extra
 from mozzie_eval.io import (
+    check_output_dir,
     new_figure,
     read_json,
     read_json_cache,
@@ -77,6 +84,10 @@ from mozzie_eval.swarm_behaviour import summary as swarm_summary
 from mozzie_eval.sweep import default_workers
 
 QUICK_TRAIN_TIMESTEPS = 250_000
+#: Seeds of the quick run, trained side by side (one per core).
+QUICK_TRAIN_SEEDS = 2
+#: A pursuit seed counts as having learned to intercept at this P_cap on the test episodes.
+LEARNED_P_CAP = 0.9
 DEFAULT_TRAIN_TASK = "pursuit-intercept"
 #: P_cap sweeps: K_r of random swarming at the Γ of guardians-gamma0.9, and Γ for every policy.
 SWEEP_KR = (0.0, 0.1, 0.2, 0.3, 0.5, 0.7, 0.9)
@@ -712,15 +723,29 @@ def tasks_page(tasks: list[Task], sections: dict[str, Any], evaluator: Evaluator
 
 
 # ------------------------------------------------------------------------------------ main
-def quick_train(task_name: str, timesteps: int, out: Path,
-                settings: Sequence[str] = ()) -> Path:
-    """The quick run's short PPO training (into ``<out>/runs``; ``settings``: ``key=value``
-    hyperparameter overrides as ``mozzie_train.sb3 --set``); returns the run folder. A finished or
-    interrupted run there is resumed, so rerunning the report does not train again."""
+def quick_train(task_name: str, timesteps: int, out: Path, settings: Sequence[str] = (),
+                seeds: int = QUICK_TRAIN_SEEDS, workers: int = 1) -> list[Path]:
+    """The quick run's short PPO training of seeds ``0 … seeds − 1`` (into ``<out>/runs``;
+    ``settings``: ``key=value`` hyperparameter overrides as ``mozzie_train.sb3 --set``), up to
+    ``workers`` seeds at once in processes of their own (one PyTorch thread each); returns the
+    run folders. A finished or interrupted run there is resumed, so rerunning the report does not
+    train again. Each seed's model is the same whether it trains alone or beside others."""
+    jobs = [(task_name, timesteps, out, tuple(settings), seed) for seed in range(seeds)]
+    if workers > 1 and seeds > 1:
+        # spawn: a fresh interpreter per worker, so no PyTorch or numba state is forked.
+        context = multiprocessing.get_context("spawn")
+        with concurrent.futures.ProcessPoolExecutor(min(workers, seeds), context) as pool:
+            return list(pool.map(_quick_train_seed, *zip(*jobs, strict=True)))
+    return [_quick_train_seed(*job) for job in jobs]
+
+
+def _quick_train_seed(task_name: str, timesteps: int, out: Path, settings: Sequence[str],
+                      seed: int) -> Path:
+    """One seed of :func:`quick_train`."""
     from mozzie_train.sb3 import default_run_dir, set_dotted, train
 
     task = get_task(task_name)
-    run_dir = out / "runs" / default_run_dir(task, "ppo", 0, task.team).relative_to("runs")
+    run_dir = out / "runs" / default_run_dir(task, "ppo", seed, task.team).relative_to("runs")
     meta = run_dir / "run.json"
     if (run_dir / "model.zip").is_file() and meta.is_file():
         done = read_json(meta).get("num_timesteps") or 0
@@ -730,9 +755,44 @@ def quick_train(task_name: str, timesteps: int, out: Path,
     overrides: dict[str, Any] = {}
     for item in settings:
         set_dotted(overrides, item)
-    result = train(task, "ppo", timesteps=timesteps, seed=0, run_dir=run_dir, resume=resume,
-                   hyperparams=overrides or None, progress_bar=False)
-    return result.run_dir
+    train(task, "ppo", timesteps=timesteps, seed=seed, run_dir=run_dir, resume=resume,
+          hyperparams=overrides or None, progress_bar=False)
+    return run_dir
+
+
+def quick_training(task: Task, run_dirs: Sequence[Path], sections: dict[str, Any],
+                   seconds: float, workers: int) -> dict[str, Any]:
+    """What the quick run's seeds reached on the test episodes: each seed's score and P_cap
+    (pursuit) and how many seeds count as having learned (P_cap ≥ :data:`LEARNED_P_CAP`)."""
+    side = task.side(task.team)
+    rows = {row["run"]: row for row in sections.get(f"{task.id}/{side.team}", [])
+            if row["kind"] == "learned"}
+    seeds = []
+    for folder in run_dirs:
+        row = rows[str(folder)]
+        p_cap = row["metrics"].get("p_cap", {}).get("estimate")
+        seeds.append({"seed": int(read_json(folder / "run.json")["seed"]), "run": str(folder),
+                      "score": row["score"], "p_cap": p_cap,
+                      "learned": p_cap is not None and p_cap >= LEARNED_P_CAP})
+    timesteps = read_json(run_dirs[0] / "run.json").get("timesteps") if run_dirs else None
+    return {"task": task.id, "team": side.team, "metric": side.metric, "timesteps": timesteps,
+            "seeds": seeds, "learned": sum(s["learned"] for s in seeds),
+            "threshold": LEARNED_P_CAP, "seconds": seconds, "workers": workers}
+
+
+def quick_training_lines(summary: dict[str, Any]) -> list[str]:
+    """The report's paragraph on the quick run: how many seeds learned, and each seed."""
+    n = len(summary["seeds"])
+    lines = [f"PPO on {summary['task']} ({summary['team']}), {summary['timesteps']:,} timesteps "
+             f"per seed, seeds 0–{n - 1}, up to {summary['workers']} at once: "
+             f"**{summary['learned']} of {n} seeds learned to intercept** (P_cap ≥ "
+             f"{summary['threshold']:g} on the test episodes; best validation checkpoint of "
+             f"each). Training took {summary['seconds']:.0f} s.", ""]
+    for s in summary["seeds"]:
+        p_cap = "—" if s["p_cap"] is None else f"{s['p_cap']:.2f}"
+        lines.append(f"- seed {s['seed']}: {summary['metric']} {format_interval(s['score'])}, "
+                     f"P_cap {p_cap}")
+    return lines
 
 
 #: The console script that trained a run, by the name of the program in its recorded argv.
@@ -772,17 +832,21 @@ def reproduce_commands(runs: list[Run], argv: Sequence[str]) -> list[str]:
 def build_report(args: argparse.Namespace, argv: Sequence[str] = ()) -> dict[str, Any]:
     """Evaluate, plot and write the report; returns everything written to report.json."""
     start = time.perf_counter()
+    # What the run's times depend on: the cores, and how busy the machine was as it began.
+    machine = {"cpus": default_workers(),
+               "load_average": os.getloadavg()[0] if hasattr(os, "getloadavg") else None}
     out: Path = args.out
     tasks = [get_task(name) for name in (args.tasks or list(TASKS))]
     remove_stale_temps(out)  # of a write that a killed report left unfinished
     evaluator = Evaluator(Cache(out / "cache.json"), args.quick, args.episodes, args.workers)
     folders = [Path(f) for f in args.runs]
-    train_seconds = None
+    train_seconds, trained = None, []
     if args.quick and not args.no_train:
         t0 = time.perf_counter()
-        print(f"training PPO on {args.train_task} for {args.train_timesteps} timesteps …",
-              flush=True)
-        quick_train(args.train_task, args.train_timesteps, out, args.train_set)
+        print(f"training PPO on {args.train_task} for {args.train_timesteps} timesteps, "
+              f"{args.train_seeds} seed(s) …", flush=True)
+        trained = quick_train(args.train_task, args.train_timesteps, out, args.train_set,
+                              args.train_seeds, args.workers)
         train_seconds = time.perf_counter() - t0
         folders.append(out / "runs")
     runs = find_runs(folders)
@@ -811,7 +875,12 @@ def build_report(args: argparse.Namespace, argv: Sequence[str] = ()) -> dict[str
                      f"…), metric [95 % interval]; bold: best scripted and best learned.", "",
                      *side_table(task, rows), ""]
     report: dict[str, Any] = {"quick": args.quick, "tasks": [t.to_dict() for t in tasks],
-                              "runs": [str(r.folder) for r in runs], "sections": sections}
+                              "runs": [str(r.folder) for r in runs], "sections": sections,
+                              "workers": args.workers, "machine": machine}
+    if trained and any(t.name == get_task(args.train_task).name for t in tasks):
+        report["quick_training"] = quick = quick_training(
+            get_task(args.train_task), trained, sections, train_seconds, args.workers)
+        body = ["## The quick run", "", *quick_training_lines(quick), "", *body]
     plots = []
     if not args.no_plots:
         curves = plot_learning_curves(runs, out / "learning_curves.png")
@@ -889,16 +958,22 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     parser.add_argument("--no-train", action="store_true", help="--quick without training")
     parser.add_argument("--train-task", default=DEFAULT_TRAIN_TASK)
     parser.add_argument("--train-timesteps", type=int, default=QUICK_TRAIN_TIMESTEPS)
+    parser.add_argument("--train-seeds", type=int, default=QUICK_TRAIN_SEEDS,
+                        help="seeds of the quick run, up to --workers at once (default "
+                        f"{QUICK_TRAIN_SEEDS})")
     parser.add_argument("--train-set", nargs="*", default=[], metavar="KEY=VALUE",
                         help="hyperparameter overrides of the quick run (as mozzie-train --set)")
     parser.add_argument("--no-plots", action="store_true")
     args = parser.parse_args(argv)
-    for name in ("episodes", "workers", "train_timesteps"):
+    for name in ("episodes", "workers", "train_timesteps", "train_seeds"):
         value = getattr(args, name)
         if value is not None and value < 1:
             raise ValueError(f"--{name.replace('_', '-')} must be >= 1, not {value}")
     if args.out is None:
         args.out = Path("results") / ("report_quick" if args.quick else "report")
+    check_output_dir(args.out)
+    if not args.no_plots:  # the figures, drawn after the evaluations
+        require_extra("matplotlib", "plot", "mozzie-report", "pass --no-plots")
     return args
 
 

@@ -129,3 +129,13 @@ def test_run_figures_are_found(text):
 ])
 def test_configuration_is_no_run_figure(text):
     assert not run_figures(text), run_figures(text)
+
+
+def test_readme_generated_sections_match_the_published_reports():
+    """The README's figures are generated (python -m mozzie_eval.readme) from the committed
+    reports' report.json; a report regenerated without rerunning it fails here."""
+    from mozzie_eval.readme import render, sections
+
+    root = README.parent
+    text = README.read_text(encoding="utf-8")
+    assert render(text, sections(root)) == text, "run: python -m mozzie_eval.readme"

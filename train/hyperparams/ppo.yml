@@ -48,11 +48,26 @@ default:
   checkpoint_freq: 50000
 
 # Pursuit: dt = 0.01 s, episodes <= 1000 steps (10 s). The +10 capture bonus comes after a
-# 2-3 s chase, so the horizon 1/(1 - gamma) = 200 steps (2 s) rather than 100.
-pursuit-intercept: &intercept
-  gamma: 0.995
+# 1-3 s chase, so the horizon 1/(1 - gamma) is at least 200 steps (2 s) rather than 100.
+pursuit-intercept:
+  # The quick report's recipe, chosen for the time scales of the task rather than for one
+  # seed. At dt = 0.01 s a chase lasts 1-3 s (100-300 steps):
+  # - gae_lambda 0.99: GAE's credit horizon 1/(1 - lambda) is 100 steps (1 s); the default
+  #   0.95 (0.2 s) leaves the decision to close in without credit for the capture it brings;
+  # - gamma 0.999: the metric is the undiscounted return, and at 0.995 the +10 of a capture
+  #   3 s ahead is worth 2.2 now, less than the control energy it costs, so loitering near
+  #   the target is what the discounted objective prefers;
+  # - exploration noise 0.135 (log_std -2: 1.35 m/s² of the 10 m/s² command range): 0.37
+  #   flings some seeds' pursuers away after a near miss (returns of -10^3).
+  # Measured over 250k timesteps (mozzie-train --task pursuit-intercept --seed S --timesteps
+  # 250000 --set ...), seeds failing to intercept (final validation P_cap < 0.9): with noise
+  # 0.37, gamma 0.995, lambda 0.95 (the earlier recipe) seed 0 (P_cap 0.00); noise 0.135 alone:
+  # seeds 2 and 3 of 0-3; and gamma 0.999: seeds 0 and 3 of 0-5; all three: none of 0-7.
+  gamma: 0.999
+  gae_lambda: 0.99
+  policy_kwargs: {log_std_init: -2.0}
 pursuit-noisy:
-  <<: *intercept
+  gamma: 0.995
   n_timesteps: 1000000      # the 1 m/s² motor and the noise make it slower to learn
 # Tracking has no terminal bonus: the dense -r^2 cost makes a 1 s horizon enough.
 pursuit-tracking:

@@ -1,0 +1,111 @@
+"""The README's generated sections, written from the published reports (no hand-copied figures).
+
+Usage::
+
+    python -m mozzie_eval.readme            # rewrite README.md's generated sections
+    python -m mozzie_eval.readme --check    # exit 2 if they differ from what the reports say
+
+README.md marks each generated section with ``<!-- NAME:begin -->`` … ``<!-- NAME:end -->``:
+
+- ``quick-report``: what ``mozzie-report --quick --out docs/benchmark/quick`` measured — its
+  time, the quick run's seeds and how many learned — read from
+  ``docs/benchmark/quick/report.json``;
+- ``results``: the summary of the full benchmark (``docs/benchmark/report.json``), the lines
+  ``mozzie-report`` prints.
+
+``tests/test_readme.py`` checks that the README's sections equal what this module renders from
+the committed reports, so a figure in them cannot go stale: regenerate a report, then run this.
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from mozzie_eval.evaluate import format_interval
+from mozzie_eval.io import read_json, write_text_atomic
+from mozzie_eval.report import best, quick_training_lines, summary_lines
+
+#: The published reports, relative to the repository's root.
+BENCHMARK = Path("docs/benchmark")
+QUICK = BENCHMARK / "quick"
+
+
+def quick_section(report: dict[str, Any], folder: Path) -> list[str]:
+    """What the committed quick report measured: time, machine, the quick run's seeds."""
+    machine = report.get("machine") or {}
+    load = machine.get("load_average")
+    load = f", load average {load:.2f} at its start" if load is not None else ""
+    lines = [f"What it wrote on a machine of {machine.get('cpus', '?')} cores{load} is "
+             f"[`{folder.as_posix()}/report.md`]({folder.as_posix()}/report.md) (`mozzie-report "
+             f"--quick --out {folder.as_posix()}`, {report['seconds']:.0f} s in all)."]
+    quick = report.get("quick_training")
+    if quick:
+        lines += ["", *quick_training_lines(quick)]
+        rows = report["sections"].get(f"{quick['task']}/{quick['team']}", [])
+        top = best(rows, "scripted")
+        if top is not None:
+            lines += ["", f"The best scripted law there: {top['policy']}, {top['metric']} "
+                      f"{format_interval(top['score'])} on the same {top['episodes']} episodes "
+                      "(a tenth of the protocol's, so the intervals are wide)."]
+    return lines
+
+
+def results_section(report: dict[str, Any]) -> list[str]:
+    """The full benchmark's summary, as ``mozzie-report`` prints it."""
+    return ["From [`docs/benchmark/report.md`](docs/benchmark/report.md) (the full protocol):",
+            "", *summary_lines(report["sections"])]
+
+
+def sections(root: Path) -> dict[str, list[str]]:
+    """Every generated section's lines, from the reports under ``root``."""
+    return {"quick-report": quick_section(read_json(root / QUICK / "report.json"), QUICK),
+            "results": results_section(read_json(root / BENCHMARK / "report.json"))}
+
+
+def render(text: str, generated: dict[str, list[str]]) -> str:
+    """``text`` with each marked section replaced by its generated lines; ValueError names a
+    section whose markers are missing."""
+    for name, lines in generated.items():
+        pattern = re.compile(rf"(<!-- {re.escape(name)}:begin -->\n).*?(<!-- "
+                             rf"{re.escape(name)}:end -->)", flags=re.DOTALL)
+        if not pattern.search(text):
+            raise ValueError(f"README: no '<!-- {name}:begin -->' … '<!-- {name}:end -->' "
+                             "markers")
+        body = "\n".join(lines) + "\n"
+        text = pattern.sub(lambda m, body=body: m.group(1) + body + m.group(2), text, count=1)
+    return text
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """CLI entry point: rewrite (or with ``--check`` compare) the README's generated sections."""
+    parser = argparse.ArgumentParser(prog="python -m mozzie_eval.readme", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--root", type=Path, default=Path("."),
+                        help="the repository's root (default: .)")
+    parser.add_argument("--check", action="store_true",
+                        help="only compare: exit 2 if the README is stale")
+    args = parser.parse_args(argv)
+    readme = args.root / "README.md"
+    if not readme.is_file():
+        raise FileNotFoundError(f"{readme}: no README.md there (pass --root)")
+    text = readme.read_text(encoding="utf-8")
+    new = render(text, sections(args.root))
+    if args.check:
+        if new != text:
+            raise ValueError(f"{readme}: its generated sections are stale: run "
+                             "python -m mozzie_eval.readme")
+        return 0
+    if new != text:
+        write_text_atomic(readme, new)
+    print(f"{readme}: generated sections {'rewritten' if new != text else 'up to date'}")
+    return 0
+
+
+if __name__ == "__main__":
+    from mozzie_eval.cli import run as run_cli
+
+    raise SystemExit(run_cli(main))
