@@ -94,16 +94,3 @@ def test_ppo_trains_with_the_slot_encoder(tmp_path):
     assert recorded["hyperparams"]["policy_kwargs"]["features_extractor_class"] == "SlotSet"
     model = PPO.load(result.model_path)
     assert isinstance(model.policy.features_extractor, SlotSetExtractor)
-
-
-def test_symlog_is_the_identity_near_zero_and_compresses_far_out():
-    space = gym.spaces.Box(-np.inf, np.inf, shape=(5,), dtype=np.float32)
-    extractor = features_extractor("Symlog")(space)
-    assert extractor.features_dim == 5
-    x = torch.tensor([[0.0, 0.01, -0.01, 50.0, -1e6]])
-    y = extractor(x)
-    assert torch.allclose(y[0, :3], x[0, :3], atol=1e-4)  # the last centimetres keep resolution
-    assert y[0, 3].item() == pytest.approx(np.log1p(50.0))
-    assert y[0, 4].item() == pytest.approx(-np.log1p(1e6))  # odd, finite far out
-    with pytest.raises(ValueError, match="flat observations"):
-        features_extractor("Symlog")(gym.spaces.Box(-1, 1, shape=(2, 3)))

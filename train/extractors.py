@@ -1,4 +1,4 @@
-"""Feature extractors for Stable-Baselines3 policies: the guardian slots, and unbounded inputs.
+"""Feature extractors for Stable-Baselines3 policies on the guardian observations.
 
 A guardian's observation (:mod:`mozzie_envs.guardians.layout`) is its own position and velocity
 and K neighbour slots ordered nearest first. A flat MLP gives every slot position its own
@@ -6,7 +6,6 @@ weights, so it must learn the same response K times. :class:`SlotSetExtractor` i
 permutation-invariant encoder (deep sets): one small network reads every slot, the filled
 slots' codes are averaged, and the result is joined with the own entries. Select it with
 ``--set policy_kwargs.features_extractor_class=SlotSet`` (``FEATURE_EXTRACTORS`` names them).
-:class:`SymlogExtractor` (``Symlog``) compresses unbounded observations such as the pursuit's.
 """
 
 from __future__ import annotations
@@ -56,29 +55,8 @@ class SlotSetExtractor(BaseFeaturesExtractor):
         return self.mix(torch.cat([self.own(own), pooled, fraction], dim=-1))
 
 
-class SymlogExtractor(BaseFeaturesExtractor):
-    """The observation through symlog(x) = sign(x) ln(1 + |x|), entry by entry (no weights).
-
-    For unbounded observations such as the pursuit's LOS state [r, ṙ, rθ̇, …] (m, m/s): close
-    to the target symlog is the identity (r = 0.1 m reads 0.095), so the last centimetres keep
-    their resolution, while a pursuer 50 m away reads 3.9 instead of 50, which would saturate
-    the tanh units and leave the policy no gradient to come back with. Unlike running
-    normalisation, it has no statistics: the saved policy acts on raw observations."""
-
-    def __init__(self, observation_space: gym.spaces.Box):
-        shape = getattr(observation_space, "shape", None)
-        if shape is None or len(shape) != 1:
-            raise ValueError(f"SymlogExtractor reads flat observations, not {shape}")
-        super().__init__(observation_space, int(shape[0]))
-
-    def forward(self, observations: torch.Tensor) -> torch.Tensor:
-        """symlog of observations (batch, D)."""
-        return torch.sign(observations) * torch.log1p(observations.abs())
-
-
 #: Names accepted by ``policy_kwargs.features_extractor_class`` in hyperparameters.
-FEATURE_EXTRACTORS: dict[str, type[BaseFeaturesExtractor]] = {"SlotSet": SlotSetExtractor,
-                                                             "Symlog": SymlogExtractor}
+FEATURE_EXTRACTORS: dict[str, type[BaseFeaturesExtractor]] = {"SlotSet": SlotSetExtractor}
 
 
 def features_extractor(value: object) -> type[BaseFeaturesExtractor]:
