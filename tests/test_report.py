@@ -24,7 +24,7 @@ TINY_TRAINING = ["n_envs=2", "n_steps=64", "batch_size=64", "eval_freq=0", "eval
 def tiny_report(tmp_path_factory):
     out = tmp_path_factory.mktemp("report")
     argv = ["--quick", "--tasks", *TASKS, "--episodes", "2", "--workers", "1",
-            "--train-timesteps", "128", "--train-set", *TINY_TRAINING, "--runs",
+            "--train-timesteps", "128", "--train-seeds", "1", "--train-set", *TINY_TRAINING, "--runs",
             "--out", str(out)]
     return out, argv, report.main(argv)
 
@@ -38,7 +38,11 @@ def test_report_covers_every_task_with_baselines_and_the_quick_run(tiny_report):
     rows = data["sections"]["pursuit-intercept-v1/pursuer"]
     kinds = [r["kind"] for r in rows]
     assert kinds.count("scripted") == len(get_task("pursuit-intercept").side().baselines)
-    assert kinds.count("learned") == 1  # the quick PPO run
+    assert kinds.count("learned") == 1  # the quick PPO run (--train-seeds 1)
+    quick = data["quick_training"]
+    assert [s["seed"] for s in quick["seeds"]] == [0]
+    assert quick["learned"] == sum(s["p_cap"] >= report.LEARNED_P_CAP for s in quick["seeds"])
+    assert "## The quick run" in text and "of 1 seeds learned" in text
     assert all(r["episodes"] == 2 for r in rows)
     game = data["sections"]["guardians-vs-intruders-v1/game"]
     assert set(game["guardians"]) == set(get_task("guardians-vs-intruders")
