@@ -64,7 +64,10 @@ def quick(task, algo="ppo", run_dir=None, timesteps=256, **kwargs):
 def test_hyperparams_merge_task_entry_over_default():
     pursuit = load_hyperparams("ppo", "pursuit-intercept")
     guardians = load_hyperparams("ppo", "guardians-gamma0.5-v1")  # a versioned id works too
-    assert pursuit["n_timesteps"] == 300_000 and pursuit["gamma"] == 0.995
+    assert pursuit["n_timesteps"] == 300_000 and pursuit["gamma"] == 0.999
+    assert pursuit["gae_lambda"] == 0.99 and pursuit["policy_kwargs"] == {
+        "net_arch": [64, 64], "activation_fn": "tanh", "log_std_init": -2.0}  # merged key by key
+    assert load_hyperparams("ppo", "pursuit-noisy")["gamma"] == 0.995
     assert guardians["n_timesteps"] == 20_000_000 and guardians["gamma"] == 0.99
     assert guardians["policy_kwargs"] == {"net_arch": [64, 64], "activation_fn": "tanh",
                                           "log_std_init": -1.0}
@@ -162,7 +165,7 @@ def test_run_directory_contents(tmp_path):
     assert meta["argv"] and meta["platform"]["system"] and meta["start_time"]
     hp = yaml.safe_load((run_dir / "hyperparams.yml").read_text())
     assert hp == meta["hyperparams"] and hp["n_steps"] == 32 and hp["n_timesteps"] == 256
-    assert hp["policy_kwargs"] == {"net_arch": [16], "activation_fn": "tanh", "log_std_init": -1.0}
+    assert hp["policy_kwargs"] == {"net_arch": [16], "activation_fn": "tanh", "log_std_init": -2.0}
     assert json.loads((run_dir / "checkpoint.json").read_text())["num_timesteps"] == 256
 
     curve = json.loads((run_dir / "evaluations.json").read_text())
