@@ -24,8 +24,8 @@ TINY_TRAINING = ["n_envs=2", "n_steps=64", "batch_size=64", "eval_freq=0", "eval
 def tiny_report(tmp_path_factory):
     out = tmp_path_factory.mktemp("report")
     argv = ["--quick", "--tasks", *TASKS, "--episodes", "2", "--workers", "1",
-            "--train-timesteps", "128", "--train-seeds", "1", "--train-set", *TINY_TRAINING, "--runs",
-            "--out", str(out)]
+            "--train-timesteps", "128", "--train-seeds", "1", "--train-set", *TINY_TRAINING,
+            "--runs", "--out", str(out)]
     return out, argv, report.main(argv)
 
 
