@@ -1,5 +1,5 @@
 """Bad input: every configuration, seed and action a user can get wrong gives a clear error
-naming the parameter or the agent, or is handled as documented (issue 10, section 7)."""
+naming the parameter or the agent, or is handled as documented."""
 
 from __future__ import annotations
 

@@ -99,7 +99,7 @@ def test_approximate_proportions_use_the_interval():
     assert fidelity.approx_proportion({"a": prop(2, 300)}, 0.0)[0]  # [0.002, 0.024]
     held, why = fidelity.approx_proportion({"a": prop(30, 300)}, 0.0)
     assert not held and "30/300" in why
-    assert not fidelity.approx_proportion({"a": prop(140, 300)}, 0.0)[0]  # 0.47 (issue 11)
+    assert not fidelity.approx_proportion({"a": prop(140, 300)}, 0.0)[0]  # 0.47
 
 
 def test_orderings_name_the_laws_that_break_them():
