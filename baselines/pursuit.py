@@ -26,6 +26,7 @@ import math
 
 import numpy as np
 
+from mozzie_baselines.pursuit_planner import Replanner
 from mozzie_envs.core.validation import (
     require,
     require_bool,
@@ -318,11 +319,14 @@ class ProportionalNavigation(PursuitLaw):
 
 
 #: Name → class, for the evaluation scripts; instantiate with keywords (e.g. Naive(mu_star=0.7)).
-PURSUIT_LAWS: dict[str, type[PursuitLaw]] = {
+#: ``Replanner`` (``mozzie_baselines.pursuit_planner``) is the model-based reference, not a law of
+#: the text; it plans with its bound configuration (``bind``).
+PURSUIT_LAWS: dict[str, type[PursuitLaw] | type[Replanner]] = {
     "BioInspired": BioInspired,
     "PartialStability": PartialStability,
     "SlidingMode": SlidingMode,
     "Naive": Naive,
     "PurePursuit": PurePursuit,
     "ProportionalNavigation": ProportionalNavigation,
+    "Replanner": Replanner,
 }

@@ -37,6 +37,7 @@ COMMANDS = {
     "mozzie-train-speed": "mozzie_eval.train_speed",
     "mozzie-mosquito-swarms": "mozzie_eval.mosquito_swarms",
     "mozzie-mating-success": "mozzie_eval.mating_success",
+    "mozzie-ceiling": "mozzie_eval.ceiling.cli",
 }
 
 
@@ -110,3 +111,4 @@ cell_speed = _command(COMMANDS["mozzie-cell-speed"])
 train_speed = _command(COMMANDS["mozzie-train-speed"])
 mosquito_swarms = _command(COMMANDS["mozzie-mosquito-swarms"])
 mating_success = _command(COMMANDS["mozzie-mating-success"])
+ceiling = _command(COMMANDS["mozzie-ceiling"])

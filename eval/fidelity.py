@@ -59,6 +59,7 @@ import numpy as np
 import mozzie_envs
 from mozzie_envs import analysis
 from mozzie_envs.guardians.config import GuardiansConfig
+from mozzie_eval import fidelity_checks
 from mozzie_eval.io import remove_stale_temps, write_json_atomic, write_text_atomic
 from mozzie_eval.report import Cache
 
@@ -955,6 +956,7 @@ CLAIMS: tuple[Claim, ...] = (
           "Grouping the intruders to arrive together (the naive team strategy) improves the "
           "intruders' payoff: J_G(random) − J_G(grouped) > 0 against every guardian strategy",
           measure_game, judge_game, _G5 + ("mozzie_eval.payoff_matrix",)),
+    *fidelity_checks.claims(_G5),
 )
 
 

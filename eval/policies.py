@@ -265,7 +265,14 @@ def make_policy(spec: Any, team: str, config: Any = None, action_repeat: int = 1
                          f"{sorted(classes)}")
     if team == "pursuer" and config is not None:
         kwargs.setdefault("command_limit", config.command_limit)
-    return _make_scripted(classes[name], kwargs, spec)
+    policy = _make_scripted(classes[name], kwargs, spec)
+    if team == "pursuer" and config is not None and callable(getattr(policy, "bind", None)):
+        # A model-based pursuer (the Replanner) plans with the environment's own parameters.
+        try:
+            policy = policy.bind(config) or policy
+        except ValueError as err:
+            raise ValueError(f"policy {spec!r}: {err}") from err
+    return policy
 
 
 def task_policy(spec: Any, team: str, task: Any) -> Any:

@@ -117,6 +117,8 @@ def law_specs() -> dict[str, tuple[type, dict[str, Any]]]:
     """Row name → (baseline class, keywords): rows named by the classes, Naive split in two."""
     specs: dict[str, tuple[type, dict[str, Any]]] = {}
     for name, cls in PURSUIT_LAWS.items():
+        if name == "Replanner":  # the model-based reference, not a law of Table 4.2
+            continue
         if cls is Naive:
             specs.update({row: (cls, {"mu_star": mu}) for row, mu in NAIVE_ROWS.items()})
         else:

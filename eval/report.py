@@ -66,7 +66,7 @@ import numpy as np
 from mozzie_envs import analysis
 from mozzie_envs.guardians.config import GuardiansConfig
 from mozzie_envs.swarm_analysis import R_STAR
-from mozzie_envs.tasks import TASKS, Task, get_task, tuned_entries
+from mozzie_envs.tasks import SUPERSEDED, TASKS, Task, get_task, tuned_entries
 from mozzie_eval.evaluate import evaluate, format_interval
 from mozzie_eval.extras import require_extra
 from mozzie_eval.io import (
@@ -129,7 +129,8 @@ class Run:
     @property
     def label(self) -> str:
         """The policy's name in tables: ``<algo> seed<S> (<run folder>)``, with the task it was
-        trained on when that is an older version (the report evaluates it on the current one)."""
+        trained on when that is an older version (the report evaluates it on that version where
+        the suite keeps it, :data:`~mozzie_envs.tasks.SUPERSEDED`, else on the current one)."""
         trained = f", trained on {self.task}" if self.stale else ""
         return f"{self.algo.upper()} seed{self.seed} ({self.folder.name}{trained})"
 
@@ -254,14 +255,75 @@ def _config_key(task: Task) -> str:
 
 
 # ---------------------------------------------------------------------------------- sections
+def planner_specs(task: Task, team: str) -> list[str]:
+    """The side's model-based reference policies (not bio-inspired): the guardians' Planner on
+    the task's tuned formation, the pursuer's Replanner; none for the other sides."""
+    if task.family == "guardians" and team == "guardians":
+        from mozzie_eval.ceiling.guardians import planner_spec
+
+        return [planner_spec(task)]
+    if task.family == "pursuit" and team == "pursuer":
+        return ["Replanner"]
+    return []
+
+
+#: The bound of each family that every policy is under (the ceiling of the normalised score).
+CEILING_BOUND = {"guardians": "omniscient", "pursuit": "known-manoeuvre"}
+
+
+def load_ceilings(path: Path | None) -> dict[str, Any]:
+    """``ceilings.json`` of ``mozzie-ceiling`` (task id -> its bounds), {} where there is none."""
+    if path is None or not Path(path).is_file():
+        return {}
+    return read_json(path).get("tasks", {})
+
+
+def ceiling_of(task: Task, ceilings: dict[str, Any]) -> dict[str, Any] | None:
+    """The task's ceiling (its family's :data:`CEILING_BOUND`), None if not computed."""
+    row = ceilings.get(task.id, {}).get("bounds", {}).get(CEILING_BOUND.get(task.family, ""))
+    return None if row is None else row.get("bound")
+
+
+def normalised_score(row: dict[str, Any], scripted: dict[str, Any] | None,
+                     ceiling: dict[str, Any] | None) -> float | None:
+    """(metric − best bio-inspired) / (ceiling − best bio-inspired); None where undefined
+    (no ceiling, or the best bio-inspired strategy at it)."""
+    if scripted is None or ceiling is None:
+        return None
+    room = ceiling["estimate"] - scripted["score"]["estimate"]
+    if abs(room) < 1e-12:
+        return None
+    return (row["score"]["estimate"] - scripted["score"]["estimate"]) / room
+
+
+def ceiling_lines(task: Task, ceilings: dict[str, Any]) -> list[str]:
+    """What ``mozzie-ceiling`` found for the task: each bound and what its plan achieved."""
+    entry = ceilings.get(task.id)
+    if not entry:
+        return []
+    if entry.get("none"):
+        return [f"Ceiling: none ({entry['none']}).", ""]
+    parts = []
+    for bound, row in entry["bounds"].items():
+        upper = f"bound {format_interval(row['bound'])}" if row.get("bound") else "no bound"
+        parts.append(f"{bound}: {upper}, achieved {format_interval(row['achieved'])}"
+                     + (f", {row['undecided']} undecided" if row["undecided"] else ""))
+    return ["Ceilings (`mozzie-ceiling`, the same test episodes): " + "; ".join(parts)
+            + f". The normalised score uses the {CEILING_BOUND[task.family]} bound.", ""]
+
+
 def side_rows(task: Task, team: str, runs: list[Run], evaluator: Evaluator
               ) -> list[dict[str, Any]]:
-    """Evaluations of the side's scripted baselines, then of its trained models."""
+    """Evaluations of the side's scripted baselines, its planner, then its trained models."""
     side = task.side(team)
     rows = [{**evaluator(task, spec, team), "kind": "scripted"} for spec in side.baselines]
+    rows += [{**evaluator(task, spec, team), "kind": "planner"}
+             for spec in planner_specs(task, team)]
     for run in runs:
         if run.task_name == task.name and run.team == team:
-            rows.append({**evaluator(task, str(run.model), team, label=run.label),
+            # A superseded version is still defined: its runs play the task they learned.
+            own = SUPERSEDED.get(run.task, task)
+            rows.append({**evaluator(own, str(run.model), team, label=run.label),
                          "kind": "learned", "run": str(run.folder)})
     return rows
 
@@ -275,21 +337,32 @@ def best(rows: list[dict[str, Any]], kind: str) -> dict[str, Any] | None:
     return max(candidates, key=lambda r: sign * r["score"]["estimate"])
 
 
-def side_table(task: Task, rows: list[dict[str, Any]]) -> list[str]:
-    """Markdown table: policy, the side's metric (bold: best), then the other metrics."""
+#: How each kind of row is named in the tables.
+KIND_LABELS = {"scripted": "bio-inspired", "planner": "planner", "learned": "learned"}
+
+
+def side_table(task: Task, rows: list[dict[str, Any]],
+               ceiling: dict[str, Any] | None = None) -> list[str]:
+    """Markdown table: policy, kind, the side's metric (bold: the best of each kind), the
+    normalised score against ``ceiling`` (learned and planner rows), then the other metrics."""
     if not rows:
         return []
     metric = rows[0]["metric"]
     others = [m for m in rows[0]["metrics"] if m != metric]
     arrow = "↑" if rows[0]["higher_is_better"] else "↓"
-    lines = ["| policy | kind | " + f"**{metric}** {arrow} | " + " | ".join(others) + " |",
-             "|---" * (len(others) + 3) + "|"]
-    top = {id(best(rows, "scripted")), id(best(rows, "learned"))}
+    lines = ["| policy | kind | " + f"**{metric}** {arrow} | normalised | "
+             + " | ".join(others) + " |", "|---" * (len(others) + 4) + "|"]
+    top = {id(best(rows, kind)) for kind in KIND_LABELS}
+    scripted = best(rows, "scripted")
     for row in rows:
         score = format_interval(row["score"])
         score = f"**{score}**" if id(row) in top else score
+        norm = (normalised_score(row, scripted, ceiling) if row["kind"] != "scripted"
+                else None)
         cells = [format_interval(row["metrics"][m]) for m in others]
-        lines.append(f"| {row['policy']} | {row['kind']} | {score} | " + " | ".join(cells) + " |")
+        lines.append(f"| {row['policy']} | {KIND_LABELS.get(row['kind'], row['kind'])} | "
+                     f"{score} | {'—' if norm is None else f'{norm:.2f}'} | "
+                     + " | ".join(cells) + " |")
     return lines
 
 
@@ -342,11 +415,14 @@ def task_at(task: Task, gamma: float | None = None) -> Task:
 
 
 def _sweep_base(run: Run, sweep_task: Task) -> Task:
-    """The task a learned guardian run is swept on: the sweep task in the run's control track."""
-    control = get_task(run.task_name).config.control
+    """The task a learned guardian run is swept on: the sweep task in the run's control track,
+    with the decision interval of the version it was trained on (a superseded one's, if so)."""
+    own = SUPERSEDED.get(run.task) or get_task(run.task_name)
+    base = dataclasses.replace(sweep_task, action_repeat=own.action_repeat)
+    control = own.config.control
     if control == sweep_task.config.control:
-        return sweep_task
-    return dataclasses.replace(sweep_task, config=GuardiansConfig.from_kwargs(
+        return base
+    return dataclasses.replace(base, config=GuardiansConfig.from_kwargs(
         sweep_task.config, control=control))
 
 
@@ -650,8 +726,10 @@ def plot_game(matrix: dict[str, Any], path: Path) -> Path:
 
 
 # ----------------------------------------------------------------------------------- summary
-def summary_lines(sections: dict[str, Any]) -> list[str]:
-    """The text summary: best scripted vs best learned per task side, and the headline."""
+def summary_lines(sections: dict[str, Any], ceilings: dict[str, Any] | None = None
+                  ) -> list[str]:
+    """The text summary: per task side the best bio-inspired strategy, the planner, the
+    ceiling and the best learned policy; and the headline."""
     lines = []
     for key, rows in sections.items():
         if key.endswith("/game"):
@@ -659,18 +737,26 @@ def summary_lines(sections: dict[str, Any]) -> list[str]:
         scripted, learned = best(rows, "scripted"), best(rows, "learned")
         if scripted is None:
             continue
-        text = (f"- **{key}** ({scripted['metric']}): best scripted {scripted['policy']} "
+        text = (f"- **{key}** ({scripted['metric']}): best bio-inspired {scripted['policy']} "
                 f"{format_interval(scripted['score'])}")
+        planner = best(rows, "planner")
+        if planner is not None:
+            text += f"; planner {format_interval(planner['score'])}"
+        task_id = key.split("/")[0]
+        ceiling = ceiling_of(_task_of(task_id), ceilings or {}) if _task_of(task_id) else None
+        if ceiling is not None:
+            text += f"; ceiling {format_interval(ceiling)}"
         if learned is not None:
             verdict = _compare(learned, scripted)
             text += f"; best learned {learned['policy']} {format_interval(learned['score'])} "
-            text += f"({verdict})"
+            norm = normalised_score(learned, scripted, ceiling)
+            text += f"({verdict}{'' if norm is None else f', normalised {norm:.2f}'})"
         else:
             text += "; no trained model found"
         lines.append(text)
     head = []
     for task_id in HEADLINE_TASKS:
-        rows = sections.get(f"{get_task(task_id).id}/guardians", [])
+        rows = _guardian_section(sections, task_id)
         named = {r["policy"]: r for r in rows}
         parts = [f"{name} {format_interval(named[name]['score'])}" for name in HEADLINE_BASELINES
                  if name in named]
@@ -682,6 +768,25 @@ def summary_lines(sections: dict[str, Any]) -> list[str]:
     if head:
         lines = ["Headline — P_cap of the guardian policies:", *head, "", *lines]
     return lines
+
+
+def _task_of(task_id: str) -> Task | None:
+    """The suite's task (current or superseded) of an id, None if it has none."""
+    try:
+        return SUPERSEDED.get(task_id) or get_task(task_id)
+    except ValueError:
+        return None
+
+
+def _guardian_section(sections: dict[str, Any], name: str) -> list[dict[str, Any]]:
+    """The guardians' rows of task ``name`` in ``sections``: its current version's, else (a
+    report written for a version since superseded) those of the newest version there."""
+    current = sections.get(f"{get_task(name).id}/guardians")
+    if current is not None:
+        return current
+    versions = {int(key.split("/")[0].rsplit("-v", 1)[1]): rows for key, rows in sections.items()
+                if key.endswith("/guardians") and key.split("/")[0].rsplit("-v", 1)[0] == name}
+    return versions[max(versions)] if versions else []
 
 
 def _compare(a: dict[str, Any], b: dict[str, Any]) -> str:
@@ -696,9 +801,11 @@ def _compare(a: dict[str, Any], b: dict[str, Any]) -> str:
     return "better than the best scripted" if better else "worse than the best scripted"
 
 
-def tasks_page(tasks: list[Task], sections: dict[str, Any], evaluator: Evaluator) -> str:
-    """The task suite's reference page: each task's id, configuration, protocol, metric and
-    best scripted baseline (computed by this report, with its 95 % interval)."""
+def tasks_page(tasks: list[Task], sections: dict[str, Any], evaluator: Evaluator,
+               ceilings: dict[str, Any] | None = None) -> str:
+    """The task suite's reference page: each task's id, configuration, protocol, metric, best
+    bio-inspired baseline, planner and best learned policy (computed by this report, with
+    their 95 % intervals) and its ceilings (``mozzie-ceiling``)."""
     lines = ["# The mozzie task suite", "",
              "Generated by `mozzie-report`; the scores are this report's, on the "
              "protocol below (episode t is the environment seeded `seed + t`).", ""]
@@ -711,11 +818,18 @@ def tasks_page(tasks: list[Task], sections: dict[str, Any], evaluator: Evaluator
             arrow = "higher" if side.higher_is_better else "lower"
             rows = sections.get(f"{task.id}/{side.team}")
             top = best(rows, "scripted") if rows else None
-            score = (f"; best scripted baseline: {top['policy']} "
+            score = (f"; best bio-inspired baseline: {top['policy']} "
                      f"{format_interval(top['score'])}" if top else "")
+            for kind in ("planner", "learned"):
+                other = best(rows, kind) if rows else None
+                if other is not None:
+                    norm = normalised_score(other, top, ceiling_of(task, ceilings or {}))
+                    score += (f"; {kind}: {other['policy']} {format_interval(other['score'])}"
+                              + ("" if norm is None else f" (normalised {norm:.2f})"))
             vs = f" against {side.opponent}" if side.opponent else ""
             lines.append(f"- learner `{side.team}`: metric `{side.metric}` ({arrow} is "
                          f"better){vs}; baselines {', '.join(side.baselines)}{score}")
+        lines += ["", *ceiling_lines(task, ceilings or {})]
         config = json.dumps(task.to_dict()["config"], default=str, indent=1, sort_keys=True)
         lines += ["", "<details><summary>configuration</summary>", "", "```json", config,
                   "```", "", "</details>", ""]
@@ -853,6 +967,7 @@ def build_report(args: argparse.Namespace, argv: Sequence[str] = ()) -> dict[str
     if runs:  # loading a model runs its pickles: say which files before loading any
         print(f"loading {len(runs)} trained model(s) (pickles: only files you trust):",
               *(f"  {run.model}" for run in runs), sep="\n", flush=True)
+    ceilings = load_ceilings(args.ceilings or out / "ceiling" / "ceilings.json")
     sections: dict[str, Any] = {}
     lines = [f"# mozzie benchmark report{' (quick)' if args.quick else ''}", ""]
     body: list[str] = []
@@ -872,11 +987,15 @@ def build_report(args: argparse.Namespace, argv: Sequence[str] = ()) -> dict[str
             rows = side_rows(task, side.team, runs, evaluator)
             sections[f"{task.id}/{side.team}"] = rows
             body += [f"{side.team}: {evaluator.episodes_for(task)} episodes (seeds {task.seed} "
-                     f"…), metric [95 % interval]; bold: best scripted and best learned.", "",
-                     *side_table(task, rows), ""]
+                     f"…), metric [95 % interval]; bold: the best of each kind "
+                     f"(bio-inspired, planner, learned); normalised: (metric − best "
+                     f"bio-inspired) / (ceiling − best bio-inspired).", "",
+                     *side_table(task, rows, ceiling_of(task, ceilings)), "",
+                     *ceiling_lines(task, ceilings)]
     report: dict[str, Any] = {"quick": args.quick, "tasks": [t.to_dict() for t in tasks],
                               "runs": [str(r.folder) for r in runs], "sections": sections,
-                              "workers": args.workers, "machine": machine}
+                              "workers": args.workers, "machine": machine,
+                              "ceilings": {t.id: ceilings[t.id] for t in tasks if t.id in ceilings}}
     if trained and any(t.name == get_task(args.train_task).name for t in tasks):
         report["quick_training"] = quick = quick_training(
             get_task(args.train_task), trained, sections, train_seconds, args.workers)
@@ -928,7 +1047,7 @@ def build_report(args: argparse.Namespace, argv: Sequence[str] = ()) -> dict[str
                           plot_pursuit_paths(runs, out / "pursuit_paths.png").name))
     seconds = time.perf_counter() - start
     report.update(seconds=seconds, train_seconds=train_seconds)
-    lines += ["## Summary", "", *summary_lines(sections), "",
+    lines += ["## Summary", "", *summary_lines(sections, ceilings), "",
               f"Generated by `mozzie-report{' --quick' if args.quick else ''}` in "
               f"{seconds:.0f} s" + (f" (of which training {train_seconds:.0f} s)"
                                     if train_seconds else "") + f"; {len(runs)} trained "
@@ -939,7 +1058,7 @@ def build_report(args: argparse.Namespace, argv: Sequence[str] = ()) -> dict[str
         lines += [f"## {title}", "", f"![{title}]({name})", ""]
     lines += ["## Reproduce", "", "```bash", *reproduce_commands(runs, argv), "```", ""]
     write_text_atomic(out / "report.md", "\n".join(lines))
-    write_text_atomic(out / "tasks.md", tasks_page(tasks, sections, evaluator))
+    write_text_atomic(out / "tasks.md", tasks_page(tasks, sections, evaluator, ceilings))
     write_json_atomic(out / "report.json", report)
     return report
 
@@ -964,6 +1083,9 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     parser.add_argument("--train-set", nargs="*", default=[], metavar="KEY=VALUE",
                         help="hyperparameter overrides of the quick run (as mozzie-train --set)")
     parser.add_argument("--no-plots", action="store_true")
+    parser.add_argument("--ceilings", type=Path, default=None,
+                        help="ceilings.json of mozzie-ceiling (default: <out>/ceiling/"
+                        "ceilings.json where it exists)")
     args = parser.parse_args(argv)
     for name in ("episodes", "workers", "train_timesteps", "train_seeds"):
         value = getattr(args, name)

@@ -108,6 +108,7 @@ from mozzie_envs.tasks import (
     Side,
     Task,
     get_task,
+    same_dynamics,
 )
 from mozzie_eval.evaluate import evaluate
 from mozzie_eval.extras import require_extra
@@ -558,16 +559,20 @@ def merge_tuned(old: dict[str, Any], new: dict[str, Any]) -> dict[str, Any]:
     """The ``tasks`` of a baselines file ``old`` updated with ``new`` (both by task name).
 
     A task only in ``old`` keeps its entry untouched; a task of ``new`` replaces the strategies
-    it tunes and keeps ``old``'s others when both are for the same task id (version), and
-    replaces the whole entry otherwise. Baselines are listed by strategy, tasks by name.
+    it tunes and keeps ``old``'s others when both are for the same task id (version), or for
+    versions whose scripted strategies play the same episodes (:func:`same_dynamics`: the entry
+    then takes ``new``'s id), and replaces the whole entry otherwise. Baselines are listed by
+    strategy, tasks by name.
     """
     merged = dict(old)
     for name, entry in new.items():
         previous = old.get(name)
-        if previous is not None and previous.get("id") == entry["id"]:
+        if previous is not None and (previous.get("id") == entry["id"]
+                                     or same_dynamics(previous.get("id"), entry["id"])):
             by_strategy = {b["strategy"]: b for b in previous["baselines"]}
             by_strategy.update({b["strategy"]: b for b in entry["baselines"]})
-            entry = {**previous, "baselines": [by_strategy[k] for k in sorted(by_strategy)]}
+            entry = {**previous, "id": entry["id"],
+                     "baselines": [by_strategy[k] for k in sorted(by_strategy)]}
         merged[name] = entry
     return {name: merged[name] for name in sorted(merged)}
 

@@ -23,7 +23,7 @@ Agents
     actions given for agents that have already left are ignored, as in PettingZoo's reference
     environments, while a name never in ``possible_agents`` raises ValueError naming it.
 
-Observation space — ``Box(-inf, inf, (4 + 7K,), float32)``
+Observation space — ``Box(-inf, inf, (4 + 7K + 2D,), float32)``
     =============  ==========================================================  ======
     index          meaning                                                     units
     =============  ==========================================================  ======
@@ -38,6 +38,9 @@ Observation space — ``Box(-inf, inf, (4 + 7K,), float32)``
     4 + 7k + 4     slot k: alert bit received from it                          0/1
     4 + 7k + 5     slot k: 0 guardian, ½ intruder perceived, 1 recognised      0/½/1
     4 + 7k + 6     slot k: mask (1 = slot filled)                              0/1
+    4 + 7K + 2m    ``observe_in_flight``: command m + 1 steps from being       ū_P
+    + 0–1          applied, a/ū_P (D = latency/dt of them, oldest first;
+                   D = 0 otherwise): the state of the delayed actuation
     =============  ==========================================================  ======
     ``full_observation=True`` (an ablation) perceives every agent at any range and always
     recognises the intruder. :mod:`mozzie_envs.guardians.layout` unpacks these arrays.
@@ -60,7 +63,11 @@ Rewards (per team, zero-sum)
     shaping ``station_cost`` · mean_i (‖r_i‖/ρ_s)² per second, plus ``certificate_shaping`` ·
     ΔΦ with Φ = Σ_j −min(V_j/(½ρ_s²), 10) over the intruders' smallest capture certificates
     (0 once captured; both not in the text and 0 by default: learning aids that keep a swarm
-    near O and pay for closing in on a capture before it has seen one). ``reward="payoff"``: the
+    near O and pay for closing in on a capture before it has seen one), plus
+    ``formation_shaping`` · ΔΦ_f, Φ_f = −mean_i (‖r_i‖/ρ_s)². The shaping terms are paid as
+    γΦ(s′) − Φ(s), γ = ``shaping_gamma`` (1 by default); ``shaping_potential="absorbing"``
+    makes both potentials vanish at the end of an episode (Ng et al.'s potential-based shaping,
+    which leaves a learner with discount γ the same optimal policy). ``reward="payoff"``: the
     game of §6.2.3 — an intruder reaching O (its path within ``intrusion_radius``) earns its
     team V_int(t) = exp(−(t − t0)/τ) (6.2), t0 = ``warmup``, τ = ``payoff_tau``; each capture
     costs the intruders η (Fig. 6.1); paid as the events happen, so an episode's intruder
@@ -109,6 +116,7 @@ Arguments (all fields of :class:`mozzie_envs.guardians.GuardiansConfig`)
     n_intruders       1            N_T (Table 5.1)
     dt                0.02         control step, s
     latency           0.0          actuation latency τ, s, whole steps (§5.4.1: 0.17)
+    observe_in_flight False        observations end with the commands in flight
     max_time          None         horizon, s (None: long enough for every pass)
     warmup            10.0         earliest arrival at O, s
     arrival_spread    5.0          spread of the arrival time, s
@@ -149,6 +157,10 @@ Arguments (all fields of :class:`mozzie_envs.guardians.GuardiansConfig`)
     encounter_reward  0.0          reward per first close encounter
     station_cost      0.0          shaping: cost/s of mean (‖r_i‖/ρ_s)² ("capture" reward)
     certificate_shaping 0.0        shaping: potential-based, Φ from Prop. 5.2's V ("capture")
+    formation_shaping 0.0          shaping: potential-based, Φ_f = −mean (‖r_i‖/ρ_s)²
+    shaping_gamma     1.0          γ of the shaping terms γΦ(s′) − Φ(s)
+    shaping_potential "escape"     "escape" (version 1's potentials) or "absorbing" (0 at
+                                   the end of an episode)
     ================  ===========  ======================================================
     ``GuardiansConfig.from_nondimensional(gamma, alpha, n_guardians)`` builds a config from Γ and α
     of (5.2), Γ set through the intruder speed v_T with the guardians of Table 5.1 kept (§5.3.3);

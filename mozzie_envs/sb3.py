@@ -62,6 +62,15 @@ environment's final records, the same finite numbers the PettingZoo faces put in
 rows of one environment share one dict: treat it as read-only, and count an environment once
 with row // N.
 
+Physics hook: with ``action_repeat = k`` the rows' action is held for k core steps. A callable
+``physics_hook(obs, started, inner)`` (attribute, default None) sees every one of them: before
+core step ``inner`` (0 … k − 1) of a decision it gets the observations (B, N, D) float32 the rows
+have there (at ``inner = 0`` the ones the last ``reset``/``step`` returned; absent rows zeros) and
+``started`` (B,), the environments whose episode began since the previous core step (all after
+``reset``, the autoreset ones after a ``step``); it returns None to apply the held actions or
+actions (B, N, A) for that core step. The warm start's scripted teachers step through it at
+their own rate (``mozzie_train.warm_start``).
+
 Attributes: ``get_attr(name)`` returns the batched core's attribute (e.g. ``"config"``,
 ``"retired"``, ``"time"``), else this VecEnv's own (e.g. ``"team"``, ``"render_mode"``), the same
 object for every requested index; ``set_attr`` sets it on the core (all rows at once: it
@@ -355,6 +364,9 @@ class SharedVecEnv(VecEnv):
         self._actions: np.ndarray | None = None
         self._was_reset = False
         self._opponent_seeds: np.random.Generator | None = None
+        self.physics_hook: Callable[[np.ndarray, np.ndarray, int], np.ndarray | None] | None = None
+        self._started = np.ones(num_envs, bool)  # episodes begun since the last core step
+        self._last_obs: np.ndarray | None = None  # what the rows see before the next core step
         if seed is not None:
             self.seed(seed)
 
@@ -415,7 +427,9 @@ class SharedVecEnv(VecEnv):
         self._actions = None
         self._was_reset = True
         self.reset_infos = [{"alive": True} for _ in range(self.num_envs)]
-        return self._core.observations().astype(np.float32).reshape(self.num_envs, -1)
+        self._started = np.ones(self.num_batch_envs, bool)
+        self._last_obs = self._core.observations().astype(np.float32).reshape(self.num_envs, -1)
+        return self._last_obs
 
     def _reset_opponent(self, env_seeds: list[int | None]) -> None:
         reset = getattr(self.opponent, "reset", None)
@@ -470,7 +484,9 @@ class SharedVecEnv(VecEnv):
             for row in np.flatnonzero(np.repeat(env_done, n)).tolist():
                 self.reset_infos[row] = {"alive": True}
         self._alive = core.alive().copy()
-        return obs.reshape(self.num_envs, -1), rewards, done.reshape(-1), infos
+        self._started = env_done
+        self._last_obs = obs.reshape(self.num_envs, -1)
+        return self._last_obs, rewards, done.reshape(-1), infos
 
     def _repeat(self, actions: np.ndarray, before: np.ndarray):
         """``action_repeat`` core steps with the same actions (the opponent decides each step).
@@ -490,13 +506,18 @@ class SharedVecEnv(VecEnv):
         left = np.zeros(shape, bool)
         summaries: dict[int, dict[str, Any]] = {}
         obs = None
-        for _ in range(self.action_repeat):
-            reward, term, trunc = core.step(actions, self._opponent_actions_for_step())
+        hook = self.physics_hook
+        seen = None if hook is None else self._last_obs.reshape(shape + (-1,))
+        for inner in range(self.action_repeat):
+            applied = actions if hook is None else self._hooked(hook, seen, inner, actions)
+            reward, term, trunc = core.step(applied, self._opponent_actions_for_step())
             settled = terminated | truncated
             live = before & ~left & ~settled[:, None]
             per_row = reward if reward.ndim == 2 else reward[:, None]  # own or team reward
             reward_sum += np.where(live, per_row, 0.0)
             now = core.observations().astype(np.float32)  # a fresh array: safe to edit below
+            if hook is not None:  # as a step would return it: absent rows zeros
+                seen = np.where(core.alive()[..., None], now, np.float32(0.0))
             newly_left = live & ~core.alive()
             ended = (term | trunc) & ~settled
             if obs is None:
@@ -512,6 +533,19 @@ class SharedVecEnv(VecEnv):
             if (terminated | truncated | ~(before & ~left).any(axis=1)).all():
                 break
         return reward_sum, terminated, truncated, left, summaries, obs
+
+    def _hooked(self, hook: Callable[..., np.ndarray | None], seen: np.ndarray, inner: int,
+                held: np.ndarray) -> np.ndarray:
+        """The actions of core step ``inner``: the physics hook's, or the held ones (None)."""
+        started = self._started if inner == 0 else np.zeros_like(self._started)
+        actions = hook(seen, started, inner)
+        if actions is None:
+            return held
+        actions = real_array(actions, "physics hook actions")
+        if actions.shape != held.shape or not np.isfinite(actions).all():
+            raise ValueError(f"physics hook returned actions shaped {actions.shape}, but the "
+                             f"rows need finite actions shaped {held.shape}")
+        return actions
 
     def _finish_rows(self, infos: list[dict[str, Any]], obs: np.ndarray, done: np.ndarray,
                      left: np.ndarray, terminated: np.ndarray,

@@ -4,14 +4,17 @@ A :class:`Task` fixes everything a published number depends on: the environment 
 which team learns, the evaluation protocol (episodes, the seed of episode 0, the metric and its
 direction) and the scripted baselines it is compared with. Results quoted as
 ``<task id>: <metric> = x [lo, hi]`` are comparable across papers as long as the id (name and
-version) matches; a change to anything a task fixes bumps its version, and an older id then
-raises a stale-version error (:data:`STALE_REASONS` says what changed).
+version) matches; a change to anything a task fixes bumps its version (:data:`STALE_REASONS`
+says what changed). The version a task superseded stays loadable by its id, with a
+``DeprecationWarning`` naming the current one (:data:`SUPERSEDED`), so that published numbers
+can be reproduced; older ids raise a stale-version error.
 
 Usage::
 
     from mozzie_envs.tasks import TASKS, get_task
-    task = get_task("guardians-gamma0.9")        # or "guardians-gamma0.9-v1"
+    task = get_task("guardians-gamma0.9")        # or "guardians-gamma0.9-v2"
     task.config, task.team, task.metric, task.episodes
+    old = get_task("guardians-gamma0.9-v1")      # the superseded definition (DeprecationWarning)
 
 Evaluation (``mozzie-evaluate``) plays episode t of the protocol in the environment
 seeded ``task.seed + t`` — the same episodes for every policy — and reports the metric with a
@@ -50,6 +53,7 @@ import dataclasses
 import json
 import os
 import re
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -196,6 +200,18 @@ STALE_REASONS = {
        "start spread over a disc (the steady-state swarm), b_a = 10 s⁻¹, c = ū_P/ρ_s, latency "
        "in whole steps, 'hold' capture against accelerating intruders, and the scripted "
        "baselines are tuned on the validation seeds. ",
+    2: "v2 put the learners of the guardian tasks and of the game on the scripted strategies' "
+       "terms: they decide every step (held for 0.1 s, velocity alignment's P_cap at Γ = 0.9 "
+       "drops from 1.000 to 0.681, and a hold of 2 steps already costs the best tuned strategy "
+       "of Γ = 0.5 and of the latency task more than 0.01); the latency tasks' observations end "
+       "with the 17 commands in flight (without them the observation is not Markov); and the "
+       "guardians' reward is the capture reward with the certificate shaping made "
+       "potential-based, γΦ(s′) − Φ(s) with the learner's γ and potentials that vanish at the "
+       "end of an episode (the encounter reward paid close passes that end without a capture, "
+       "the station cost pulled the swarm back to O against an intercept: under v1's reward the "
+       "learner's discounted return ranked the scripted strategies against P_cap with Kendall "
+       "τ = 0.18–0.44, under v2's as under the capture reward alone, 0.67–0.90; docs/tasks.md). "
+       "The dynamics and the metric are v1's: the scripted baselines score the same. ",
 }
 
 # ------------------------------------------------------------------------------------ the suite
@@ -208,16 +224,42 @@ INTRUDER_BASELINES = ("Straight", "BreakAway")
 #: Guardian tasks: Table 5.1 with α = 0.5 (Figs. 5.9/5.11) and the alert channel on, so that
 #: velocity alignment works and a learner has the same one-bit channel.
 GUARDIAN_ALPHA = 0.5
-#: The guardians' learning reward (the metric, P_cap, does not depend on it): 1 per capture,
-#: 0.1 per first close encounter, a station-keeping cost of 0.1 (‖r‖/ρ_s)² per second, without
-#: which PPO's first random swarms drift away and never meet an intruder, and the
-#: potential-based capture-certificate shaping (Prop. 5.2's V), a signal before any capture.
-GUARDIAN_REWARD = {"capture_reward": 1.0, "encounter_reward": 0.1, "station_cost": 0.1,
-                   "certificate_shaping": 1.0}
-#: Learned guardians decide every 5 steps (0.1 s at dt = 0.02 s; twice as many steps at the
-#: latency task's dt = 0.01 s): deciding every 0.02 s step, PPO cannot tell one action's effect
-#: from the exploration noise of the next ones.
-GUARDIAN_ACTION_REPEAT = 5
+#: Version 1's learning reward of the guardians (the metric, P_cap, does not depend on it): 1 per
+#: capture, 0.1 per first close encounter, a station-keeping cost of 0.1 (‖r‖/ρ_s)² per second,
+#: without which PPO's first random swarms drifted away and never met an intruder, and the
+#: capture-certificate shaping (Prop. 5.2's V) as Φ(s′) − Φ(s), a signal before any capture.
+GUARDIAN_REWARD_V1 = {"capture_reward": 1.0, "encounter_reward": 0.1, "station_cost": 0.1,
+                      "certificate_shaping": 1.0, "formation_shaping": 0.0,
+                      "shaping_gamma": 1.0, "shaping_potential": "escape"}
+#: Version 1's decision interval of learned guardians: every 5 steps (0.1 s at dt = 0.02 s; 10
+#: steps at the latency task's dt = 0.01 s).
+GUARDIAN_ACTION_REPEAT_V1 = 5
+#: The learner's discount per environment step that the v2 shaping is built with (the shipped
+#: PPO recipe's gamma, ``mozzie_train/hyperparams``; a learner with another γ sets
+#: ``shaping_gamma`` to it, e.g. through its ``train_config``).
+GUARDIAN_GAMMA = 0.99
+#: The guardians' learning reward since v2: 1 per capture, and the capture-certificate shaping
+#: as potential-based shaping γΦ(s′) − Φ(s) with the learner's γ and potentials that vanish at
+#: the end of an episode (Ng et al. 1999), which leaves the learner's objective that of the
+#: capture reward alone. No encounter reward (it paid close passes that end without a
+#: capture) and no station cost (it pulled the swarm back to O against an intercept);
+#: ``formation_shaping`` is available but off (docs/tasks.md measures each term).
+GUARDIAN_REWARD = {"capture_reward": 1.0, "encounter_reward": 0.0, "station_cost": 0.0,
+                   "certificate_shaping": 1.0, "formation_shaping": 0.0,
+                   "shaping_gamma": GUARDIAN_GAMMA, "shaping_potential": "absorbing"}
+#: Learned guardians decide every step since v2, as the scripted laws do. The largest hold that
+#: costs the best mosquito-inspired strategy of a full-control task at most 0.01 P_cap is 1 step
+#: at Γ = 0.5 and with latency, 3 at Γ = 0.9 (``python -m mozzie_eval.decision_interval``,
+#: docs/tasks.md); every guardian task and the game take 1: one interval keeps the tasks and
+#: tracks comparable, and only a learner that decides every step gets the shaping exactly
+#: potential-based (it is paid per step with the learner's γ).
+GUARDIAN_ACTION_REPEAT = 1
+#: The configuration fields that only the learner sees (its reward, and what its observation
+#: adds to the scripted strategies'): tuned baselines of a version of a task that differs from
+#: another only in these (and in the action repeat) hold for both (:func:`tuned_entries`).
+LEARNER_FIELDS = ("capture_reward", "encounter_reward", "station_cost", "certificate_shaping",
+                  "formation_shaping", "shaping_gamma", "shaping_potential",
+                  "observe_in_flight")
 #: Learned males decide every 5 steps too (0.1 s at dt = 0.02 s).
 MATING_ACTION_REPEAT = 5
 
@@ -226,9 +268,9 @@ def _pursuit(**changes: Any) -> PursuitConfig:
     return PursuitConfig(**changes)
 
 
-def _guardians(gamma: float, **changes: Any) -> GuardiansConfig:
+def _guardians(gamma: float, terms: dict[str, Any], **changes: Any) -> GuardiansConfig:
     return GuardiansConfig.from_nondimensional(gamma, GUARDIAN_ALPHA, 10, alert=True,
-                                               **{**GUARDIAN_REWARD, **changes})
+                                               **{**terms, **changes})
 
 
 def _pursuit_side(metric: str) -> tuple[Side, ...]:
@@ -260,17 +302,43 @@ def tuned_entries(task_id: str, path: str | Path | None = None) -> tuple[dict, .
     :func:`tuned_baselines_file` at import: the ``MOZZIE_TUNED_BASELINES`` override or the
     shipped file).
 
-    The file maps task names to ``{"id": <task id>, "baselines": [{"spec": ...}, ...]}``;
-    entries tuned for another version of the task give nothing (they solved another problem).
+    The file maps task names to ``{"id": <task id>, "baselines": [{"spec": ...}, ...]}``. An
+    entry tuned for another version of the task gives nothing (it solved another problem),
+    unless the two versions differ only in what the learner sees (:func:`same_dynamics`: the
+    scripted strategies then play the same episodes in both), as the guardian tasks' v1 and v2
+    do: the shipped file keeps its v1 ids, and the v2 tasks read them.
     """
     path = _TUNED_FILE if path is None else Path(path)
     if not path.is_file():
         return ()
     name = task_id.rsplit("-v", 1)[0]
     entry = json.loads(path.read_text(encoding="utf-8")).get("tasks", {}).get(name)
-    if not entry or entry.get("id") != task_id:
+    if not entry or not (entry.get("id") == task_id or same_dynamics(entry.get("id"), task_id)):
         return ()
     return tuple(entry["baselines"])
+
+
+def _definition(task_id: Any) -> Task | None:
+    """The suite's definition (current or superseded, without tuned baselines) of ``task_id``."""
+    return next((t for t in _SUITE + _SUPERSEDED_SUITE if t.id == task_id), None)
+
+
+def same_dynamics(a: Task | str | None, b: Task | str | None) -> bool:
+    """Whether two tasks (or task ids of the suite, current or superseded) differ in nothing
+    that the scripted baselines see: the same family, protocol and configuration apart from
+    :data:`LEARNER_FIELDS` (the learner's reward and the entries its observation adds) and the
+    learner's action repeat. A strategy tuned for one then plays the other's episodes exactly as
+    it played its own, so its tuned spec holds for both (:func:`tuned_entries` reads it for
+    either)."""
+    a = _definition(a) if isinstance(a, str) else a
+    b = _definition(b) if isinstance(b, str) else b
+    if a is None or b is None or a.name != b.name or type(a.config) is not type(b.config):
+        return False
+    fields = [f for f in LEARNER_FIELDS if f in a.config.field_names()]
+    config = dataclasses.replace(a.config, **{f: getattr(b.config, f) for f in fields})
+    return (config == b.config and a.family == b.family and a.seed == b.seed
+            and a.episodes == b.episodes
+            and [s.team for s in a.sides] == [s.team for s in b.sides])
 
 
 def _spec_name(spec: str) -> str:
@@ -306,6 +374,76 @@ def _with_tuned(task: Task, path: str | Path | None = None) -> Task:
     return dataclasses.replace(task, sides=sides)
 
 
+def _guardian_tasks(version: int) -> tuple[Task, ...]:
+    """The guardian tasks (both tracks) and the payoff game as ``version`` defines them: 1, the
+    superseded definitions (:data:`SUPERSEDED`), or 2, the current ones."""
+    if version == 1:
+        terms, repeat, markov, note = GUARDIAN_REWARD_V1, GUARDIAN_ACTION_REPEAT_V1, {}, ""
+    else:
+        terms, repeat = GUARDIAN_REWARD, GUARDIAN_ACTION_REPEAT
+        markov = {"observe_in_flight": True}
+        note = (" Learners decide every step; their reward is the capture reward with "
+                "potential-based certificate shaping.")
+    flight = ("" if version == 1 else " The observation ends with the 17 commands in flight "
+              "(Markov).")
+
+    def guardians(gamma: float, **changes: Any) -> GuardiansConfig:
+        return _guardians(gamma, terms, **changes)
+
+    # The latency tasks' dt is half the others': the same decision interval in seconds.
+    return (
+        Task("guardians-gamma0.9", version, "guardians",
+             "Ten guardians (Table 5.1, α = 0.5) against one straight-line intruder at Γ = 0.9 "
+             "(5.2), inside the region where one guardian cannot capture head-on (Prop. 5.1); "
+             "alert channel on. Metric: P_cap." + note,
+             guardians(0.9), _guardian_side(), episodes=1000,
+             quick_episodes=100, action_repeat=repeat),
+        Task("guardians-gamma0.5", version, "guardians",
+             "As guardians-gamma0.9 at Γ = 0.5, far below the static limit, where the scripted "
+             "strategies struggle (Figs. 5.9, 5.11): the same guardians against a faster "
+             "intruder, v_T ≈ 4.02 m/s (§5.3.3). Metric: P_cap.",
+             guardians(0.5), _guardian_side(), episodes=1000,
+             quick_episodes=100, action_repeat=repeat),
+        Task("guardians-latency", version, "guardians",
+             "As guardians-gamma0.9 with the actuation latency τ = 0.17 s of §5.4.1 (Γ′ of (5.28) "
+             "below Γ), at dt = 0.01 s so that the delay is 17 whole steps. Metric: P_cap."
+             + flight,
+             guardians(0.9, latency=0.17, dt=0.01, **markov), _guardian_side(), episodes=1000,
+             quick_episodes=100, action_repeat=2 * repeat if version == 1 else repeat),
+        Task("guardians-strategy-gamma0.9", version, "guardians",
+             "guardians-gamma0.9 in the strategy track: the dissertation's switching (5.9) is the "
+             "environment's (control=\"strategy\"), so the action is the swarming force and the "
+             "alert bit, and a guardian that has recognised the intruder runs the pursuit law "
+             "(5.5) at every step, as the scripted strategies do. Metric: P_cap.",
+             guardians(0.9, control="strategy"), _guardian_side(), episodes=1000,
+             quick_episodes=100, action_repeat=repeat),
+        Task("guardians-strategy-gamma0.5", version, "guardians",
+             "guardians-gamma0.5 in the strategy track (see guardians-strategy-gamma0.9). "
+             "Metric: P_cap.",
+             guardians(0.5, control="strategy"), _guardian_side(), episodes=1000,
+             quick_episodes=100, action_repeat=repeat),
+        Task("guardians-strategy-latency", version, "guardians",
+             "guardians-latency in the strategy track (see guardians-strategy-gamma0.9): the "
+             "pursuit law's commands go through the same 0.17 s latency. Metric: P_cap." + flight,
+             guardians(0.9, latency=0.17, dt=0.01, control="strategy", **markov),
+             _guardian_side(), episodes=1000, quick_episodes=100,
+             action_repeat=2 * repeat if version == 1 else repeat),
+        Task("guardians-vs-intruders", version, "game",
+             "The payoff game of §6.2.3: ten guardians against three learning intruders (Γ = 0.9, "
+             "α = 0.5, random arrivals), η = 0.5, τ = ∞ (the 'intermediate' preset). Both teams "
+             "learn. Metric: J_G = −Σ J_i (6.1) for the guardians, J_I for the intruders."
+             + ("" if version == 1 else " Learners decide every step."),
+             guardians(0.9, n_intruders=3, intruders="agents", reward="payoff", eta=0.5),
+             (Side(team="guardians", metric="J_G",
+                   baselines=("Static", "RandomSwarming:k_r=0.2", "VelocityAlignment"),
+                   opponent="BreakAway", opponents=INTRUDER_BASELINES),
+              Side(team="intruders", metric="J_I", baselines=INTRUDER_BASELINES,
+                   opponent="VelocityAlignment",
+                   opponents=("Static", "RandomSwarming:k_r=0.2", "VelocityAlignment"))),
+             episodes=300, quick_episodes=30, action_repeat=repeat),
+    )
+
+
 _SUITE = (
     Task("pursuit-intercept", 1, "pursuit",
          "Fig. 4.6 conditions (ideal actuation and sensing, the §4.2.4 sinusoidal target with "
@@ -326,52 +464,7 @@ _SUITE = (
          "J = ∫r²dt (lower is better).",
          _pursuit(accel_limit=1.0, noise="hovercraft", mode="tracking"), _pursuit_side("J"),
          episodes=500, quick_episodes=50),
-    Task("guardians-gamma0.9", 1, "guardians",
-         "Ten guardians (Table 5.1, α = 0.5) against one straight-line intruder at Γ = 0.9 "
-         "(5.2), inside the region where one guardian cannot capture head-on (Prop. 5.1); "
-         "alert channel on. Metric: P_cap.",
-         _guardians(0.9), _guardian_side(), episodes=1000,
-         quick_episodes=100, action_repeat=GUARDIAN_ACTION_REPEAT),
-    Task("guardians-gamma0.5", 1, "guardians",
-         "As guardians-gamma0.9 at Γ = 0.5, far below the static limit, where the scripted "
-         "strategies struggle (Figs. 5.9, 5.11): the same guardians against a faster intruder, "
-         "v_T ≈ 4.02 m/s (§5.3.3). Metric: P_cap.",
-         _guardians(0.5), _guardian_side(), episodes=1000,
-         quick_episodes=100, action_repeat=GUARDIAN_ACTION_REPEAT),
-    Task("guardians-latency", 1, "guardians",
-         "As guardians-gamma0.9 with the actuation latency τ = 0.17 s of §5.4.1 (Γ′ of (5.28) "
-         "below Γ), at dt = 0.01 s so that the delay is 17 whole steps. Metric: P_cap.",
-         _guardians(0.9, latency=0.17, dt=0.01), _guardian_side(), episodes=1000,
-         quick_episodes=100, action_repeat=2 * GUARDIAN_ACTION_REPEAT),
-    Task("guardians-strategy-gamma0.9", 1, "guardians",
-         "guardians-gamma0.9 in the strategy track: the dissertation's switching (5.9) is the "
-         "environment's (control=\"strategy\"), so the action is the swarming force and the "
-         "alert bit, and a guardian that has recognised the intruder runs the pursuit law (5.5) "
-         "at every step, as the scripted strategies do. Metric: P_cap.",
-         _guardians(0.9, control="strategy"), _guardian_side(), episodes=1000,
-         quick_episodes=100, action_repeat=GUARDIAN_ACTION_REPEAT),
-    Task("guardians-strategy-gamma0.5", 1, "guardians",
-         "guardians-gamma0.5 in the strategy track (see guardians-strategy-gamma0.9). "
-         "Metric: P_cap.",
-         _guardians(0.5, control="strategy"), _guardian_side(), episodes=1000,
-         quick_episodes=100, action_repeat=GUARDIAN_ACTION_REPEAT),
-    Task("guardians-strategy-latency", 1, "guardians",
-         "guardians-latency in the strategy track (see guardians-strategy-gamma0.9): the "
-         "pursuit law's commands go through the same 0.17 s latency. Metric: P_cap.",
-         _guardians(0.9, latency=0.17, dt=0.01, control="strategy"), _guardian_side(),
-         episodes=1000, quick_episodes=100, action_repeat=2 * GUARDIAN_ACTION_REPEAT),
-    Task("guardians-vs-intruders", 1, "game",
-         "The payoff game of §6.2.3: ten guardians against three learning intruders (Γ = 0.9, "
-         "α = 0.5, random arrivals), η = 0.5, τ = ∞ (the 'intermediate' preset). Both teams "
-         "learn. Metric: J_G = −Σ J_i (6.1) for the guardians, J_I for the intruders.",
-         _guardians(0.9, n_intruders=3, intruders="agents", reward="payoff", eta=0.5),
-         (Side(team="guardians", metric="J_G",
-               baselines=("Static", "RandomSwarming:k_r=0.2", "VelocityAlignment"),
-               opponent="BreakAway", opponents=INTRUDER_BASELINES),
-          Side(team="intruders", metric="J_I", baselines=INTRUDER_BASELINES,
-               opponent="VelocityAlignment",
-               opponents=("Static", "RandomSwarming:k_r=0.2", "VelocityAlignment"))),
-         episodes=300, quick_episodes=30, action_repeat=GUARDIAN_ACTION_REPEAT),
+    *_guardian_tasks(2),
     Task("mating-swarm", 0, "mating",
          "The mating swarm of §3.4 (mozzie/mating_swarm-v0): one learning male among ten "
          "males, the other nine flying the Chapter 3 model (swarming, alignment and pursuit "
@@ -384,34 +477,50 @@ _SUITE = (
          episodes=1000, quick_episodes=100, action_repeat=MATING_ACTION_REPEAT),
 )
 
+#: The definitions that the current versions superseded: the guardian tasks and the game of v1.
+_SUPERSEDED_SUITE = _guardian_tasks(1)
+
 #: The tuned-baselines file of this process (read once, so that TASKS and tuned_entries agree).
 _TUNED_FILE = tuned_baselines_file()
 #: Every task by name (unversioned), with its tuned baselines.
 TASKS: dict[str, Task] = {task.name: _with_tuned(task) for task in _SUITE}
+#: The superseded definitions by id (``guardians-gamma0.9-v1``), with their tuned baselines:
+#: :func:`get_task` returns them for their ids, with a DeprecationWarning naming the current
+#: version, so that results quoted for them can be reproduced.
+SUPERSEDED: dict[str, Task] = {task.id: _with_tuned(task) for task in _SUPERSEDED_SUITE}
 
 
 def get_task(name: str) -> Task:
     """The task called ``name`` (``"pursuit-noisy"``) or with that id (``"pursuit-noisy-v1"``).
 
-    A versioned id must match the suite's current version, so that a result is never quoted
-    against a task that has changed.
+    A versioned id names the suite's current version, or a superseded one kept in
+    :data:`SUPERSEDED` (returned with a ``DeprecationWarning`` naming the current version:
+    results quoted for it are not comparable with the current task's); an older version raises
+    a stale-version error, so that a result is never quoted against a task that has changed.
     """
     if name in TASKS:
         return TASKS[name]
     match = re.fullmatch(r"(.+)-v(\d+)", str(name))
     if match and match.group(1) in TASKS:
-        task = TASKS[match.group(1)]
-        if int(match.group(2)) == task.version:
+        task, version = TASKS[match.group(1)], int(match.group(2))
+        if version == task.version:
             return task
-        if int(match.group(2)) < task.version:
+        reasons = "".join(STALE_REASONS.get(v, "") for v in range(version + 1, task.version + 1))
+        old = SUPERSEDED.get(f"{task.name}-v{version}")
+        if old is not None:
+            warnings.warn(f"task {name!r} is superseded by {task.id}: {reasons}Results quoted for "
+                          f"{old.id} are not comparable with {task.id}.", DeprecationWarning,
+                          stacklevel=2)
+            return old
+        if version < task.version:
             raise ValueError(
                 f"task {name!r} is a stale version: this version of mozzie_envs has {task.id}. "
-                f"{STALE_REASONS.get(task.version, '')}Results quoted for {name} are not "
-                f"comparable with {task.id}; re-evaluate on {task.id}.")
+                f"{reasons}Results quoted for {name} are not comparable with {task.id}; "
+                f"re-evaluate on {task.id}.")
         raise ValueError(f"task {name!r}: this version of mozzie_envs has {task.id}")
     raise ValueError(f"task={name!r} must be one of {sorted(TASKS)}")
 
 
-__all__ = ["FAMILIES", "METRICS", "STALE_REASONS", "TUNED_BASELINES_ENV", "TUNED_BASELINES_FILE",
-           "VALIDATION_OFFSET", "Side", "TASKS", "Task", "get_task", "tuned_baselines",
-           "tuned_baselines_file", "tuned_entries"]
+__all__ = ["FAMILIES", "METRICS", "STALE_REASONS", "SUPERSEDED", "TUNED_BASELINES_ENV",
+           "TUNED_BASELINES_FILE", "VALIDATION_OFFSET", "Side", "TASKS", "Task", "get_task",
+           "same_dynamics", "tuned_baselines", "tuned_baselines_file", "tuned_entries"]

@@ -37,7 +37,8 @@ def _fields(cls, annotation):
 # ------------------------------------------------------------------------ types of fields
 def test_every_bool_field_refuses_what_is_not_a_bool():
     bools = {cls: _fields(cls, "bool") for cls in CONFIGS}
-    assert bools[GuardiansConfig] == ["full_observation", "alert"]  # not vacuous
+    assert bools[GuardiansConfig] == ["observe_in_flight", "full_observation",
+                                      "alert"]  # not vacuous
     for cls, names in bools.items():
         for name in names:
             for bad in ("False", "no", 0, 1, 1.0, None):

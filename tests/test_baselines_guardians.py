@@ -83,7 +83,7 @@ def run_batch(policy: GuardianPolicy, config: GuardiansConfig, steps: int | None
 # ------------------------------------------------------------------------- interface basics
 def test_registry_and_bind():
     assert set(GUARDIAN_POLICIES) == {"Static", "Orbiting", "Circling", "RandomSwarming",
-                                      "Elongated", "VelocityAlignment"}
+                                      "Elongated", "VelocityAlignment", "Planner"}
     for name, policy in all_policies().items():
         assert policy.bind(config_for(name)) is policy
         assert policy.c == pytest.approx(CONFIG.certificate_gain)
@@ -147,7 +147,9 @@ def test_leading_shapes(name):
 
 
 # ------------------------------------------------------------------------------ pursuit switch
-@pytest.mark.parametrize("name", sorted(all_policies()))
+#: The switching (5.9) is the bio-inspired strategies' own: the Planner (a model-based reference)
+#: plans on its first sight of an intruder, recognised or not.
+@pytest.mark.parametrize("name", sorted(set(all_policies()) - {"Planner"}))
 def test_pursuit_switch_iff_flagged(name):
     rng = np.random.default_rng(3)
     lead, k = (40,), 6

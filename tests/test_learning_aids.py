@@ -107,8 +107,12 @@ def test_station_cost_is_validated_and_off_in_the_payoff_game():
 
 
 def test_guardian_tasks_declare_their_learning_aids():
-    task = get_task("guardians-gamma0.9")
-    assert task.action_repeat == 5 and task.config.station_cost > 0
+    with pytest.warns(DeprecationWarning, match="guardians-gamma0.9-v2"):
+        v1 = get_task("guardians-gamma0.9-v1")
+    assert v1.action_repeat == 5 and v1.config.station_cost > 0
+    task = get_task("guardians-gamma0.9")  # v2: every step, no station cost, Ng's shaping
+    assert task.action_repeat == 1 and task.config.station_cost == 0
+    assert task.config.shaping_potential == "absorbing" and task.config.shaping_gamma < 1
     assert get_task("pursuit-noisy").action_repeat == 1
 
 
@@ -119,6 +123,7 @@ def test_certificate_shaping_is_potential_based():
 
     task = get_task("guardians-gamma0.9").with_config(
         certificate_shaping=1.0, station_cost=0.0, encounter_reward=0.0, capture_reward=0.0,
+        shaping_gamma=1.0, shaping_potential="escape",  # version 1's form
         warmup=2.0, arrival_spread=0.5, intruder_distance=3.0)
     B = 16
     batch = GuardiansBatch(task.config, B)

@@ -44,21 +44,22 @@ def test_report_covers_every_task_with_baselines_and_the_quick_run(tiny_report):
     assert quick["learned"] == sum(s["p_cap"] >= report.LEARNED_P_CAP for s in quick["seeds"])
     assert "## The quick run" in text and "of 1 seeds learned" in text
     assert all(r["episodes"] == 2 for r in rows)
-    game = data["sections"]["guardians-vs-intruders-v1/game"]
+    game = data["sections"][f"{get_task('guardians-vs-intruders').id}/game"]
     assert set(game["guardians"]) == set(get_task("guardians-vs-intruders")
                                          .side("guardians").baselines)
     for name in ("learning_curves.png", "pcap.png", "pursuit_paths.png", "guardian_paths.png",
                  "guardians-vs-intruders_jg.png", "tasks.md", "report.json", "cache.json"):
         assert (out / name).is_file(), name
     tasks_page = (out / "tasks.md").read_text()
-    assert "best scripted baseline" in tasks_page and "guardians-gamma0.9-v1" in tasks_page
+    assert "best bio-inspired baseline" in tasks_page and "planner: " in tasks_page
+    assert get_task("guardians-gamma0.9").id in tasks_page
 
 
 def test_report_numbers_are_those_of_eval_evaluate(tiny_report):
     from mozzie_eval.evaluate import evaluate
 
     _, _, data = tiny_report
-    row = next(r for r in data["sections"]["guardians-gamma0.9-v1/guardians"]
+    row = next(r for r in data["sections"][f"{get_task('guardians-gamma0.9').id}/guardians"]
                if r["policy"] == "VelocityAlignment")
     direct = evaluate("guardians-gamma0.9", "VelocityAlignment", episodes=2)
     assert row["score"]["estimate"] == direct["score"]["estimate"]

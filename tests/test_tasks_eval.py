@@ -60,10 +60,14 @@ def test_get_task_by_name_and_id_and_bad_names():
     assert get_task("pursuit-noisy") is get_task("pursuit-noisy-v1")
     with pytest.raises(ValueError, match="pursuit-noisy-v1"):
         get_task("pursuit-noisy-v7")
-    for name, task in TASKS.items():  # every v0 id of a v1 task is stale, with the reason
-        if task.version == 1:
-            with pytest.raises(ValueError, match=rf"stale version.*{name}-v1.*perceived"):
+    for name, task in TASKS.items():  # every v0 id of a v1 or v2 task is stale, with the reason
+        if task.version in (1, 2):
+            with pytest.raises(ValueError, match=rf"stale version.*{name}-v{task.version}"
+                                                 r".*perceived"):
                 get_task(f"{name}-v0")
+        if task.version == 2:  # the superseded v1 stays loadable, with a warning
+            with pytest.warns(DeprecationWarning, match=rf"superseded by {name}-v2"):
+                assert get_task(f"{name}-v1").version == 1
     assert get_task("mating-swarm-v0") is get_task("mating-swarm")
     with pytest.raises(ValueError, match="mating-swarm-v0"):
         get_task("mating-swarm-v1")

@@ -63,7 +63,7 @@ def quick(task, algo="ppo", run_dir=None, timesteps=256, **kwargs):
 # ------------------------------------------------------------------------- hyperparameters
 def test_hyperparams_merge_task_entry_over_default():
     pursuit = load_hyperparams("ppo", "pursuit-intercept")
-    guardians = load_hyperparams("ppo", "guardians-gamma0.5-v1")  # a versioned id works too
+    guardians = load_hyperparams("ppo", "guardians-gamma0.5-v2")  # a versioned id works too
     assert pursuit["n_timesteps"] == 300_000 and pursuit["gamma"] == 0.999
     assert pursuit["gae_lambda"] == 0.99 and pursuit["policy_kwargs"] == {
         "net_arch": [64, 64], "activation_fn": "tanh", "log_std_init": -2.0}  # merged key by key
@@ -100,7 +100,8 @@ def test_default_run_dir():
     task = get_task("guardians-gamma0.9")
     path = default_run_dir(task, "sac", 3, "guardians")
     assert path == default_run_dir("guardians-gamma0.9", "sac", 3, "guardians")
-    assert path.as_posix() == "runs/guardians-gamma0.9-v1/sac_guardians_seed3"
+    assert path.as_posix() == f"runs/{task.id}/sac_guardians_seed3"
+    assert task.id == "guardians-gamma0.9-v2"
 
 
 # --------------------------------------------------------------------------------- training

@@ -7,19 +7,23 @@ The hyperparameter ``warm_start`` (a mapping; see ``train/hyperparams/ppo.yml``)
    training environments; each later round plays the student (its deterministic action) and asks
    the teacher what it would have done in the states the student reached. Every round's
    (observation, teacher action) pairs are kept, and the policy's mean action is fitted to the
-   teacher's by least squares over all of them. The teacher is queried at the learner's decisions
-   (every ``task.action_repeat`` steps), the states the learner acts in: a teacher with memory
-   advances it once per decision.
+   teacher's by least squares over all of them. The learner decides every ``task.action_repeat``
+   physics steps, but a scripted teacher acts at every one: it is stepped at its own rate
+   (:class:`TeacherTrack`, through :class:`~mozzie_envs.sb3.SharedVecEnv`'s physics hook) on the
+   states the episode visits, its memory reset per row when that row's episode begins, and its
+   label at a decision is the action it takes at that physics step. In round 0 its actions are
+   applied at every physics step, so the pairs are the teacher's own rollout.
 2. The policy's exploration noise is set to ``log_std`` (PPO fine-tuning starts from the
    teacher with a chosen spread, not the untrained ``log_std_init``).
 3. **Critic warm-up** (:class:`FrozenActor`): for the first ``critic_timesteps`` of PPO only the
    value network learns, so that the first policy updates use advantages of a critic that has
    seen the cloned policy's returns rather than of a random one (which would undo the clone).
 4. **Kickstarting** (:class:`Kickstart`, after Schmitt et al. 2018), alternated with PPO: before
-   each PPO update the teacher labels the rollout's observations and the policy takes
-   ``kickstart_epochs`` passes of the cloning loss over them, at a learning rate that fades
-   linearly from the cloning's to 0 at ``kickstart_timesteps``. PPO alone drifts away from a
-   good clone within a few updates; the pull towards the teacher lets it improve on it slowly.
+   each PPO update the policy takes ``kickstart_epochs`` passes of the cloning loss over the
+   rollout's decisions, labelled by the teacher (stepped at every physics step as in cloning,
+   its actions not applied), at a learning rate that fades linearly from the cloning's to 0 at
+   ``kickstart_timesteps``. PPO alone drifts away from a good clone within a few updates; the
+   pull towards the teacher lets it improve on it slowly.
 
 The teacher is a scripted spec of the learning team (e.g. ``VelocityAlignment`` or a tuned spec
 from ``mozzie_envs/tuned_baselines.json``); a game's phases (``mozzie-game``) share their
@@ -39,6 +43,7 @@ import torch
 from stable_baselines3.common.callbacks import BaseCallback
 
 from mozzie_envs.core.validation import require_bounded, require_positive
+from mozzie_envs.sb3 import SharedVecEnv
 
 #: Keys of the ``warm_start`` hyperparameter and their defaults.
 WARM_START_DEFAULTS: dict[str, Any] = {
@@ -103,19 +108,85 @@ def _teacher_actions(teacher: Any, obs: np.ndarray) -> np.ndarray:
     return np.asarray(teacher(obs), dtype=np.float32)
 
 
-def _collect(venv: Any, teacher: Any, student: Any | None, obs: np.ndarray, samples: int
-             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Play ``student`` (or the teacher where None) for ``samples`` rows; returns the
-    observations, the teacher's actions there, and the observation to continue from."""
-    seen, labels = [], []
+class TeacherTrack:
+    """A scripted teacher stepped at every physics step of a :class:`SharedVecEnv` (its
+    ``physics_hook``), however many of them a decision holds.
+
+    Before each physics step the teacher is called on the rows' observations (B·N, D), after
+    ``teacher.reset_rows`` has restarted the memory of the rows whose episode began (a teacher
+    without ``reset_rows`` must be memoryless: the pursuit laws, the intruder and male
+    policies, models). Its action at a decision's first physics step is that decision's label,
+    kept in :attr:`labels`; with ``drive`` its actions are also the ones applied (the teacher's
+    own rollout), else the behaviour's held actions are. Attach it before the environment's
+    reset (``with TeacherTrack(...):``), so that its memory starts with the episodes.
+    """
+
+    def __init__(self, teacher: Any, venv: Any):
+        env = getattr(venv, "unwrapped", venv)
+        if not isinstance(env, SharedVecEnv):
+            raise ValueError(f"venv={venv!r}: a teacher is stepped through a SharedVecEnv's "
+                             "physics hook, and this environment is not one")
+        self.teacher, self.env = teacher, env
+        self.drive = False
+        self.labels: list[np.ndarray] = []
+        self._reset_rows = getattr(teacher, "reset_rows", None)
+
+    def attach(self) -> TeacherTrack:
+        """Become the environment's physics hook (ValueError if another one holds it)."""
+        if self.env.physics_hook not in (None, self):
+            raise ValueError(f"physics_hook={self.env.physics_hook!r}: the environment is "
+                             "already hooked, and one hook steps one teacher")
+        self.env.physics_hook = self
+        return self
+
+    def detach(self) -> None:
+        """Stop stepping the teacher (the environment's hook is cleared if it is this one)."""
+        if self.env.physics_hook is self:
+            self.env.physics_hook = None
+
+    def __enter__(self) -> TeacherTrack:
+        return self.attach()
+
+    def __exit__(self, *exc: Any) -> None:
+        self.detach()
+
+    def __call__(self, obs: np.ndarray, started: np.ndarray, inner: int) -> np.ndarray | None:
+        """The hook: step the teacher on ``obs`` (B, N, D); see the class docstring."""
+        envs, n, dim = obs.shape
+        if self._reset_rows is not None and started.any():
+            self._reset_rows(np.repeat(started, n))  # row b·N + i is agent i of environment b
+        action = _teacher_actions(self.teacher, obs.reshape(envs * n, dim))
+        if inner == 0:
+            self.labels.append(action)
+        return action.reshape(envs, n, -1) if self.drive else None
+
+    def take(self, steps: int) -> np.ndarray:
+        """The labels of the last ``steps`` decisions (steps, rows, A), in time order; clears
+        them. RuntimeError if the environment took another number of decisions meanwhile."""
+        if len(self.labels) != steps:
+            raise RuntimeError(f"the teacher labelled {len(self.labels)} decisions where "
+                               f"{steps} were taken: was the environment stepped without its "
+                               "hook, or by someone else?")
+        labels, self.labels = np.stack(self.labels), []
+        return labels
+
+
+def collect(venv: Any, track: TeacherTrack, student: Any | None, obs: np.ndarray, samples: int
+            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Play ``student`` (or, where None, the teacher of ``track`` at every physics step) for
+    ``samples`` rows from ``obs``; returns the observations at the decisions, the teacher's
+    labels there, and the observation to continue from. ``track`` must be attached."""
     rows = obs.shape[0]
-    for _ in range(max(1, math.ceil(samples / rows))):
-        target = _teacher_actions(teacher, obs)
+    steps = max(1, math.ceil(samples / rows))
+    track.drive, track.labels = student is None, []
+    held = np.zeros((rows,) + venv.action_space.shape, np.float32)  # unused: the teacher drives
+    seen = []
+    for _ in range(steps):
         seen.append(obs.copy())
-        labels.append(target)
-        action = target if student is None else student(obs)
-        obs, _, _, _ = venv.step(action)
-    return np.concatenate(seen)[:samples], np.concatenate(labels)[:samples], obs
+        obs, _, _, _ = venv.step(held if student is None else student(obs))
+    labels = track.take(steps)
+    return (np.concatenate(seen)[:samples], labels.reshape(-1, labels.shape[-1])[:samples],
+            obs)
 
 
 def _fit(policy: Any, obs: np.ndarray, actions: np.ndarray, epochs: int, batch_size: int,
@@ -145,12 +216,6 @@ def _student(policy: Any):
     return lambda obs: policy.predict(obs, deterministic=True)[0]
 
 
-def _label(teacher: Any, observations: np.ndarray, seed: int) -> np.ndarray:
-    """The teacher's actions for a rollout's observations (n_steps, rows, D), in time order."""
-    teacher.reset(seed)
-    return np.stack([_teacher_actions(teacher, obs) for obs in observations])
-
-
 def behaviour_clone(model: Any, teacher: Any, settings: dict[str, Any], seed: int
                     ) -> dict[str, Any]:
     """Fit ``model.policy`` to ``teacher`` (a bound scripted batch policy) in ``model``'s
@@ -162,19 +227,20 @@ def behaviour_clone(model: Any, teacher: Any, settings: dict[str, Any], seed: in
     torch.manual_seed(seed)
     optimizer = cloning_optimizer(policy, settings)
     teacher.reset(seed)
-    obs = venv.reset()
     data_obs, data_act, rounds = [], [], []
-    for r in range(settings["dagger_rounds"] + 1):
-        student = None if r == 0 else _student(policy)
-        o, a, obs = _collect(venv, teacher, student, obs, settings["samples"])
-        if student is not None:  # how far the student is from the teacher where it goes
-            gap = float(np.mean((student(o) - a) ** 2))
-        data_obs.append(o)
-        data_act.append(a)
-        loss = _fit(policy, np.concatenate(data_obs), np.concatenate(data_act),
-                    settings["epochs"], settings["batch_size"], optimizer, rng)
-        rounds.append({"round": r, "pairs": int(sum(len(x) for x in data_obs)),
-                       "fit_mse": loss, "student_mse": None if student is None else gap})
+    with TeacherTrack(teacher, venv) as track:
+        obs = venv.reset()  # after attaching: the teacher's memory starts with the episodes
+        for r in range(settings["dagger_rounds"] + 1):
+            student = None if r == 0 else _student(policy)
+            o, a, obs = collect(venv, track, student, obs, settings["samples"])
+            if student is not None:  # how far the student is from the teacher where it goes
+                gap = float(np.mean((student(o) - a) ** 2))
+            data_obs.append(o)
+            data_act.append(a)
+            loss = _fit(policy, np.concatenate(data_obs), np.concatenate(data_act),
+                        settings["epochs"], settings["batch_size"], optimizer, rng)
+            rounds.append({"round": r, "pairs": int(sum(len(x) for x in data_obs)),
+                           "fit_mse": loss, "student_mse": None if student is None else gap})
     if settings["log_std"] is not None and hasattr(policy, "log_std"):
         with torch.no_grad():
             policy.log_std.fill_(float(settings["log_std"]))
@@ -187,7 +253,13 @@ def cloning_optimizer(policy: Any, settings: dict[str, Any]) -> torch.optim.Opti
 
 
 class Kickstart(BaseCallback):
-    """The cloning loss between PPO's updates, fading out (module docstring, step 4)."""
+    """The cloning loss between PPO's updates, fading out (module docstring, step 4).
+
+    The teacher (reset with ``seed`` when training starts) is stepped at every physics step of
+    the training environment (:class:`TeacherTrack`, not applied) from the reset that starts
+    training until the weight has faded to 0, so that its labels of each rollout's decisions
+    come from its memory of the whole episode so far.
+    """
 
     def __init__(self, teacher: Any, settings: dict[str, Any], seed: int):
         super().__init__()
@@ -195,23 +267,39 @@ class Kickstart(BaseCallback):
         self.rng = np.random.default_rng(seed)
         self.seed = seed
         self._optimizer: torch.optim.Optimizer | None = None
+        self._track: TeacherTrack | None = None
 
     def weight(self, timesteps: int) -> float:
         """The fraction of the cloning learning rate used at ``timesteps``."""
         until = self.settings["kickstart_timesteps"]
         return max(0.0, 1.0 - timesteps / until) if until > 0 else 0.0
 
+    def _on_training_start(self) -> None:
+        # learn() has just reset the environment: the teacher's episodes begin with its own.
+        if self.weight(self.model.num_timesteps) > 0.0:
+            self.teacher.reset(self.seed)
+            self._track = TeacherTrack(self.teacher, self.model.get_env()).attach()
+
+    def _on_rollout_start(self) -> None:
+        if self._track is not None:
+            self._track.labels = []
+
     def _on_rollout_end(self) -> None:
+        if self._track is None:
+            return
+        observations = self.model.rollout_buffer.observations
+        labels = self._track.take(len(observations))  # the teacher's, at the same decisions
         weight = self.weight(self.model.num_timesteps)
         policy = self.model.policy
-        if weight <= 0.0 or not policy.log_std.requires_grad:  # faded out, or critic warm-up
+        if weight <= 0.0:  # faded out: the teacher need not be stepped any more
+            self._on_training_end()
+            return
+        if not policy.log_std.requires_grad:  # critic warm-up: the teacher still keeps pace
             return
         if self._optimizer is None:
             self._optimizer = cloning_optimizer(policy, self.settings)
         for group in self._optimizer.param_groups:
             group["lr"] = weight * self.settings["learning_rate"]
-        observations = self.model.rollout_buffer.observations
-        labels = _label(self.teacher, observations, self.seed + self.model.num_timesteps)
         dim = observations.shape[-1]
         _fit(policy, observations.reshape(-1, dim), labels.reshape(-1, labels.shape[-1]),
              self.settings["kickstart_epochs"], self.settings["batch_size"], self._optimizer,
@@ -220,6 +308,11 @@ class Kickstart(BaseCallback):
 
     def _on_step(self) -> bool:
         return True
+
+    def _on_training_end(self) -> None:
+        if self._track is not None:
+            self._track.detach()
+            self._track = None
 
 
 def actor_parameters(policy: Any) -> list[torch.nn.Parameter]:

@@ -30,6 +30,7 @@ r_{j/i}, v_{j/i} of the text, and r_{T/P}, v_{T/P} for the intruder; r_{i/j} = â
 from mozzie_baselines.guardians.base import PURSUIT_DAMPING_RATIO, GuardianPolicy
 from mozzie_baselines.guardians.observer import DisturbanceObserver
 from mozzie_baselines.guardians.orbits import Circling, Orbiting, Static
+from mozzie_baselines.guardians.planner import Planner
 from mozzie_baselines.guardians.swarming import (
     SPEED_MAXIMISING_W,
     Elongated,
@@ -46,10 +47,12 @@ GUARDIAN_POLICIES: dict[str, type[GuardianPolicy]] = {
     "RandomSwarming": RandomSwarming,
     "Elongated": Elongated,
     "VelocityAlignment": VelocityAlignment,
+    # Not bio-inspired: the model-based reference (formation + planned intercept).
+    "Planner": Planner,
 }
 
 __all__ = [
     "PURSUIT_DAMPING_RATIO", "GuardianPolicy", "DisturbanceObserver", "Circling", "Orbiting",
     "Static", "SPEED_MAXIMISING_W", "Elongated", "RandomSwarming", "VelocityAlignment",
-    "speed_maximising_w", "GUARDIAN_POLICIES",
+    "speed_maximising_w", "GUARDIAN_POLICIES", "Planner",
 ]

@@ -28,6 +28,8 @@ class GuardianPolicy:
     Subclasses implement :meth:`_swarm` (the swarming force in m/s², before saturation) and may
     keep per-guardian memory in the dict returned by :meth:`_new_memory`, which is built at the
     first call after :meth:`reset` from that call's observations (so it has their leading shape).
+    :meth:`reset_rows` starts new episodes for some rows only (a vectorised environment resets
+    the environments that ended while the others go on).
 
     Parameters: ``c`` and ``b`` are the pursuit gains of (5.5); ``c=None`` takes the bound
     config's ``certificate_gain`` (must satisfy (5.3) for Prop. 5.2), ``b=None`` takes
@@ -44,6 +46,7 @@ class GuardianPolicy:
         self.rng = np.random.default_rng()
         self._memory: dict[str, Any] | None = None
         self._lead: tuple[int, ...] | None = None
+        self._restart: np.ndarray | None = None  # rows whose memory the next call rebuilds
 
     # ---------------------------------------------------------------------------- interface
     def bind(self, config: GuardiansConfig) -> GuardianPolicy:
@@ -54,19 +57,44 @@ class GuardianPolicy:
         self.rho_p = float(config.rho_p)
         self.dt = float(config.dt)
         self.alert = bool(config.alert)
+        # The commands in flight the observations end with (none without observe_in_flight):
+        # the laws read the entries before them, the same on either layout.
+        self.in_flight = int(config.in_flight_steps)
         self.c, self.b = pursuit.pursuit_gains(config.certificate_gain, self._c, self._b)
         self._on_bind(config)
-        self._memory, self._lead = None, None
+        self._memory, self._lead, self._restart = None, None, None
         return self
 
     def reset(self, seed: int | None = None) -> GuardianPolicy:
         """Clear the memory and re-seed the RNG with ``np.random.default_rng(seed)``."""
         self.rng = np.random.default_rng(seed)
-        self._memory, self._lead = None, None
+        self._memory, self._lead, self._restart = None, None, None
+        return self
+
+    def reset_rows(self, mask: np.ndarray) -> GuardianPolicy:
+        """Start new episodes for the rows where ``mask`` (the observations' leading shape) is
+        True: the next call rebuilds their memory from its observations, as after
+        :meth:`reset`, and the other rows keep theirs; the RNG runs on (not re-seeded).
+
+        Per-row arrays of the memory are rebuilt row by row; an entry with a ``reset(mask)``
+        method (a latency buffer) clears those rows; other entries (a scalar "first call" flag)
+        are shared by all rows and kept. So a restarted row of :class:`RandomSwarming` gets a
+        uniform heading that this call's increment then moves, which is uniform all the same.
+        """
+        if self._memory is None:  # nothing remembered yet: the next call starts every row
+            return self
+        mask = np.asarray(mask, dtype=bool)
+        if mask.shape != self._lead:
+            raise ValueError(f"{type(self).__name__}: mask shaped {mask.shape} must have the "
+                             f"observations' leading shape {self._lead}")
+        if mask.all():
+            self._memory, self._lead, self._restart = None, None, None
+        elif mask.any():
+            self._restart = mask if self._restart is None else self._restart | mask
         return self
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
-        """Normalised actions (..., 2) or (..., 3) for observations (..., 4 + 7K)."""
+        """Normalised actions (..., 2) or (..., 3) for observations (..., 4 + 7K + 2D)."""
         acc, alerted = self.command(obs)
         return self.to_action(acc, alerted)
 
@@ -116,14 +144,27 @@ class GuardianPolicy:
     def _view(self, obs: np.ndarray) -> GuardianObservation:
         self._require_bound()
         obs = np.asarray(obs, dtype=float)
-        view = unpack(obs)
+        view = unpack(obs, self.in_flight)
         lead = obs.shape[:-1]
         if self._memory is None:
             self._memory, self._lead = self._new_memory(view), lead
         elif lead != self._lead:
             raise ValueError(f"{type(self).__name__}: observations shaped {obs.shape} after "
                              f"{self._lead + obs.shape[-1:]} without reset(); call reset() first")
+        elif self._restart is not None:
+            self._restart_rows(view, self._restart)
+            self._restart = None
         return view
+
+    def _restart_rows(self, view: GuardianObservation, mask: np.ndarray) -> None:
+        """Rebuild the memory of the rows in ``mask`` from ``view`` (see :meth:`reset_rows`)."""
+        fresh = self._new_memory(view)
+        for key, old in self._memory.items():
+            if isinstance(old, np.ndarray) and old.shape[:mask.ndim] == mask.shape:
+                rows = mask.reshape(mask.shape + (1,) * (old.ndim - mask.ndim))
+                self._memory[key] = np.where(rows, fresh[key], old)
+            elif callable(getattr(old, "reset", None)):
+                old.reset(mask)
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}()"

@@ -41,6 +41,11 @@ class DisturbanceObserver(GuardianPolicy):
         super().reset(seed)
         return self
 
+    def reset_rows(self, mask):
+        """New episodes for some rows, in the wrapped policy too (see GuardianPolicy)."""
+        self.policy.reset_rows(mask)
+        return super().reset_rows(mask)
+
     @property
     def disturbance_estimate(self) -> np.ndarray | None:
         """d̂ of the last call (..., 2), None before the first call after reset."""

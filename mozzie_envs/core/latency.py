@@ -46,6 +46,24 @@ class LatencyBuffer:
         else:
             self._buffer[:, mask] = 0.0
 
+    def in_flight(self, out: np.ndarray | None = None, scale: float = 1.0) -> np.ndarray:
+        """The d commands stored and not yet applied, divided by ``scale``, oldest first (the
+        one applied at the next step is entry 0): shaped ``shape[:-1] + (d, shape[-1])``,
+        written into ``out`` (any dtype; a new float64 array if None) and returned.
+
+        Between two steps these are the whole memory of the delay: with them the state of the
+        delayed system is known (the accelerations of the next d steps are decided)."""
+        d, head = self.delay, self._head
+        shape = self._buffer.shape[1:-1] + (d, self._buffer.shape[-1])
+        if out is None:
+            out = np.empty(shape)
+        elif out.shape != shape:
+            raise ValueError(f"out shaped {out.shape} must be {shape} (the commands in flight)")
+        if d:  # the ring from its head (the oldest) on, then from its start
+            np.divide(np.moveaxis(self._buffer[head:], 0, -2), scale, out=out[..., :d - head, :])
+            np.divide(np.moveaxis(self._buffer[:head], 0, -2), scale, out=out[..., d - head:, :])
+        return out
+
     def push(self, command: np.ndarray) -> np.ndarray:
         """Store this step's command and return the one to apply now (commanded d steps ago)."""
         if self.delay == 0:

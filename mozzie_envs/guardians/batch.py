@@ -44,6 +44,8 @@ METRICS = ("captured", "capture_time", "capturer", "gone", "encounter", "encount
            "captured_before", "captured_after", "payoff_intrusion", "payoff_capture", "payoff")
 #: ``certificate_shaping``: the potential of an intruder no guardian perceives (V/(½ρ_s²) cap).
 POTENTIAL_CAP = 10.0
+#: The terms of the guardians' "capture" reward (:attr:`GuardiansBatch.reward_terms`).
+REWARD_TERMS = ("capture", "encounter", "station", "certificate", "formation")
 _NAN_RECORDS = ("capture_time", "encounter_time", "encounter_speed", "intrusion_time")
 _BOOL_RECORDS = ("captured", "gone", "encounter", "aligned", "intruded", "captured_before",
                  "captured_after")
@@ -105,7 +107,8 @@ def bytes_per_env(cfg: GuardiansConfig) -> int:
     N = NP + NT
     drops = 8 * DEFAULT_CHUNK if cfg.alert and cfg.alert_drop > 0 else 0
     channel = 0 if plain_channel(cfg) else NP * NP * (2 + cfg.alert_delay + drops)
-    return (64 * NP * NT + 40 * NT * N + 8 * NP * layout.observation_size(cfg.k_neighbors)
+    return (64 * NP * NT + 40 * NT * N
+            + 8 * NP * layout.observation_size(cfg.k_neighbors, cfg.in_flight_steps)
             + 8 * NT * layout.intruder_observation_size(cfg.intruder_k_neighbors) + channel
             + 16 * NP * cfg.delay + 64 * N)
 
@@ -147,7 +150,7 @@ class GuardiansBatch:
         self.n_guardians = NP = cfg.n_guardians
         self.n_intruders = NT = cfg.n_intruders
         N = NP + NT
-        self.obs_size = layout.observation_size(cfg.k_neighbors)
+        self.obs_size = layout.observation_size(cfg.k_neighbors, cfg.in_flight_steps)
         self.act_size = layout.action_size(cfg.alert)
         self.intruder_obs_size = layout.intruder_observation_size(cfg.intruder_k_neighbors)
         # The plain channel (no cones, drops or delay) keeps what its bits were sent from (the
@@ -176,6 +179,9 @@ class GuardiansBatch:
         self._records = _Records(METRICS, B, NT)
         self._resolved = np.zeros((B, NT), bool)  # captured or gone, kept beside the records
         self._potential = np.zeros(B)  # Φ of certificate_shaping after the last step
+        self._formation = np.zeros(B)  # Φ_f of formation_shaping after the last step
+        self._last_terms: tuple = ()  # what the last step's reward terms were made of
+        self._events = (np.zeros((B, NT), bool),) * 2  # the last step's captures, encounters
         self._latency = LatencyBuffer(cfg.delay, (B, NP, 2))
         self._alert_queue = np.zeros((cfg.alert_delay, B, NP, NP), bool)
         self._alert_head = 0
@@ -225,6 +231,8 @@ class GuardiansBatch:
         self._sense()
         if self.config.certificate_shaping:
             self._potential[idx] = self._certificate_potential(self.present)[idx]
+        if self.config.formation_shaping:
+            self._formation[idx] = self._formation_potential()[idx]
         self._was_reset = True
         return self.observations()
 
@@ -311,14 +319,23 @@ class GuardiansBatch:
         reward, intruder_reward = self._book(previous, t_before, present)
         # The observations are made from the state after booking: who left in this step is no
         # longer perceived.
-        if cfg.station_cost and cfg.reward == "capture":
-            reward = reward - self._station_cost()
-        if cfg.certificate_shaping and cfg.reward == "capture":
-            potential = self._certificate_potential(present)
-            reward = reward + cfg.certificate_shaping * (potential - self._potential)
-            self._potential = potential
         resolved = self.resolved
         terminated = resolved.all(axis=1)
+        station = certificate = formation = None
+        if cfg.station_cost and cfg.reward == "capture":
+            station = -self._station_cost()
+            reward = reward + station
+        if cfg.certificate_shaping and cfg.reward == "capture":
+            potential = self._certificate_potential(present)
+            certificate = cfg.certificate_shaping * self._shaping(potential, self._potential)
+            reward = reward + certificate
+            self._potential = potential
+        if cfg.formation_shaping and cfg.reward == "capture":
+            potential = self._formation_potential()
+            formation = cfg.formation_shaping * self._shaping(potential, self._formation)
+            reward = reward + formation
+            self._formation = potential
+        self._last_terms = (self._events, station, certificate, formation)
         truncated = (self.steps >= cfg.max_steps) & ~terminated
         return StepResult(self.observations(), reward, terminated, truncated, intruder_reward)
 
@@ -327,9 +344,10 @@ class GuardiansBatch:
         read as the scripted strategies read it) shows a recognised intruder, its acceleration
         entries become the pursuit law (5.5) as a normalised action; the rest is the action's."""
         cfg = self.config
-        if not layout.unpack(self._obs).recognised.any():  # the usual step: nobody pursues
+        d = cfg.in_flight_steps
+        if not layout.unpack(self._obs, d).recognised.any():  # the usual step: nobody pursues
             return actions
-        view = layout.unpack(self._obs.astype(float))
+        view = layout.unpack(self._obs.astype(float), d)
         acc = np.zeros(view.own_pos.shape)
         locked = pursuit.pursue_locked(acc, view, *self._pursuit_gains, cfg.accel_limit)
         if not locked.any():
@@ -471,23 +489,65 @@ class GuardiansBatch:
 
     # ------------------------------------------------------------- bookkeeping
     def _certificate_potential(self, present: np.ndarray) -> np.ndarray:
-        """Φ (B,) of ``certificate_shaping``: Σ_j −min(V_j/(½ρ_s²), CAP), 0 for captured j."""
+        """Φ (B,) of ``certificate_shaping``: Σ_j −min(V_j/(½ρ_s²), CAP), 0 for captured j
+        ("escape"); Σ_j CAP − min(V_j/(½ρ_s²), CAP) over the j in the game ("absorbing")."""
         cfg = self.config
+        absorbing = cfg.shaping_potential == "absorbing"
+        if absorbing:  # an intruder captured or gone at this step is out of the game already
+            present = present & ~self._resolved
         dist = self._to_intruders  # (B, N_P, N_T)
         seen = (dist < cfg.rho_s) & ~self.retired[..., None] & present[:, None, :]
         speed = self._intruder_rel_speed(seen)  # NaN where unseen, which the CAP replaces
         scaled = (0.5 * dist**2 + speed**2 / (2 * cfg.certificate_gain)) / (0.5 * cfg.rho_s**2)
         phi = -np.minimum(np.where(seen, scaled, POTENTIAL_CAP).min(axis=1), POTENTIAL_CAP)
+        if absorbing:  # zero out of the game, so at the end of the episode too
+            return np.where(present, POTENTIAL_CAP + phi, 0.0).sum(axis=1)
         return np.where(self._records["captured"] > 0, 0.0, phi).sum(axis=1)
 
-    def _station_cost(self) -> np.ndarray:
-        """This step's shaping cost (B,): station_cost · mean_i (‖r_i‖/ρ_s)² · dt over the
-        guardians still in the swarm (a retired one has left with its intruder)."""
+    def _mean_square_range(self) -> np.ndarray:
+        """mean_i (‖r_i‖/ρ_s)² (B,) over the guardians still in the swarm (a retired one has
+        left with its intruder)."""
         cfg, NP = self.config, self.n_guardians
         in_swarm = ~self.retired
         r2 = np.einsum("bij,bij->bi", self.pos[:, :NP], self.pos[:, :NP]) / cfg.rho_s**2
-        mean = (r2 * in_swarm).sum(axis=1) / np.maximum(in_swarm.sum(axis=1), 1)
-        return cfg.station_cost * cfg.dt * mean
+        return (r2 * in_swarm).sum(axis=1) / np.maximum(in_swarm.sum(axis=1), 1)
+
+    def _station_cost(self) -> np.ndarray:
+        """This step's shaping cost (B,): station_cost · mean_i (‖r_i‖/ρ_s)² · dt over the
+        guardians still in the swarm."""
+        cfg = self.config
+        return cfg.station_cost * cfg.dt * self._mean_square_range()
+
+    def _formation_potential(self) -> np.ndarray:
+        """Φ_f (B,) of ``formation_shaping``: −mean_i (‖r_i‖/ρ_s)² over the swarm; with
+        ``shaping_potential="absorbing"`` 0 once the episode has ended (every intruder captured
+        or gone: a truncation is no end of the task, its state keeps its potential)."""
+        phi = -self._mean_square_range()
+        if self.config.shaping_potential == "absorbing":
+            phi = np.where(self.resolved.all(axis=1), 0.0, phi)
+        return phi
+
+    def _shaping(self, potential: np.ndarray, before: np.ndarray) -> np.ndarray:
+        """Potential-based shaping γΦ(s′) − Φ(s) (Ng et al. 1999) of one step (B,)."""
+        return self.config.shaping_gamma * potential - before
+
+    @property
+    def reward_terms(self) -> dict[str, np.ndarray]:
+        """What each term of the guardians' "capture" reward paid at the last step, (B,) each,
+        weighted as the config weighs them: "capture" (``capture_reward`` per capture),
+        "encounter" (``encounter_reward`` per first close encounter), "station" (−the
+        ``station_cost``), "certificate" and "formation" (the shaping terms); a term that is off
+        is zeros. Their sum is the step's reward (up to rounding) with ``reward="capture"``
+        (with "payoff" the reward is the game's, not these). Zeros before the first step."""
+        cfg, zero = self.config, np.zeros(self.num_envs)
+        if not self._last_terms:
+            return {name: zero.copy() for name in REWARD_TERMS}
+        (captures, encounters), *shaping = self._last_terms
+        out = {"capture": cfg.capture_reward * captures.sum(axis=1),
+               "encounter": cfg.encounter_reward * encounters.sum(axis=1)}
+        for name, values in zip(REWARD_TERMS[2:], shaping, strict=True):
+            out[name] = zero.copy() if values is None else values
+        return out
 
     def _book(self, previous: np.ndarray, t_before: np.ndarray, present: np.ndarray
               ) -> tuple[np.ndarray, np.ndarray]:
@@ -499,6 +559,7 @@ class GuardiansBatch:
         """
         cfg = self.config
         none = np.zeros((self.num_envs, self.n_intruders), bool)
+        self._events = (none, none)
         if not present.any():  # e.g. the warm-up
             zero = np.zeros(self.num_envs)
             return zero, zero.copy()
@@ -519,6 +580,7 @@ class GuardiansBatch:
             if cfg.capture_rule == "hold":
                 self._hold_since.fill(np.nan)
         self._book_departures(present, new_capture, t)
+        self._events = (new_capture, new_encounter)
         return payoff.team_rewards(cfg, new_capture, new_encounter, new_intrusion, value, voided)
 
     def _book_encounters(self, present, close, dist, rel_speed, t) -> np.ndarray:
@@ -668,6 +730,12 @@ class GuardiansBatch:
     def intruder_observations(self) -> np.ndarray:
         """Intruder observations (B, N_T, 6 + 7K_T); see :mod:`layout`."""
         return sensing.intruder_observations(self)
+
+    def in_flight(self, out: np.ndarray | None = None) -> np.ndarray:
+        """The guardians' commands in flight (B, N_P, d, 2), a/ū_P oldest first (entry 0 is
+        applied at the next step): what ``observe_in_flight`` appends to the observations
+        (:meth:`~mozzie_envs.core.latency.LatencyBuffer.in_flight`), into ``out`` if given."""
+        return self._latency.in_flight(out, self.config.accel_limit)
 
     @property
     def time(self) -> np.ndarray:

@@ -38,6 +38,8 @@ ACCELERATING_INTRUDERS = ("adaptive", "agents")
 #: Intruder strategies (§5.1.2, §6.2.3): scripted ones, or "agents" (learning intruders).
 INTRUDER_STRATEGIES = ("random", "schedule", "grouped", "adaptive", "agents")
 REWARDS = ("capture", "payoff")
+#: Levels of the shaping potentials (``shaping_potential``): version 1's, or zero at the end.
+SHAPING_POTENTIALS = ("escape", "absorbing")
 #: Who steers a guardian: "full", its action at all times; "strategy", the switching (5.9).
 CONTROLS = ("full", "strategy")
 #: The three payoff regimes of §6.2.3 (keywords to pass with a config).
@@ -139,6 +141,11 @@ class GuardiansConfig(EnvConfig):
     """Control step, s."""
     latency: float = 0.0
     """Actuation latency τ (s), a whole number τ/dt of steps (§5.4.1: 0.17 s, at dt = 0.01)."""
+    observe_in_flight: bool = False
+    """With latency, append to each guardian's observation the d = τ/dt commands it has sent
+    that are not yet applied (normalised by ū_P, oldest first, 2d entries after the neighbour
+    slots, :mod:`mozzie_envs.guardians.layout`): with them the observation is the state of the
+    delayed system (its next d accelerations are already decided), without them it is not."""
     max_time: float | None = None
     """Horizon (s); None: warmup + arrival_spread + 2·intruder_distance/v_T + hold_time + 5."""
     warmup: float = 10.0
@@ -239,7 +246,28 @@ class GuardiansConfig(EnvConfig):
     this times the change of Φ = Σ_j φ_j each step, φ_j = −min(V_j/(½ρ_s²), 10) where V_j is
     the smallest capture certificate ½‖r‖² + ‖v‖²/(2c) (Prop. 5.2) of intruder j among the
     guardians perceiving it (φ_j = −10 when none does, 0 once it is captured), so that a
-    learner is paid for closing in on the capture condition V < ½ρ_s² before it has captured."""
+    learner is paid for closing in on the capture condition V < ½ρ_s² before it has captured.
+    Paid as ``shaping_gamma``·Φ(s′) − Φ(s); ``shaping_potential`` sets the level of Φ."""
+    formation_shaping: float = 0.0
+    """"capture" reward shaping (not in the text, 0 = off), potential-based: the guardians earn
+    this times ``shaping_gamma``·Φ_f(s′) − Φ_f(s), Φ_f = −mean_i (‖r_i‖/ρ_s)² over the guardians
+    still in the swarm: a formation term that, unlike ``station_cost``, leaves the optimal
+    policy unchanged (Ng et al. 1999), so it cannot pay for staying near O instead of
+    intercepting."""
+    shaping_gamma: float = 1.0
+    """γ of the shaping terms, γΦ(s′) − Φ(s) each step: the learner's discount per environment
+    step, in (0, 1]. With the learner's γ and ``shaping_potential="absorbing"`` the shaping
+    leaves the learner's optimal policy unchanged (Ng et al. 1999)."""
+    shaping_potential: str = "escape"
+    """Level of the shaping potentials. "escape" (version 1): φ_j = −10 for an intruder no
+    guardian perceives, also once it has gone, and 0 once captured, so that with γ = 1 the
+    certificate term sums to 10 per capture over an episode (a capture bonus); Φ_f as defined.
+    "absorbing": φ_j = 10 − min(V_j/(½ρ_s²), 10) for an intruder in the game and 0 for one
+    out of it (not yet arrived, captured or gone), and Φ_f = 0 once the episode has ended
+    (every intruder captured or gone; a truncation keeps its state's Φ_f): both potentials
+    vanish at the absorbing states, as Ng et al.'s policy invariance needs, so that the
+    discounted shaping of an episode sums to −Φ(s_0) whatever the policy (0 for the
+    certificate term: no intruder is in the game at the start)."""
 
     def __post_init__(self) -> None:
         self._check_field_types()
@@ -290,6 +318,11 @@ class GuardiansConfig(EnvConfig):
             require_bounded(name, getattr(self, name))
         require_nonnegative("station_cost", self.station_cost)
         require_nonnegative("certificate_shaping", self.certificate_shaping)
+        require_nonnegative("formation_shaping", self.formation_shaping)
+        require_finite("shaping_gamma", self.shaping_gamma)
+        require(0 < self.shaping_gamma <= 1, "shaping_gamma", self.shaping_gamma,
+                "be in (0, 1]")
+        require_choice("shaping_potential", self.shaping_potential, SHAPING_POTENTIALS)
         require_choice("intruders", self.intruders, INTRUDER_STRATEGIES)
         require_choice("reward", self.reward, REWARDS)
         require_choice("control", self.control, CONTROLS)
@@ -432,6 +465,12 @@ class GuardiansConfig(EnvConfig):
     def sense_range(self) -> float:
         """An intruder's perceptual range (m)."""
         return 3 * self.rho_s if self.intruder_sense_range is None else self.intruder_sense_range
+
+    @property
+    def in_flight_steps(self) -> int:
+        """The commands in flight that a guardian observes: d = τ/dt with ``observe_in_flight``,
+        else 0."""
+        return self.delay if self.observe_in_flight else 0
 
     @property
     def n_agents(self) -> int:

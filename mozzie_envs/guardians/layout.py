@@ -1,6 +1,6 @@
 """Observation and action layouts of a guardian, shared by the environment and the policies.
 
-Observation (egocentric, fixed size 4 + 7K), every quantity in the inertial frame:
+Observation (egocentric, fixed size 4 + 7K + 2D), every quantity in the inertial frame:
 
 =============  ==========================================================  ======
 index          meaning                                                     units
@@ -16,6 +16,9 @@ index          meaning                                                     units
                intruder recognised: it came within ρ_p (A3), and the flag
                is kept while it stays within ρ_s
 4 + 7k + 6     slot k: mask (1 = a perceived agent fills the slot)         0/1
+4 + 7K + 2m    in flight m (``observe_in_flight``, D = d = τ/dt of the     ū_P
++ 0–1          latency, else D = 0): the command the guardian sent that
+               is applied m + 1 steps from now (m = 0 the oldest), a/ū_P
 =============  ==========================================================  ======
 
 Slots are ordered nearest first; empty slots are all zeros. An intruder that is perceived but
@@ -25,6 +28,13 @@ guardians only (docs/model.md's reading of (5.16)), and only a recognised one (f
 the game fill no slot, already in the observations of the step they leave: a guardian that
 captured (it left with its intruder), that intruder, an intruder that has gone. The
 capturer's own last observation has no slot filled.
+
+With an actuation latency of d steps (§5.4.1) the accelerations of the next d steps were
+commanded already: they are part of the state, and an observation without them is not Markov.
+``observe_in_flight`` appends them (zeros before an episode's first d commands, as the latency
+buffer holds); the first 4 + 7K entries are the same as without, so a policy that reads them
+through :func:`unpack` (told D) acts the same on either layout. The length alone does not say
+K and D apart: :func:`unpack` takes D (``in_flight``, a config's ``in_flight_steps``).
 
 Action: [a_x, a_y] in [−1, 1]², scaled by ū_P and saturated to ‖a‖ ≤ ū_P keeping its direction
 (5.19); with the alert channel on, a third entry whose sign is the alert bit (> 0: alerted).
@@ -62,6 +72,8 @@ import numpy as np
 
 OWN_SIZE = 4
 SLOT_SIZE = 7
+#: Entries per command in flight (a planar acceleration).
+IN_FLIGHT_SIZE = 2
 #: dtype of the guardian and intruder observations, the faces' spaces' own. Half the bytes of
 #: float64: at B = 8,192 the guardians' buffer is 24 MB a step instead of 48 MB.
 OBS_DTYPE = np.float32
@@ -73,7 +85,7 @@ RECOGNISED_INTRUDER = 1.0
 
 
 class GuardianObservation(NamedTuple):
-    """Named views into observations shaped (..., 4 + 7K)."""
+    """Named views into observations shaped (..., 4 + 7K + 2D)."""
 
     own_pos: np.ndarray  # (..., 2)
     own_vel: np.ndarray  # (..., 2)
@@ -82,6 +94,7 @@ class GuardianObservation(NamedTuple):
     alert: np.ndarray  # (..., K)
     intruder: np.ndarray  # (..., K)
     mask: np.ndarray  # (..., K)
+    in_flight: np.ndarray  # (..., D, 2): commands a/ū_P not yet applied, oldest first
 
     @property
     def recognised(self) -> np.ndarray:
@@ -94,8 +107,13 @@ class GuardianObservation(NamedTuple):
         return (self.intruder < 0.25) & (self.mask > 0.5)
 
 
-def observation_size(k_neighbors: int) -> int:
-    """Length of a guardian's observation with K neighbour slots."""
+def observation_size(k_neighbors: int, in_flight: int = 0) -> int:
+    """Length of a guardian's observation with K neighbour slots and D commands in flight."""
+    return OWN_SIZE + SLOT_SIZE * k_neighbors + IN_FLIGHT_SIZE * in_flight
+
+
+def slots_end(k_neighbors: int) -> int:
+    """Index where the neighbour slots end (and the commands in flight, if any, begin)."""
     return OWN_SIZE + SLOT_SIZE * k_neighbors
 
 
@@ -104,31 +122,44 @@ def action_size(alert: bool) -> int:
     return 3 if alert else 2
 
 
-def num_slots(obs: np.ndarray) -> int:
-    """K, read from an observation's length."""
-    k, rest = divmod(obs.shape[-1] - OWN_SIZE, SLOT_SIZE)
+def num_slots(obs: np.ndarray, in_flight: int = 0) -> int:
+    """K, read from an observation's length given its D = ``in_flight`` commands in flight."""
+    if isinstance(in_flight, (bool, np.bool_)) or int(in_flight) != in_flight or in_flight < 0:
+        raise ValueError(f"in_flight={in_flight!r} must be an integer >= 0 (the commands in "
+                         "flight, a config's in_flight_steps)")
+    k, rest = divmod(obs.shape[-1] - OWN_SIZE - IN_FLIGHT_SIZE * int(in_flight), SLOT_SIZE)
     if rest or k < 0:
-        raise ValueError(f"observation length {obs.shape[-1]} is not 4 + 7K")
+        raise ValueError(f"observation length {obs.shape[-1]} is not 4 + 7K + 2D with "
+                         f"in_flight=D={in_flight}")
     return k
 
 
-def unpack(obs: np.ndarray) -> GuardianObservation:
-    """Split observations (..., 4 + 7K) into named arrays (views, no copy)."""
+def unpack(obs: np.ndarray, in_flight: int = 0) -> GuardianObservation:
+    """Split observations (..., 4 + 7K + 2D) into named arrays (views, no copy); D =
+    ``in_flight``, the config's ``in_flight_steps`` (0: the layout without them)."""
     obs = np.asarray(obs)
-    k = num_slots(obs)
-    slots = obs[..., OWN_SIZE:].reshape(obs.shape[:-1] + (k, SLOT_SIZE))
+    k = num_slots(obs, in_flight)
+    end = slots_end(k)
+    slots = obs[..., OWN_SIZE:end].reshape(obs.shape[:-1] + (k, SLOT_SIZE))
+    flight = obs[..., end:].reshape(obs.shape[:-1] + (int(in_flight), IN_FLIGHT_SIZE))
     return GuardianObservation(
         own_pos=obs[..., 0:2], own_vel=obs[..., 2:4], rel_pos=slots[..., 0:2],
-        rel_vel=slots[..., 2:4], alert=slots[..., 4], intruder=slots[..., 5], mask=slots[..., 6])
+        rel_vel=slots[..., 2:4], alert=slots[..., 4], intruder=slots[..., 5], mask=slots[..., 6],
+        in_flight=flight)
 
 
 def pack(own_pos: np.ndarray, own_vel: np.ndarray, rel_pos: np.ndarray, rel_vel: np.ndarray,
-         alert: np.ndarray, intruder: np.ndarray, mask: np.ndarray) -> np.ndarray:
-    """Inverse of :func:`unpack`: build observations (..., 4 + 7K)."""
+         alert: np.ndarray, intruder: np.ndarray, mask: np.ndarray,
+         in_flight: np.ndarray | None = None) -> np.ndarray:
+    """Inverse of :func:`unpack`: build observations (..., 4 + 7K + 2D) (``in_flight``
+    (..., D, 2), None for D = 0)."""
     slots = np.concatenate([rel_pos, rel_vel, alert[..., None], intruder[..., None],
                             mask[..., None]], axis=-1)
     flat = slots.reshape(slots.shape[:-2] + (-1,))
-    return np.concatenate([own_pos, own_vel, flat], axis=-1)
+    parts = [own_pos, own_vel, flat]
+    if in_flight is not None:
+        parts.append(in_flight.reshape(in_flight.shape[:-2] + (-1,)))
+    return np.concatenate(parts, axis=-1)
 
 
 class IntruderObservation(NamedTuple):

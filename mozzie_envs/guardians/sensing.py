@@ -10,15 +10,21 @@ from mozzie_envs.guardians import layout
 
 def guardian_observations(batch, out: np.ndarray | None = None,
                           filled: np.ndarray | None = None) -> np.ndarray:
-    """Egocentric guardian observations (B, N_P, 4 + 7K) written into ``out`` (a fresh float32
+    """Egocentric guardian observations (B, N_P, 4 + 7K + 2D) written into ``out`` (a fresh float32
     array if None) and returned; see :mod:`layout`. ``filled``: the slot counts of an ``out``
     that is rewritten every step (see :func:`~mozzie_envs.core.kernels.guardian_slots`)."""
     if out is None:
         out = np.empty((batch.num_envs, batch.n_guardians, batch.obs_size), layout.OBS_DTYPE)
     cfg = batch.config
-    guardian_slots(out, batch.pos, batch.vel, batch.retired, batch.present, batch.alert_link,
+    d = cfg.in_flight_steps
+    end = layout.slots_end(cfg.k_neighbors)
+    # The slot kernel reads K from the length of what it writes: give it the slots' part only.
+    slots = out[..., :end] if d else out
+    guardian_slots(slots, batch.pos, batch.vel, batch.retired, batch.present, batch.alert_link,
                    batch.lock, cfg.rho_s, cfg.full_observation, layout.RECOGNISED_INTRUDER,
                    layout.PERCEIVED_INTRUDER, filled)
+    if d:
+        batch.in_flight(out[..., end:].reshape(out.shape[:-1] + (d, layout.IN_FLIGHT_SIZE)))
     return out
 
 
