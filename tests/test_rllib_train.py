@@ -176,7 +176,7 @@ def test_rllib_batched_vector_env_equals_plain_envs(ray_session):
         assert x.keys() == y.keys() and all(np.array_equal(x[a], y[a]) for a in x)
     rng = np.random.default_rng(0)
     left = ends = 0
-    for _ in range(100):
+    for _ in range(int(1.5 * SHORT_GAME.max_time / (task.action_repeat * SHORT_GAME.dt))):
         actions = [{a: rng.uniform(-1, 1, plain.single_action_spaces[a].shape) for a in o}
                    for o in obs]
         theirs, ours = plain.step(actions), batched.step(actions)
