@@ -106,7 +106,7 @@ def test_leave_time_is_when_a_straight_intruder_passes_the_area():
 def test_the_planner_is_registered_and_refuses_bad_parameters():
     assert GUARDIAN_POLICIES["Planner"] is Planner
     for kwargs in ({"margin": 0.0}, {"margin": 1.5}, {"max_horizon": -1.0},
-                   {"retry_interval": 0.0}):
+                   {"retry_interval": 0.0}, {"replan_interval": -0.1}):
         with pytest.raises(ValueError, match=next(iter(kwargs))):
             Planner(**kwargs)
 
@@ -121,6 +121,46 @@ def test_the_planner_captures_where_orbiting_does_not_and_is_deterministic():
     base = capture_probability(task.config, orbit, trials=40, seed=task.seed, workers=1)
     assert plan.p_cap.successes == again.p_cap.successes
     assert plan.p_cap.successes > base.p_cap.successes + 5
+
+
+def test_replanning_every_step_keeps_the_plan_it_follows():
+    """The plan is exact and the intruder flies straight, so a plan made again from the state
+    the plan led to captures the same intruders (a feedback law, as a DAgger teacher needs)."""
+    task = get_task("guardians-gamma0.5")
+    spec = ceiling.planner_spec(task)
+    once = capture_probability(task.config, ceiling.make_planner(spec), trials=20,
+                               seed=task.seed, workers=1)
+    every = capture_probability(task.config,
+                                ceiling.make_planner(spec + ",replan_interval=0.02"),
+                                trials=20, seed=task.seed, workers=1)
+    assert every.p_cap.successes == once.p_cap.successes > 0
+
+
+def test_restarting_some_rows_in_the_middle_of_their_plans():
+    """reset_rows during plans (DAgger's autoresets): the restarted rows start afresh, the
+    others keep following theirs."""
+    from mozzie_envs.guardians.batch import GuardiansBatch
+
+    task = get_task("guardians-gamma0.5")
+    planner = ceiling.make_planner(ceiling.planner_spec(task)).bind(task.config)
+    env = GuardiansBatch(task.config, 4)
+    obs = env.reset(seed=0)
+    for _ in range(1000):
+        obs = env.step(planner(obs)).obs
+        if (planner._memory["step"] < planner._memory["length"]).any():
+            break
+    following = planner._memory["step"] < planner._memory["length"]
+    assert following.any(), "no guardian planned in 20 s"
+    mask = np.zeros(following.shape, bool)
+    mask[np.unravel_index(np.flatnonzero(following)[0], mask.shape)] = True
+    others = ~mask & following
+    kept = planner._memory["plan"][others].copy()
+    steps = planner._memory["step"][others]
+    planner.reset_rows(mask)
+    planner(obs)
+    assert planner._memory["length"][mask][0] == 0 or planner._memory["step"][mask][0] <= 1
+    assert np.array_equal(planner._memory["plan"][others], kept)
+    assert np.array_equal(planner._memory["step"][others], steps + 1)
 
 
 def test_the_bounds_order_by_knowledge_and_bound_what_the_planner_achieves():

@@ -56,13 +56,17 @@ class Planner(Orbiting):
     raised while it tracks an intruder.
 
     ``margin`` ∈ (0, 1]: the fraction of the level planned for (float32 observations and the
-    plan's tolerance stay inside it); ``max_horizon``: the longest plan (s).
+    plan's tolerance stay inside it); ``max_horizon``: the longest plan (s); ``retry_interval``
+    (s): how often a guardian that found no plan tries again; ``replan_interval`` (s, 0: never):
+    how often a guardian following a plan plans again from what it now sees, which makes the
+    plan a feedback law (a teacher whose label in a state it did not lead to is still right).
     """
 
     def __init__(self, *, margin: float = 0.9, max_horizon: float = 8.0,
-                 retry_interval: float = 0.2, **orbit):
+                 retry_interval: float = 0.2, replan_interval: float = 0.0, **orbit):
         super().__init__(**orbit)
         self.retry_interval = require_range("retry_interval", retry_interval, 1e-3, 60.0)
+        self.replan_interval = require_range("replan_interval", replan_interval, 0.0, 60.0)
         self.margin = require_range("margin", margin, 1e-3, 1.0)
         self.max_horizon = require_range("max_horizon", max_horizon, 0.02, 60.0)
 
@@ -72,6 +76,8 @@ class Planner(Orbiting):
         self.observed_flight = int(config.in_flight_steps) == self.delay and self.delay > 0
         self.plan_steps = max(1, int(math.floor(self.max_horizon / self.dt)))
         self.retry = max(1, int(round(self.retry_interval / self.dt)))
+        self.replan = (max(1, int(round(self.replan_interval / self.dt)))
+                       if self.replan_interval > 0 else 0)
         gain = float(config.certificate_gain)
         # (weight c′, level) of f = ‖r‖² + ‖v‖²/c′ < level: first the ellipse ‖r‖²/ρ_p² +
         # ‖v‖²/(cρ_s²) < 1, inside both the lock's disc ‖r‖ < ρ_p (A3) and the certificate's
@@ -83,7 +89,8 @@ class Planner(Orbiting):
 
     def _new_memory(self, view):
         lead = view.own_pos.shape[:-1]
-        return {"plan": np.zeros(lead + (0, 2)), "step": np.zeros(lead, np.int64),
+        # Full width from the start: a restarted row's fresh memory must have every row's shape.
+        return {"plan": np.zeros(lead + (self.plan_steps, 2)), "step": np.zeros(lead, np.int64),
                 "length": np.zeros(lead, np.int64), "planned": np.zeros(lead, bool),
                 "final": np.zeros(lead, bool), "since": np.zeros(lead, np.int64),
                 "sent": np.zeros(lead + (self.delay, 2)), "head": 0}
@@ -102,12 +109,15 @@ class Planner(Orbiting):
         retry = seen & memory["planned"] & (memory["length"] == 0) & (memory["since"]
                                                                      >= self.retry)
         new = seen & ~memory["planned"] | short | retry
+        if self.replan:
+            new |= (seen & memory["planned"] & (memory["step"] < memory["length"])
+                    & (memory["since"] >= self.replan))
         if new.any():
             self._plan(memory, new, view, r_rel, v_rel, lock_only=short)
         memory["since"] = memory["since"] + 1
         following = memory["step"] < memory["length"]
         if following.any():
-            idx = np.minimum(memory["step"], max(memory["plan"].shape[-2] - 1, 0))
+            idx = np.minimum(memory["step"], self.plan_steps - 1)
             planned = np.take_along_axis(memory["plan"], idx[..., None, None], axis=-2)[..., 0, :]
             acc = np.where(following[..., None], planned, acc)
             memory["step"] = memory["step"] + following
@@ -169,11 +179,6 @@ class Planner(Orbiting):
         keep = lock_only[new] & (length == 0)
         length = np.where(keep, memory["length"][new], length)
         final = np.where(keep, memory["final"][new], final)
-        width = max(memory["plan"].shape[-2], self.plan_steps)
-        if memory["plan"].shape[-2] < width:
-            grown = np.zeros(memory["plan"].shape[:-2] + (width, 2))
-            grown[..., :memory["plan"].shape[-2], :] = memory["plan"]
-            memory["plan"] = grown
         memory["plan"][new] = np.where(keep[:, None, None], memory["plan"][new], commands)
         memory["step"][new] = np.where(keep, memory["step"][new], 0)
         memory["length"][new], memory["final"][new] = length, final
