@@ -218,6 +218,21 @@ class Replanner:
         self.estimator = None
         return self
 
+    def reset_rows(self, mask: np.ndarray) -> Replanner:
+        """Start new episodes for the rows where ``mask`` (the observations' leading shape) is
+        True: their step count restarts and their filter starts afresh at the next call; the
+        other rows keep theirs (a teacher stepped through autoresets, as DAgger's)."""
+        mask = np.asarray(mask, dtype=bool).reshape(-1)
+        if self.steps_taken is None:
+            return self
+        if mask.shape != self.steps_taken.shape:
+            raise ValueError(f"Replanner: mask of {mask.size} rows must match the "
+                             f"{self.steps_taken.size} rows it is stepping")
+        self.steps_taken[mask] = 0
+        if self.estimator is not None:
+            self.estimator.restart(mask)
+        return self
+
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         """Normalised action u_P / command_limit (the environment clips and rescales)."""
         return self.acceleration(obs) / self.command_limit
@@ -325,6 +340,11 @@ class LosFilter:
         self.own = np.zeros((num, 2))
         self.applied = np.zeros((num, 2))
         self.accel_limit = config.accel_limit
+        self._restart: np.ndarray | None = None
+
+    def restart(self, mask: np.ndarray) -> None:
+        """Start the rows in ``mask`` afresh at the next :meth:`update` (a new episode)."""
+        self._restart = mask.copy() if self._restart is None else self._restart | mask
 
     def commanded(self, u_los: np.ndarray) -> None:
         """Book the command just sent (LOS of this step), as the motor will apply it."""
@@ -335,15 +355,15 @@ class LosFilter:
         y = obs[:, :3] - self.mean
         own = obs[:, 3:5]
         if self.X is None:
-            self.X = np.zeros((self.num, 4))
-            self.X[:, 0] = y[:, 0]
-            self.X[:, 2:] = y[:, 1:3]
-            self.P = np.broadcast_to(self.R[[0, 1, 2, 3], [0, 1, 2, 3]] * np.eye(4),
-                                     (self.num, 4, 4)).copy()
+            self.X, self.P = self._initial(y)
         else:
             self._rotate(own, y)
             self._predict()
             self._correct(y)
+            if self._restart is not None:  # new episodes: those rows start as at the first call
+                rows, self._restart = self._restart, None
+                X, P = self._initial(y)
+                self.X[rows], self.P[rows], self.theta[rows] = X[rows], P[rows], 0.0
         self.own = own
         c, s = np.cos(self.theta), np.sin(self.theta)
         e_r, e_t = np.stack([c, s], -1), np.stack([-s, c], -1)
@@ -354,6 +374,15 @@ class LosFilter:
         z[:, 0, 1] = np.einsum("bi,bi->b", e_r, v)
         z[:, 1, 1] = np.einsum("bi,bi->b", e_t, v)
         return z
+
+    def _initial(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The state estimate and covariance of a first measurement y (n, 3)."""
+        X = np.zeros((self.num, 4))
+        X[:, 0] = y[:, 0]
+        X[:, 2:] = y[:, 1:3]
+        P = np.broadcast_to(self.R[[0, 1, 2, 3], [0, 1, 2, 3]] * np.eye(4),
+                            (self.num, 4, 4)).copy()
+        return X, P
 
     def _rotate(self, own: np.ndarray, y: np.ndarray) -> None:
         """Advance θ by the rotation that maps the predicted own velocity onto the observed."""

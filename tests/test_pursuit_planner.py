@@ -214,3 +214,24 @@ def test_chunk_arguments_are_checked():
         ceiling.pursuit_chunk(INTERCEPT.id, "replanner", [])
     with pytest.raises(ValueError, match="target="):
         ceiling.target_course(dataclasses.replace(INTERCEPT.config, target="evasive"), [1])
+
+
+@pytest.mark.parametrize("task_name", ["pursuit-intercept", "pursuit-noisy"])
+def test_restarted_rows_act_as_a_fresh_replanner_and_the_others_run_on(task_name):
+    """reset_rows (a teacher stepped through autoresets): a restarted row's step count and
+    filter start afresh, the other rows' carry on, as if each row had its own Replanner."""
+    config = get_task(task_name).config
+    rng = np.random.default_rng(0)
+    obs = np.column_stack([rng.uniform(1.0, 3.0, 12), rng.normal(0, 0.5, (12, 4))])
+    obs = obs.reshape(6, 2, 5)  # 6 steps of 2 rows
+    both = Replanner().bind(config)
+    out = [both(o) for o in obs[:3]]
+    both.reset_rows(np.array([True, False]))
+    out += [both(o) for o in obs[3:]]
+    fresh = Replanner().bind(config)
+    alone = [fresh(o[:1]) for o in obs[3:]]
+    np.testing.assert_allclose(np.concatenate(out[3:])[0::2], np.concatenate(alone), atol=1e-12)
+    longer = Replanner().bind(config)
+    kept = [longer(o[1:]) for o in obs]
+    np.testing.assert_allclose(np.concatenate(out)[1::2], np.concatenate(kept), atol=1e-12)
+    assert both.steps_taken.tolist() == [3, 6]
