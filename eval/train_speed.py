@@ -4,6 +4,7 @@ Usage::
 
     mozzie-train-speed [--task guardians-gamma0.9] [--timesteps 204800] [--repeats 3]
                        [--settings recipe recipe-2threads wide wide-2threads] [--out results]
+                       [--set n_epochs=10 --set batch_size=1024 ...]
 
 Each setting trains the task's PPO recipe (``train/hyperparams/ppo.yml``, the warm start off, no
 validation until the end) with :func:`mozzie_train.sb3.train` for ``--timesteps`` timesteps in a
@@ -67,14 +68,17 @@ def last_logged(progress_csv: Path) -> dict[str, float]:
     return values
 
 
-def time_setting(task_name: str, setting: str, timesteps: int, seed: int = 0) -> dict[str, Any]:
-    """Train ``task_name``'s PPO recipe under ``setting`` for ``timesteps``; its logged speed."""
+def time_setting(task_name: str, setting: str, timesteps: int, seed: int = 0,
+                 changes: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Train ``task_name``'s PPO recipe (with ``changes``, as ``mozzie-train --set``) under
+    ``setting`` for ``timesteps``; its logged speed."""
     from mozzie_train.sb3 import load_hyperparams, train
 
     wide, threads = SETTINGS[setting]
-    overrides: dict[str, Any] = {"warm_start": None}
+    overrides: dict[str, Any] = {**(changes or {}), "warm_start": None}
     if wide:
-        overrides.update(widen(load_hyperparams("ppo", get_task(task_name).name)))
+        recipe = {**load_hyperparams("ppo", get_task(task_name).name), **(changes or {})}
+        overrides.update(widen(recipe))
     with tempfile.TemporaryDirectory(prefix="train_speed_") as tmp:
         result = train(task_name, "ppo", timesteps=timesteps, seed=seed, run_dir=Path(tmp) / "run",
                        hyperparams=overrides, progress_bar=False, tensorboard=False,
@@ -85,14 +89,14 @@ def time_setting(task_name: str, setting: str, timesteps: int, seed: int = 0) ->
             "rollout_s": logged["time/rollout_s"], "update_s": logged["time/update_s"]}
 
 
-def measure(task_name: str, settings: Sequence[str], timesteps: int, repeats: int
-            ) -> list[dict[str, Any]]:
+def measure(task_name: str, settings: Sequence[str], timesteps: int, repeats: int,
+            changes: dict[str, Any] | None = None) -> list[dict[str, Any]]:
     """Median samples/s and phase times per setting over ``repeats`` interleaved repetitions,
     with ``speedup`` over the first setting."""
     runs: dict[str, list[dict[str, Any]]] = {s: [] for s in settings}
     for _ in range(repeats):
         for setting in settings:
-            runs[setting].append(time_setting(task_name, setting, timesteps))
+            runs[setting].append(time_setting(task_name, setting, timesteps, changes=changes))
     rows = []
     for results in runs.values():
         row = {k: v for k, v in results[0].items() if k not in ("samples_per_s", "rollout_s",
@@ -113,6 +117,9 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     parser.add_argument("--timesteps", type=int, default=204_800)
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--settings", nargs="+", default=list(SETTINGS), choices=list(SETTINGS))
+    parser.add_argument("--set", dest="assignments", action="append", default=[],
+                        metavar="KEY=VALUE", help="change the recipe, as mozzie-train --set "
+                        "(e.g. an earlier recipe, to measure before and after)")
     parser.add_argument("--out", type=Path, default=Path("results"))
     args = parser.parse_args(argv)
     for name in ("timesteps", "repeats"):
@@ -124,15 +131,21 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
 def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     """CLI entry point: measure, print the table, write the JSON."""
     args = parse_args(argv)
+    from mozzie_train.sb3 import set_dotted
+
     task = get_task(args.task)
-    rows = measure(task.name, args.settings, args.timesteps, args.repeats)
-    print(f"PPO on {task.id}, {args.timesteps} timesteps, median of {args.repeats}:")
+    changes: dict[str, Any] = {}
+    for assignment in args.assignments:
+        set_dotted(changes, assignment)
+    rows = measure(task.name, args.settings, args.timesteps, args.repeats, changes)
+    print(f"PPO on {task.id}, {args.timesteps} timesteps, median of {args.repeats}"
+          + (f", with {changes}" if changes else "") + ":")
     print(f"{'setting':<16} {'samples/s':>10} {'rollout s':>10} {'update s':>9} {'speed-up':>9}")
     for row in rows:
         print(f"{row['setting']:<16} {row['samples_per_s']:>10,.0f} {row['rollout_s']:>10.1f} "
               f"{row['update_s']:>9.1f} {row['speedup']:>8.2f}x")
     report = {"task": task.id, "timesteps": args.timesteps, "repeats": args.repeats,
-              "rows": rows}
+              "changes": changes, "rows": rows}
     path = write_json_atomic(args.out / "train_speed" / f"{task.id}.json", report)
     print(f"wrote {path}")
     return report

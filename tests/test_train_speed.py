@@ -35,3 +35,14 @@ def test_train_speed_refuses_bad_arguments(capsys):
         parse_args(["--repeats", "0"])
     assert "--repeats" in capsys.readouterr().err
     assert SETTINGS["recipe"] == (False, 1)
+
+
+def test_train_speed_measures_a_changed_recipe(tmp_path):
+    """--set changes the recipe of every setting (an earlier one, to compare before/after)."""
+    report = main(["--task", "pursuit-intercept", "--timesteps", "2048", "--repeats", "1",
+                   "--settings", "recipe", "wide", "--set", "n_steps=64", "--set", "n_envs=32",
+                   "--out", str(tmp_path)])
+    recipe, wide = report["rows"]
+    assert report["changes"] == {"n_steps": 64, "n_envs": 32}
+    assert (recipe["n_envs"], recipe["n_steps"]) == (32, 64)
+    assert (wide["n_envs"], wide["n_steps"]) == (256, 8)
