@@ -13,7 +13,13 @@ import gymnasium as gym  # noqa: E402
 import torch  # noqa: E402
 
 from mozzie_envs.guardians import GuardiansBatch, GuardiansConfig  # noqa: E402
-from mozzie_train.extractors import SlotSetExtractor, features_extractor  # noqa: E402
+from mozzie_envs.core import kernels  # noqa: E402
+from mozzie_envs.guardians.layout import PERCEIVED_INTRUDER, unpack  # noqa: E402
+from mozzie_train.extractors import (  # noqa: E402
+    IntruderSlotExtractor,
+    SlotSetExtractor,
+    features_extractor,
+)
 
 torch.set_num_threads(1)
 
@@ -94,3 +100,33 @@ def test_ppo_trains_with_the_slot_encoder(tmp_path):
     assert recorded["hyperparams"]["policy_kwargs"]["features_extractor_class"] == "SlotSet"
     model = PPO.load(result.model_path)
     assert isinstance(model.policy.features_extractor, SlotSetExtractor)
+
+
+def test_the_intruder_slot_is_the_one_the_planner_reads_passed_unchanged():
+    """IntruderSlot hands over the nearest flagged intruder's slot exactly (kernels'
+    nearest_flagged, as the Planner picks it), the own entries and the commands in flight."""
+    obs = _observations()
+    rng = np.random.default_rng(4)
+    slots = obs[:, 4:].reshape(len(obs), 12, 7)  # a view: flag some filled slots as intruders
+    slots[..., 5] = np.where(slots[..., 6] > 0, rng.choice([0.0, 0.0, 0.5, 1.0], (len(obs), 12)),
+                             0.0)
+    slots[::3, :, 5] = 0.0  # a third of the rows see no intruder
+    flight = np.random.default_rng(3).uniform(-1, 1, (len(obs), 2 * 3)).astype(np.float32)
+    obs = np.concatenate([obs, flight], axis=1)
+    space = gym.spaces.Box(-np.inf, np.inf, obs.shape[1:], np.float32)
+    net = IntruderSlotExtractor(space, slot_dim=8, in_flight=3)
+    assert net.features_dim == 4 + 6 + 7 + 8 + 1
+    with torch.no_grad():
+        out = net(torch.as_tensor(obs)).numpy()
+    view = unpack(obs, 3)
+    seen, r_rel, v_rel = kernels.nearest_flagged(
+        view.rel_pos, view.rel_vel, (view.intruder > 0.5 * PERCEIVED_INTRUDER) & (view.mask > 0.5))
+    assert seen.any() and (~seen).any()
+    np.testing.assert_array_equal(out[:, :4], obs[:, :4])
+    np.testing.assert_array_equal(out[:, 4:10], flight)
+    np.testing.assert_allclose(out[seen, 10:12], r_rel[seen], rtol=1e-6)
+    np.testing.assert_allclose(out[seen, 12:14], v_rel[seen], rtol=1e-6)
+    assert np.all(out[~seen, 10:17] == 0)
+    with pytest.raises(ValueError, match="in_flight = 2"):
+        IntruderSlotExtractor(space, in_flight=2)
+    assert features_extractor("IntruderSlot") is IntruderSlotExtractor
