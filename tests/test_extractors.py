@@ -12,8 +12,8 @@ pytest.importorskip("stable_baselines3")
 import gymnasium as gym  # noqa: E402
 import torch  # noqa: E402
 
-from mozzie_envs.guardians import GuardiansBatch, GuardiansConfig  # noqa: E402
 from mozzie_envs.core import kernels  # noqa: E402
+from mozzie_envs.guardians import GuardiansBatch, GuardiansConfig  # noqa: E402
 from mozzie_envs.guardians.layout import PERCEIVED_INTRUDER, unpack  # noqa: E402
 from mozzie_train.extractors import (  # noqa: E402
     IntruderSlotExtractor,
