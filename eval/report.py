@@ -79,6 +79,7 @@ from mozzie_eval.io import (
     write_json_atomic,
     write_text_atomic,
 )
+from mozzie_eval import seeds
 from mozzie_eval.policies import is_model_path, task_policy
 from mozzie_eval.swarm_behaviour import summary as swarm_summary
 from mozzie_eval.sweep import default_workers
@@ -969,6 +970,7 @@ def build_report(args: argparse.Namespace, argv: Sequence[str] = ()) -> dict[str
               *(f"  {run.model}" for run in runs), sep="\n", flush=True)
     ceilings = load_ceilings(args.ceilings or out / "ceiling" / "ceilings.json")
     sections: dict[str, Any] = {}
+    recipes: dict[str, Any] = {}
     lines = [f"# mozzie benchmark report{' (quick)' if args.quick else ''}", ""]
     body: list[str] = []
     for task in tasks:
@@ -986,14 +988,19 @@ def build_report(args: argparse.Namespace, argv: Sequence[str] = ()) -> dict[str
         for side in task.sides:
             rows = side_rows(task, side.team, runs, evaluator)
             sections[f"{task.id}/{side.team}"] = rows
+            scripted = best(rows, "scripted")
+            recipes[f"{task.id}/{side.team}"] = summaries = seeds.recipe_rows(
+                rows, scripted, ceiling_of(task, ceilings))
             body += [f"{side.team}: {evaluator.episodes_for(task)} episodes (seeds {task.seed} "
                      f"…), metric [95 % interval]; bold: the best of each kind "
                      f"(bio-inspired, planner, learned); normalised: (metric − best "
                      f"bio-inspired) / (ceiling − best bio-inspired).", "",
                      *side_table(task, rows, ceiling_of(task, ceilings)), "",
+                     *seeds.recipe_table(summaries, scripted), "",
                      *ceiling_lines(task, ceilings)]
     report: dict[str, Any] = {"quick": args.quick, "tasks": [t.to_dict() for t in tasks],
                               "runs": [str(r.folder) for r in runs], "sections": sections,
+                              "recipes": recipes,
                               "workers": args.workers, "machine": machine,
                               "ceilings": {t.id: ceilings[t.id] for t in tasks if t.id in ceilings}}
     if trained and any(t.name == get_task(args.train_task).name for t in tasks):
