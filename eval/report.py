@@ -67,6 +67,7 @@ from mozzie_envs import analysis
 from mozzie_envs.guardians.config import GuardiansConfig
 from mozzie_envs.swarm_analysis import R_STAR
 from mozzie_envs.tasks import SUPERSEDED, TASKS, Task, get_task, tuned_entries
+from mozzie_eval import seeds
 from mozzie_eval.evaluate import evaluate, format_interval
 from mozzie_eval.extras import require_extra
 from mozzie_eval.io import (
@@ -79,7 +80,6 @@ from mozzie_eval.io import (
     write_json_atomic,
     write_text_atomic,
 )
-from mozzie_eval import seeds
 from mozzie_eval.policies import is_model_path, task_policy
 from mozzie_eval.swarm_behaviour import summary as swarm_summary
 from mozzie_eval.sweep import default_workers
