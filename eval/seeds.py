@@ -51,13 +51,13 @@ def iqm_interval(scores: np.ndarray, seed: int = 0) -> tuple[float, list[float]]
     matrix = np.asarray(scores, float).reshape(-1, 1)  # (seeds, 1 task)
     # rliable 1.2 draws its resamples from NumPy's global generator (whatever random_state
     # says): seed it for a reproducible interval, and give it back as it was.
-    saved = np.random.get_state()
-    np.random.seed(seed)
+    saved = np.random.get_state()  # noqa: NPY002 (rliable uses the legacy global state)
+    np.random.seed(seed)  # noqa: NPY002
     try:
         estimate, interval = library.get_interval_estimates(
             {"x": matrix}, lambda x: np.array([metrics.aggregate_iqm(x)]), reps=BOOTSTRAP_REPS)
     finally:
-        np.random.set_state(saved)
+        np.random.set_state(saved)  # noqa: NPY002
     return float(estimate["x"][0]), [float(interval["x"][0, 0]), float(interval["x"][1, 0])]
 
 
