@@ -408,3 +408,22 @@ def test_the_physics_hook_and_the_track_refuse_what_they_cannot_use():
         track.attach()
     with pytest.raises(ValueError, match="not one"):
         TeacherTrack(_relaying(config), object())
+
+
+def test_labels_are_the_teachers_actions_clipped_as_the_environment_clips_them():
+    """A planner far from its plan commands far beyond the action range; its label is what the
+    environment would apply (clipped), not a 10³ that would swamp the least squares."""
+    config = _small()
+    env = SharedVecEnv(config, 2, seed=0, action_repeat=1)
+
+    def wild(obs):
+        out = np.zeros((len(obs), env.action_space.shape[0]), np.float32)
+        out[:, 0], out[:, 1] = 1e3, -0.25
+        return out
+
+    with TeacherTrack(wild, env) as track:
+        env.reset()
+        env.step(np.zeros((env.num_envs, env.action_space.shape[0]), np.float32))
+        labels = track.take(1)
+    assert np.all(labels[..., 0] == env.action_space.high[0])
+    assert np.all(labels[..., 1] == -0.25)

@@ -103,9 +103,12 @@ def teacher_spec(settings: dict[str, Any], team: str) -> str:
     return teacher[team]
 
 
-def _teacher_actions(teacher: Any, obs: np.ndarray) -> np.ndarray:
-    """The teacher's actions for observations (rows, D), as the float32 cloning targets."""
-    return np.asarray(teacher(obs), dtype=np.float32)
+def _teacher_actions(teacher: Any, obs: np.ndarray, space: Any) -> np.ndarray:
+    """The teacher's actions for observations (rows, D), clipped to the action ``space`` as the
+    environment clips them, as the float32 cloning targets. Unclipped, a planner's command in
+    a state far from its plan (a distant target to meet at once) is a label of 10³ that
+    dominates the least squares and throws the student further off, round after round."""
+    return np.clip(np.asarray(teacher(obs), dtype=np.float32), space.low, space.high)
 
 
 class TeacherTrack:
@@ -155,7 +158,8 @@ class TeacherTrack:
         envs, n, dim = obs.shape
         if self._reset_rows is not None and started.any():
             self._reset_rows(np.repeat(started, n))  # row b·N + i is agent i of environment b
-        action = _teacher_actions(self.teacher, obs.reshape(envs * n, dim))
+        action = _teacher_actions(self.teacher, obs.reshape(envs * n, dim),
+                                  self.env.action_space)
         if inner == 0:
             self.labels.append(action)
         return action.reshape(envs, n, -1) if self.drive else None
