@@ -68,6 +68,7 @@ from mozzie_envs.guardians.config import GuardiansConfig
 from mozzie_envs.swarm_analysis import R_STAR
 from mozzie_envs.tasks import SUPERSEDED, TASKS, Task, get_task, tuned_entries
 from mozzie_eval import seeds
+from mozzie_eval.ceiling import planner_specs
 from mozzie_eval.evaluate import evaluate, format_interval
 from mozzie_eval.extras import require_extra
 from mozzie_eval.io import (
@@ -256,18 +257,6 @@ def _config_key(task: Task) -> str:
 
 
 # ---------------------------------------------------------------------------------- sections
-def planner_specs(task: Task, team: str) -> list[str]:
-    """The side's model-based reference policies (not bio-inspired): the guardians' Planner on
-    the task's tuned formation, the pursuer's Replanner; none for the other sides."""
-    if task.family == "guardians" and team == "guardians":
-        from mozzie_eval.ceiling.guardians import planner_spec
-
-        return [planner_spec(task)]
-    if task.family == "pursuit" and team == "pursuer":
-        return ["Replanner"]
-    return []
-
-
 #: The bound of each family that every policy is under (the ceiling of the normalised score).
 CEILING_BOUND = {"guardians": "omniscient", "pursuit": "known-manoeuvre"}
 

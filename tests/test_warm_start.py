@@ -427,3 +427,23 @@ def test_labels_are_the_teachers_actions_clipped_as_the_environment_clips_them()
         labels = track.take(1)
     assert np.all(labels[..., 0] == env.action_space.high[0])
     assert np.all(labels[..., 1] == -0.25)
+
+
+def test_the_planner_teacher_is_the_sides_reference_replanning_every_step(tmp_path):
+    """``teacher: planner`` names the side's planner: the Planner on the task's tuned formation
+    replanning at each step (guardians), the Replanner (pursuit); a side without one refuses."""
+    from mozzie_envs.tasks import get_task
+    from mozzie_eval.ceiling import planner_specs, planner_teacher
+
+    task = get_task("guardians-gamma0.5")
+    assert planner_teacher(task, "guardians") == (planner_specs(task, "guardians")[0]
+                                                  + f",replan_interval={task.config.dt:g}")
+    assert planner_teacher(get_task("pursuit-noisy"), "pursuer") == "Replanner"
+    with pytest.raises(ValueError, match="no planner for team 'males'"):
+        planner_teacher(get_task("mating-swarm"), "males")
+    hp = {"warm_start": {"teacher": "planner", "samples": 64, "dagger_rounds": 1, "epochs": 1}}
+    result = quick(short("pursuit-intercept"), run_dir=tmp_path / "run", hyperparams=hp)
+    recorded = json.loads((result.run_dir / "run.json").read_text(encoding="utf-8"))
+    assert recorded["warm_start"]["teacher"] == "planner"
+    assert recorded["warm_start"]["teacher_spec"] == "Replanner"
+    assert len(recorded["warm_start"]["rounds"]) == 2

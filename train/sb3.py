@@ -108,6 +108,7 @@ from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 from mozzie_envs.core.validation import require
 from mozzie_envs.sb3 import SharedVecEnv
 from mozzie_envs.tasks import TASKS, VALIDATION_OFFSET, Task, get_task
+from mozzie_eval.ceiling import planner_teacher
 from mozzie_eval.io import check_output_dir, remove_stale_temps, to_jsonable, write_text_atomic
 from mozzie_eval.policies import make_policy, policy_label, task_policy, warn_untrusted
 from mozzie_eval.sweep import prepare_policy
@@ -576,6 +577,8 @@ def train(task: Task | str, algo: str = "ppo", *, timesteps: int | None = None, 
     teacher = None  # made before the run directory, so that a bad spec leaves none behind
     if settings is not None:
         spec = warm_start.teacher_spec(settings, team)
+        if spec == "planner":  # the side's model-based reference (mozzie-ceiling's planners)
+            spec = planner_teacher(task, team)
         teacher = prepare_policy(make_policy(spec, team, task.config), task.config, seed)
     opponent, opponent_label = _resolve_opponent(task, team, opponent)
     # train_config changes the training environments only (e.g. their reward terms); the
@@ -615,7 +618,7 @@ def train(task: Task | str, algo: str = "ppo", *, timesteps: int | None = None, 
     timer = PhaseTimer()  # first, so that the validation at the end is not counted
     callbacks = [timer, validation, checkpoint]
     if teacher is not None and not resume:  # a resumed run is past its warm start
-        _warm_start(model, teacher, settings, seed, validation, run_dir, meta)
+        _warm_start(model, teacher, spec, settings, seed, validation, run_dir, meta)
     if settings is not None and settings["critic_timesteps"] > model.num_timesteps:
         callbacks.append(warm_start.FrozenActor(settings["critic_timesteps"]))
     if settings is not None and settings["kickstart_timesteps"] > model.num_timesteps:
@@ -639,12 +642,14 @@ def train(task: Task | str, algo: str = "ppo", *, timesteps: int | None = None, 
                        evaluations=validation.evaluations, seconds=seconds)
 
 
-def _warm_start(model: BaseAlgorithm, teacher: Any, settings: dict[str, Any], seed: int,
-                validation: ValidationCallback, run_dir: Path, meta: dict[str, Any]) -> None:
+def _warm_start(model: BaseAlgorithm, teacher: Any, teacher_spec: str, settings: dict[str, Any],
+                seed: int, validation: ValidationCallback, run_dir: Path,
+                meta: dict[str, Any]) -> None:
     """Behaviour-clone the bound scripted ``teacher`` into the fresh ``model``
     (:mod:`mozzie_train.warm_start`), record it in ``run.json`` and validate the clone as the
     learning curve's first point (timestep 0)."""
     meta["warm_start"] = warm_start.behaviour_clone(model, teacher, settings, seed)
+    meta["warm_start"]["teacher_spec"] = teacher_spec  # what "planner" resolved to
     validation.init_callback(model)
     validation.fire()
     write_run_json(run_dir, meta)

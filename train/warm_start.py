@@ -25,8 +25,11 @@ The hyperparameter ``warm_start`` (a mapping; see ``train/hyperparams/ppo.yml``)
    ``kickstart_timesteps``. PPO alone drifts away from a good clone within a few updates; the
    pull towards the teacher lets it improve on it slowly.
 
-The teacher is a scripted spec of the learning team (e.g. ``VelocityAlignment`` or a tuned spec
-from ``mozzie_envs/tuned_baselines.json``); a game's phases (``mozzie-game``) share their
+The teacher ``planner`` is the side's model-based reference
+(:func:`mozzie_eval.ceiling.planner_teacher`: the guardians' Planner on the task's tuned
+formation, replanning at every step; the pursuer's Replanner). Otherwise the teacher is a
+scripted spec of the learning team (e.g. ``VelocityAlignment`` or a tuned spec from
+``mozzie_envs/tuned_baselines.json``); a game's phases (``mozzie-game``) share their
 hyperparameters, so there it may map each team to its teacher
 (``{guardians: Circling, intruders: BreakAway}``). Only PPO (a Gaussian policy with a
 ``log_std``) is supported.
