@@ -74,9 +74,11 @@ pursuit-tracking:
   gamma: 0.99
 
 # Guardians: dt = 0.02 s, episodes of ~1270 steps (~25 s), 10 guardians per env sharing one
-# policy, deciding every 5 steps (the tasks' action_repeat: one SB3 step is 0.1 s), so
-# gamma 0.99 is a 10 s horizon. 20M timesteps are 250k decisions of 8 envs, ~10k episodes
-# (about 25 min on one core).
+# policy. The v2 tasks decide at every step (action_repeat 1: one SB3 step is 0.02 s, so
+# gamma 0.99 is a 2 s horizon, and the reward's shaping gamma is 0.99 too); the entries below
+# were sized on v1 (a decision every 0.1 s, a 10 s horizon) and are kept as they were: the
+# planner-taught recipes of train/hyperparams/planner/ are the v2 ones measured so far.
+# 20M timesteps are 2M decisions of 8 envs on v2.
 guardians-gamma0.5: &guardians
   n_timesteps: 20000000
   n_envs: 8                 # 8 envs x 10 guardians = 80 rows
