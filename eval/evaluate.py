@@ -102,20 +102,27 @@ def _guardian_metrics(task: Task, policy: Any, episodes: int, seed: int, workers
     return out, result.env_steps
 
 
-def _mating_metrics(task: Task, policy: Any, episodes: int,
-                    seed: int) -> tuple[dict[str, Any], int]:
-    """All episodes in one batch (episode t seeded ``seed + t``), the policy flying the
-    learners, until every female has coupled or ``max_time``."""
+def play_mating(cfg: Any, policy: Any, episodes: int, seed: int) -> tuple[Any, int]:
+    """All episodes of a mating swarm in one batch (episode t seeded ``seed + t``), the policy
+    flying the learners, until every female has coupled or ``max_time``; the swarm at the end
+    and the steps taken."""
     from mozzie_envs.mosquito import MatingSwarm
     from mozzie_eval.sweep import prepare_policy
 
-    cfg = task.config
     swarm = MatingSwarm(cfg, episodes, seed)
     pol = prepare_policy(policy, cfg, seed)
     steps = 0
     while steps < cfg.max_steps and not swarm.all_coupled.all():
         swarm.step(pol(swarm.observations()))
         steps += 1
+    return swarm, steps
+
+
+def _mating_metrics(task: Task, policy: Any, episodes: int,
+                    seed: int) -> tuple[dict[str, Any], int]:
+    """The mating task's metrics over all episodes in one batch (:func:`play_mating`)."""
+    cfg = task.config
+    swarm, steps = play_mating(cfg, policy, episodes, seed)
     records = swarm.metrics()
     learner = swarm.male_coupled[:, :cfg.n_learners].any(axis=1)
     return {"p_couple": proportion(int(learner.sum()), episodes),

@@ -132,14 +132,9 @@ def episode_values(task: Task, spec: str, episodes: int, seed: int, workers: int
         j_g = guardian_payoff(records)
         values = j_g if side.metric == "J_G" else -j_g
     elif task.family == "mating":
-        from mozzie_eval.sweep import prepare_policy
+        from mozzie_eval.evaluate import play_mating
 
-        swarm = MatingSwarm(cfg, episodes, seed)
-        pol = prepare_policy(own, cfg, seed)
-        steps = 0
-        while steps < cfg.max_steps and not swarm.all_coupled.all():
-            swarm.step(pol(swarm.observations()))
-            steps += 1
+        swarm, _ = play_mating(cfg, own, episodes, seed)
         values = swarm.male_coupled[:, :cfg.n_learners].any(axis=1)
     else:
         raise ValueError(f"task {task.id}: family={task.family!r} has no episode values")
