@@ -484,9 +484,46 @@ def tuned_best(task_id: str, team: str) -> dict[str, Any] | None:
     return max(entries, key=lambda e: sign * e["validation"]["estimate"])
 
 
-def plot_learning_curves(runs: list[Run], path: Path) -> Path | None:
+#: The horizontal lines of a learning curve: (row kind, label, line style).
+REFERENCE_LINES = (("scripted", "best bio-inspired", ":"), ("planner", "planner", "--"))
+
+
+def reference_lines(task_id: str, team: str, sections: dict[str, Any] | None,
+                    ceilings: dict[str, Any] | None) -> list[tuple[str, float, str]]:
+    """(label, value, line style) of the scale a learning curve is read against: the best
+    bio-inspired strategy and the planner on the report's test episodes, and the task's ceiling
+    (:func:`ceiling_of`); without a report section, the best tuned scripted baseline's
+    validation score (:func:`tuned_best`)."""
+    rows = (sections or {}).get(f"{task_id}/{team}")
+    lines = []
+    if rows:
+        for kind, label, style in REFERENCE_LINES:
+            top = best(rows, kind)
+            if top is not None:
+                name, tuned = top["policy"].partition(":")[::2]
+                name += " (tuned)" if tuned and kind == "scripted" else ""
+                lines.append((f"{label} (test): {name} {top['score']['estimate']:.3f}",
+                              top["score"]["estimate"], style))
+    else:
+        scripted = tuned_best(task_id, team)
+        if scripted is not None:
+            lines.append((f"best tuned scripted: {scripted['strategy']} "
+                          f"{scripted['validation']['estimate']:.3f}",
+                          scripted["validation"]["estimate"], ":"))
+    task = _task_of(task_id)
+    ceiling = ceiling_of(task, ceilings or {}) if task is not None else None
+    if ceiling is not None:
+        bound = CEILING_BOUND.get(task.family, "ceiling")
+        lines.append((f"ceiling ({bound} bound): {ceiling['estimate']:.3f}",
+                      ceiling["estimate"], "-."))
+    return lines
+
+
+def plot_learning_curves(runs: list[Run], path: Path, sections: dict[str, Any] | None = None,
+                         ceilings: dict[str, Any] | None = None) -> Path | None:
     """Validation score against timesteps for every run with evaluations, one panel per task,
-    with the best tuned scripted baseline's validation score as a horizontal line."""
+    with the scale it is read against as horizontal lines (:func:`reference_lines`): the best
+    bio-inspired strategy, the planner and the ceiling."""
     curves = [(run, run.evaluations()) for run in runs]
     curves = [(run, ev) for run, ev in curves if ev]
     if not curves:
@@ -512,19 +549,18 @@ def plot_learning_curves(runs: list[Run], path: Path) -> Path | None:
                 enc = np.array([np.nan if e.get("p_enctr") is None else e["p_enctr"]
                                 for e in ev], float)
                 ax.plot(x, enc, ls="--", color=line.get_color(), label=f"{run.label}: P_enctr")
-        scripted = tuned_best(task_id, team)
-        if scripted is not None:
-            ax.axhline(scripted["validation"]["estimate"], color="k", ls=":", lw=1.2,
-                       label=f"best tuned scripted: {scripted['strategy']} "
-                             f"{scripted['validation']['estimate']:.3f}")
+        for label, value, style in reference_lines(task_id, team, sections, ceilings):
+            ax.axhline(value, color="k", ls=style, lw=1.2, label=label)
         metric = get_task(task_id.rsplit("-v", 1)[0]).side(team).metric
         if metric == "return":  # early returns are thousands below the final ones
             ax.set_yscale("symlog", linthresh=10.0)
+        elif metric.startswith("p_"):  # a probability: the whole scale, up to the ceiling
+            ax.set_ylim(-0.02, 1.02)
         ax.set_title(f"{task_id} ({team})", fontsize=9)
         ax.set_xlabel("timesteps (SB3 rows × steps)")
         ax.set_ylabel(f"validation {metric}")
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
+        ax.legend(fontsize=6)
     return save_figure_atomic(fig, path, dpi=120)
 
 
@@ -609,7 +645,7 @@ def plot_swarm_behaviour(data: dict[str, dict[str, Any]], path: Path) -> Path:
     for ax in (speed_ax, enc_ax):
         ax.set_ylabel("density")
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
+        ax.legend(fontsize=6)
     return save_figure_atomic(fig, path, dpi=120)
 
 
@@ -998,7 +1034,8 @@ def build_report(args: argparse.Namespace, argv: Sequence[str] = ()) -> dict[str
         body = ["## The quick run", "", *quick_training_lines(quick), "", *body]
     plots = []
     if not args.no_plots:
-        curves = plot_learning_curves(runs, out / "learning_curves.png")
+        curves = plot_learning_curves(runs, out / "learning_curves.png", sections,
+                                      ceilings)
         if curves:
             plots.append(("Learning curves (validation seeds)", curves.name))
         if any(t.family == "guardians" for t in tasks):

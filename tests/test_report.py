@@ -166,6 +166,28 @@ def test_learning_curves_draw_the_best_tuned_scripted_baseline():
     assert report.tuned_best("guardians-gamma0.9-v0", "guardians") is None
 
 
+def test_learning_curves_are_read_against_the_best_bio_the_planner_and_the_ceiling():
+    task = get_task("guardians-gamma0.5")
+
+    def row(policy, kind, value):
+        return {"policy": policy, "kind": kind, "higher_is_better": True,
+                "score": {"estimate": value}}
+
+    rows = [row("Orbiting", "scripted", 0.30), row("Orbiting:r_min=0.1", "scripted", 0.357),
+            row("Planner:r_min=0.1", "planner", 0.777), row("PPO seed0", "learned", 0.9)]
+    ceilings = {task.id: {"bounds": {"omniscient": {"bound": {"estimate": 1.0}},
+                                     "own-sight": {"bound": {"estimate": 0.866}}}}}
+    lines = report.reference_lines(task.id, "guardians", {f"{task.id}/guardians": rows},
+                                   ceilings)
+    assert [(value, style) for _, value, style in lines] == [(0.357, ":"), (0.777, "--"),
+                                                             (1.0, "-.")]
+    assert "Orbiting (tuned) 0.357" in lines[0][0] and "Planner 0.777" in lines[1][0]
+    assert "omniscient" in lines[2][0]
+    # Without the report's section: the best tuned baseline's validation score, no ceiling.
+    fallback = report.reference_lines(task.id, "guardians", None, None)
+    assert len(fallback) == 1 and fallback[0][0].startswith("best tuned scripted")
+
+
 def test_a_learned_swarm_is_swept_in_its_own_track(tmp_path):
     from pathlib import Path
 

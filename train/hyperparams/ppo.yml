@@ -75,16 +75,20 @@ pursuit-tracking:
 
 # Guardians: dt = 0.02 s, episodes of ~1270 steps (~25 s), 10 guardians per env sharing one
 # policy. The v2 tasks decide at every step (action_repeat 1: one SB3 step is 0.02 s, so
-# gamma 0.99 is a 2 s horizon, and the reward's shaping gamma is 0.99 too); the entries below
-# were sized on v1 (a decision every 0.1 s, a 10 s horizon) and are kept as they were: the
-# planner-taught recipes of train/hyperparams/planner/ are the v2 ones measured so far.
-# 20M timesteps are 2M decisions of 8 envs on v2.
+# gamma 0.99 is a 2 s horizon, and the reward's shaping gamma is 0.99 too).
+# Sized for the machine: 64 envs x 10 guardians = 640 rows x 32 steps = 20,480 timesteps per
+# rollout, 4 passes of 4096-row minibatches (20 gradient steps per rollout). Measured with
+# `mozzie-train-speed --task guardians-gamma0.5` (flat MLP, 1 thread, beside another job):
+# 61k samples/s, against 17k for the earlier 8 envs x 128 steps, 1024-row minibatches and 10
+# passes (100 gradient steps per 10,240 timesteps, 86 % of the time in the updates).
+# The DAgger recipes (train/hyperparams/planner/) keep 8 envs: a cloning round of 200k
+# decisions must span whole ~1270-step episodes (at 640 rows it ends inside the warm-up).
 guardians-gamma0.5: &guardians
-  n_timesteps: 20000000
-  n_envs: 8                 # 8 envs x 10 guardians = 80 rows
-  n_steps: 128              # 10240 timesteps per rollout, ~2000 updates in 20M
-  batch_size: 1024
-  n_epochs: 10
+  n_timesteps: 20000000     # ~6 min of learning at 61k samples/s
+  n_envs: 64
+  n_steps: 32
+  batch_size: 4096
+  n_epochs: 4
   gamma: 0.99
   eval_freq: 1000000
   eval_episodes: 100        # the guardian tasks' quick_episodes
@@ -96,6 +100,10 @@ guardians-latency: *guardians
 # validation peaks within 1M timesteps and falls later: the report plays best_model.zip.
 guardians-gamma0.9: &warm_guardians
   <<: *guardians
+  n_envs: 8                 # the DAgger rounds span whole episodes (above)
+  n_steps: 128
+  batch_size: 1024
+  n_epochs: 10
   n_timesteps: 2000000
   learning_rate: lin_5.0e-5
   eval_freq: 250000

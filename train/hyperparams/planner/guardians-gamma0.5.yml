@@ -8,6 +8,12 @@
 #   mozzie-train --task guardians-gamma0.5 --seed S --hyperparams train/hyperparams/planner/guardians-gamma0.5.yml
 # ~20 min per seed on one core of this machine, almost all of it the cloning's least squares.
 n_timesteps: 10240
+# The PPO step as these seeds ran it: 8 envs (a DAgger round spans whole episodes), 128 steps,
+# 1024-row minibatches, 10 passes.
+n_envs: 8
+n_steps: 128
+batch_size: 1024
+n_epochs: 10
 eval_episodes: 100
 policy_kwargs: {net_arch: [256, 256], activation_fn: relu, features_extractor_class: IntruderSlot}
 warm_start:

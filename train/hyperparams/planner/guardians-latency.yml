@@ -5,6 +5,12 @@
 # (tuned Orbiting 0.699, the Planner 1.000); ~10 min on one core beside another job.
 #   mozzie-train --task guardians-latency --seed S --hyperparams train/hyperparams/planner/guardians-latency.yml
 n_timesteps: 10240
+# The PPO step as these seeds ran it: 8 envs (a DAgger round spans whole episodes), 128 steps,
+# 1024-row minibatches, 10 passes.
+n_envs: 8
+n_steps: 128
+batch_size: 1024
+n_epochs: 10
 eval_episodes: 100
 policy_kwargs: {net_arch: [256, 256], activation_fn: relu, features_extractor_class: IntruderSlot,
                 features_extractor_kwargs: {in_flight: 17}}
