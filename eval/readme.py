@@ -27,7 +27,7 @@ from typing import Any
 
 from mozzie_eval.evaluate import format_interval
 from mozzie_eval.io import read_json, write_text_atomic
-from mozzie_eval.report import best, quick_training_lines, summary_lines
+from mozzie_eval.report import best, ceiling_of, quick_training_lines, task_of
 
 #: The published reports, relative to the repository's root.
 BENCHMARK = Path("docs/benchmark")
@@ -54,10 +54,65 @@ def quick_section(report: dict[str, Any], folder: Path) -> list[str]:
     return lines
 
 
+def short_policy(policy: str) -> str:
+    """A spec without its parameters: ``Orbiting:r_min=…`` → ``Orbiting (tuned)``."""
+    name, params = policy.partition(":")[::2]
+    return f"{name} (tuned)" if params and not name.endswith("Planner") else name
+
+
+def best_recipe(summaries: list[dict[str, Any]]) -> dict[str, Any] | None:
+    """The recipe to show: the most training seeds (up to 3), then the best IQM."""
+    if not summaries:
+        return None
+    return max(summaries, key=lambda s: (min(s["seeds"], 3),
+                                         s["iqm"] if s["higher_is_better"] else -s["iqm"]))
+
+
+def results_table(report: dict[str, Any]) -> list[str]:
+    """Per task side: the best bio-inspired strategy, the planner and the ceiling on the test
+    episodes, and the learned recipe over its training seeds (IQM with its 95 % stratified
+    bootstrap interval over seeds, how many seeds' lower bounds clear the best bio-inspired
+    estimate, the warm start)."""
+    ceilings = report.get("ceilings", {})
+    lines = ["| task (metric) | best bio-inspired | planner | ceiling | learned recipe: IQM "
+             "[95 % over seeds] | seeds above the best bio-inspired | warm start |",
+             "|---|---|---|---|---|---|---|"]
+    for key, rows in report["sections"].items():
+        scripted = best(rows, "scripted") if not key.endswith("/game") else None
+        if scripted is None:
+            continue
+        planner = best(rows, "planner")
+        task = task_of(key.split("/")[0])
+        ceiling = ceiling_of(task, ceilings) if task is not None else None
+        recipe = best_recipe(report.get("recipes", {}).get(key, []))
+        if recipe is None:
+            learned, clear, warm = "—", "—", "—"
+        else:
+            if recipe["seeds"] > 1:
+                learned = (f"{recipe['recipe']}: {recipe['iqm']:.3f} [{recipe['iqm_ci'][0]:.3f},"
+                           f" {recipe['iqm_ci'][1]:.3f}], {recipe['seeds']} seeds")
+            else:  # one seed: its own interval over test episodes, not one over seeds
+                learned = (f"{recipe['recipe']}: {format_interval(recipe['scores'][0])}, "
+                           "1 seed")
+            trained_on = re.search(r"trained on ([\w.-]+)", recipe["policies"][0])
+            if trained_on:
+                learned += f" (trained on {trained_on.group(1)})"
+            clear = f"{recipe['clear']} of {recipe['seeds']}" if "clear" in recipe else "—"
+            warm = "; ".join(short_policy(w) for w in recipe["warm_start"]) or "none"
+        lines.append(
+            f"| {key} ({scripted['metric']}) | {short_policy(scripted['policy'])} "
+            f"{format_interval(scripted['score'])} | "
+            f"{format_interval(planner['score']) if planner else '—'} | "
+            f"{format_interval(ceiling) if ceiling else '—'} | {learned} | {clear} | {warm} |")
+    return lines
+
+
 def results_section(report: dict[str, Any]) -> list[str]:
-    """The full benchmark's summary, as ``mozzie-report`` prints it."""
-    return ["From [`docs/benchmark/report.md`](docs/benchmark/report.md) (the full protocol):",
-            "", *summary_lines(report["sections"])]
+    """The full benchmark's results per task side (:func:`results_table`)."""
+    return ["From [`docs/benchmark/report.md`](docs/benchmark/report.md) (the full protocol, "
+            "every policy on the same test episodes; intervals are 95 %; a learned recipe's "
+            "interval is over its training seeds, rliable's stratified bootstrap):", "",
+            *results_table(report)]
 
 
 def sections(root: Path) -> dict[str, list[str]]:

@@ -510,7 +510,7 @@ def reference_lines(task_id: str, team: str, sections: dict[str, Any] | None,
             lines.append((f"best tuned scripted: {scripted['strategy']} "
                           f"{scripted['validation']['estimate']:.3f}",
                           scripted["validation"]["estimate"], ":"))
-    task = _task_of(task_id)
+    task = task_of(task_id)
     ceiling = ceiling_of(task, ceilings or {}) if task is not None else None
     if ceiling is not None:
         bound = CEILING_BOUND.get(task.family, "ceiling")
@@ -769,7 +769,7 @@ def summary_lines(sections: dict[str, Any], ceilings: dict[str, Any] | None = No
         if planner is not None:
             text += f"; planner {format_interval(planner['score'])}"
         task_id = key.split("/")[0]
-        ceiling = ceiling_of(_task_of(task_id), ceilings or {}) if _task_of(task_id) else None
+        ceiling = ceiling_of(task_of(task_id), ceilings or {}) if task_of(task_id) else None
         if ceiling is not None:
             text += f"; ceiling {format_interval(ceiling)}"
         if learned is not None:
@@ -796,7 +796,7 @@ def summary_lines(sections: dict[str, Any], ceilings: dict[str, Any] | None = No
     return lines
 
 
-def _task_of(task_id: str) -> Task | None:
+def task_of(task_id: str) -> Task | None:
     """The suite's task (current or superseded) of an id, None if it has none."""
     try:
         return SUPERSEDED.get(task_id) or get_task(task_id)
