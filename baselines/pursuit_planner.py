@@ -147,7 +147,8 @@ class Replanner:
     keeping their direction (the motor's own rule, §4.3.3), since the reward charges the
     commanded, not the applied, acceleration.
 
-    Bound to a :class:`PursuitConfig` by :meth:`bind` (``mozzie_eval.policies.make_policy`` does
+    Bound to a :class:`PursuitConfig` by :meth:`bind`
+    (``mozzie_eval.benchmark.policies.make_policy`` does
     so); unbound, it plans for ``PursuitConfig()`` (pursuit-intercept's conditions).
     """
 

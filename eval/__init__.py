@@ -1,16 +1,72 @@
-"""Evaluation scripts for the mozzie environments, run from a checkout (``python -m eval.<name>``).
+"""Evaluation of the mozzie environments, installed as ``mozzie_eval``; one sub-package per job:
 
-- ``mozzie_eval.rollout``: run a batched policy to the end of its episodes, optionally recording
-  a trace;
-- ``mozzie_eval.io``: atomic writers for every result file (JSON, text, figures);
-- ``mozzie_eval.pursuit_table``: the Table 4.2 / Fig. 4.6 / Fig. 4.7 comparison of the pursuit laws;
-- ``mozzie_eval.throughput``: steps per second of the batched environments;
-- ``mozzie_eval.sweep``: ``capture_probability`` — P_cap (with P_enctr, P_align) of a guardian
-  policy;
-- ``mozzie_eval.guardians_sweep``: resumable P_cap grids over K_r × Γ × N_P (Figs. 5.9, 5.11);
-- ``mozzie_eval.swarm_speed``: mean swarm speed against W (Fig. 5.7) and the speed-maximising W;
-- ``mozzie_eval.capture_regions``: the (α, Γ) map of Fig. 5.3 with simulated outcomes;
-- ``mozzie_eval.payoff_matrix``: the §6.2.3 payoff game, J_G of guardian × intruder strategies.
+- :mod:`mozzie_eval.benchmark`: evaluate a policy under a task's protocol, load policies by name,
+  tune the scripted baselines, learned results over seeds, the report and the README's sections;
+- :mod:`mozzie_eval.ceiling`: every task's ceiling and the model-based reference policies;
+- :mod:`mozzie_eval.figures`: the dissertation's figures and tables, and the fidelity report;
+- :mod:`mozzie_eval.speed`: steps and samples per second, against peer simulators;
+- :mod:`mozzie_eval.common`: atomic writers, the batched sweeps and their executors (local, Ray),
+  the pursuit rollout, the optional extras' checks;
+- :mod:`mozzie_eval.cli`: the console scripts (``mozzie-report``, ``mozzie-train``, …).
 
-Submodules are imported on demand; this package imports nothing itself.
+The modules' earlier flat paths (``mozzie_eval.report``, ``python -m mozzie_eval.readme``, …)
+still import and run: :data:`MOVED` maps each to its sub-package, and a finder on
+``sys.meta_path`` hands out the module itself under the old name (with a DeprecationWarning),
+so both names share one module object. Submodules are imported on demand.
 """
+
+from __future__ import annotations
+
+import importlib
+import importlib.abc
+import importlib.machinery
+import importlib.util
+import sys
+import warnings
+
+#: Earlier flat module name -> its sub-package.
+MOVED = {
+    **dict.fromkeys(("evaluate", "report", "readme", "tune", "policies", "seeds", "record",
+                     "reward_ranking", "decision_interval"), "benchmark"),
+    **dict.fromkeys(("fidelity", "fidelity_checks", "capture_regions", "guardians_sweep",
+                     "payoff_matrix", "pursuit_table", "swarm_behaviour", "swarm_speed",
+                     "mosquito_swarms", "mating_success"), "figures"),
+    **dict.fromkeys(("throughput", "rllib_throughput", "cell_speed", "train_speed"), "speed"),
+    **dict.fromkeys(("io", "sweep", "ray_backend", "extras", "rollout"), "common"),
+}
+
+
+class _MovedLoader(importlib.abc.Loader):
+    """Loads an old name as the module at its new path (the same object), and gives runpy
+    (``python -m``) the new module's code."""
+
+    def __init__(self, old: str, new: str):
+        self.old, self.new = old, new
+
+    def create_module(self, spec):
+        warnings.warn(f"{self.old} moved to {self.new}", DeprecationWarning, stacklevel=2)
+        return importlib.import_module(self.new)
+
+    def exec_module(self, module) -> None:
+        """Nothing to run: :meth:`create_module` returned the imported module."""
+
+    def get_code(self, fullname):
+        """The new module's code object (what ``python -m <old name>`` runs)."""
+        spec = importlib.util.find_spec(self.new)
+        return spec.loader.get_code(self.new)
+
+
+class _MovedFinder(importlib.abc.MetaPathFinder):
+    """Finds ``mozzie_eval.<old name>`` of :data:`MOVED`."""
+
+    def find_spec(self, fullname, path=None, target=None):
+        package, _, name = fullname.rpartition(".")
+        if package != __name__ or name not in MOVED:
+            return None
+        new = f"{__name__}.{MOVED[name]}.{name}"
+        return importlib.machinery.ModuleSpec(fullname, _MovedLoader(fullname, new))
+
+
+if not any(isinstance(finder, _MovedFinder) for finder in sys.meta_path):
+    # First: an editable install's finder would look for the old file in eval/ itself.
+    sys.meta_path.insert(0, _MovedFinder())

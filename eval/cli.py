@@ -1,7 +1,8 @@
 """Console scripts of the distribution (``mozzie-report``, ``mozzie-train``, …).
 
 Each runs one module's ``main()``. A user's mistake (a ``ValueError`` such as an unknown task or a
-bad ``--set`` value, a missing optional extra (:mod:`mozzie_eval.extras`), a missing file, or an
+bad ``--set`` value, a missing optional extra (:mod:`mozzie_eval.common.extras`), a missing file,
+or an
 ``OSError`` about a path: an output folder that is a file, read-only or on a full disk) is
 printed as one line on stderr with exit status 2, the way argparse reports a bad flag;
 ``MOZZIE_TRACEBACK=1`` shows the full traceback instead. The commands check what they can
@@ -19,24 +20,24 @@ from typing import Any
 
 #: console script -> module whose ``main(argv)`` it runs.
 COMMANDS = {
-    "mozzie-report": "mozzie_eval.report",
-    "mozzie-evaluate": "mozzie_eval.evaluate",
-    "mozzie-record": "mozzie_eval.record",
+    "mozzie-report": "mozzie_eval.benchmark.report",
+    "mozzie-evaluate": "mozzie_eval.benchmark.evaluate",
+    "mozzie-record": "mozzie_eval.benchmark.record",
     "mozzie-train": "mozzie_train.sb3",
     "mozzie-train-rllib": "mozzie_train.rllib",
     "mozzie-game": "mozzie_train.game",
-    "mozzie-pursuit-table": "mozzie_eval.pursuit_table",
-    "mozzie-guardians-sweep": "mozzie_eval.guardians_sweep",
-    "mozzie-swarm-speed": "mozzie_eval.swarm_speed",
-    "mozzie-capture-regions": "mozzie_eval.capture_regions",
-    "mozzie-payoff-matrix": "mozzie_eval.payoff_matrix",
-    "mozzie-throughput": "mozzie_eval.throughput",
-    "mozzie-fidelity": "mozzie_eval.fidelity",
-    "mozzie-tune": "mozzie_eval.tune",
-    "mozzie-cell-speed": "mozzie_eval.cell_speed",
-    "mozzie-train-speed": "mozzie_eval.train_speed",
-    "mozzie-mosquito-swarms": "mozzie_eval.mosquito_swarms",
-    "mozzie-mating-success": "mozzie_eval.mating_success",
+    "mozzie-pursuit-table": "mozzie_eval.figures.pursuit_table",
+    "mozzie-guardians-sweep": "mozzie_eval.figures.guardians_sweep",
+    "mozzie-swarm-speed": "mozzie_eval.figures.swarm_speed",
+    "mozzie-capture-regions": "mozzie_eval.figures.capture_regions",
+    "mozzie-payoff-matrix": "mozzie_eval.figures.payoff_matrix",
+    "mozzie-throughput": "mozzie_eval.speed.throughput",
+    "mozzie-fidelity": "mozzie_eval.figures.fidelity",
+    "mozzie-tune": "mozzie_eval.benchmark.tune",
+    "mozzie-cell-speed": "mozzie_eval.speed.cell_speed",
+    "mozzie-train-speed": "mozzie_eval.speed.train_speed",
+    "mozzie-mosquito-swarms": "mozzie_eval.figures.mosquito_swarms",
+    "mozzie-mating-success": "mozzie_eval.figures.mating_success",
     "mozzie-ceiling": "mozzie_eval.ceiling.cli",
 }
 

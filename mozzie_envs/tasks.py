@@ -67,7 +67,7 @@ FAMILIES = ("pursuit", "guardians", "game", "mating")
 #: test episodes of the protocol are ``task.seed + t``, t < 1,000,000, so the two never meet.
 VALIDATION_OFFSET = 1_000_000
 #: Tuned scripted baselines per task, shipped with the package: read-only (``mozzie-tune
-#: --write-task-baselines`` writes under its ``--out``; :mod:`mozzie_eval.tune`).
+#: --write-task-baselines`` writes under its ``--out``; :mod:`mozzie_eval.benchmark.tune`).
 TUNED_BASELINES_FILE = Path(__file__).with_name("tuned_baselines.json")
 #: Environment variable naming a tuned-baselines file that replaces :data:`TUNED_BASELINES_FILE`.
 TUNED_BASELINES_ENV = "MOZZIE_TUNED_BASELINES"
@@ -249,7 +249,7 @@ GUARDIAN_REWARD = {"capture_reward": 1.0, "encounter_reward": 0.0, "station_cost
                    "shaping_gamma": GUARDIAN_GAMMA, "shaping_potential": "absorbing"}
 #: Learned guardians decide every step since v2, as the scripted laws do. The largest hold that
 #: costs the best mosquito-inspired strategy of a full-control task at most 0.01 P_cap is 1 step
-#: at Γ = 0.5 and with latency, 3 at Γ = 0.9 (``python -m mozzie_eval.decision_interval``,
+#: at Γ = 0.5 and with latency, 3 at Γ = 0.9 (``python -m mozzie_eval.benchmark.decision_interval``,
 #: docs/tasks.md); every guardian task and the game take 1: one interval keeps the tasks and
 #: tracks comparable, and only a learner that decides every step gets the shaping exactly
 #: potential-based (it is paid per step with the learner's γ).

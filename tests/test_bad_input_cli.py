@@ -19,9 +19,11 @@ pytest.importorskip("stable_baselines3")
 
 from mozzie_baselines.guardians import Orbiting, RandomSwarming  # noqa: E402
 from mozzie_baselines.pursuit import BioInspired, Naive  # noqa: E402
-from mozzie_eval import capture_regions, evaluate, extras  # noqa: E402
-from mozzie_eval import io as eval_io  # noqa: E402
+from mozzie_eval.benchmark import evaluate  # noqa: E402
 from mozzie_eval.cli import run  # noqa: E402
+from mozzie_eval.common import extras  # noqa: E402
+from mozzie_eval.common import io as eval_io  # noqa: E402
+from mozzie_eval.figures import capture_regions  # noqa: E402
 from tests.test_cli import TINY_PPO, assert_user_error, cli  # noqa: E402
 
 #: A quick evaluation (a scripted pursuer, two episodes).
@@ -302,7 +304,7 @@ def test_game_refuses_bad_timesteps_before_writing_its_records(tmp_path, monkeyp
 ])
 def test_a_missing_extra_is_one_line_naming_it_before_any_work(modules, command, argv, extra,
                                                                tmp_path, monkeypatch, capsys):
-    from mozzie_eval import sweep
+    from mozzie_eval.common import sweep
 
     for name in modules:  # as if not installed: importing it raises ImportError
         monkeypatch.setitem(sys.modules, name, None)

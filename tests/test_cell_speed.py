@@ -2,7 +2,7 @@
 
 import json
 
-from mozzie_eval.cell_speed import main, parse_args
+from mozzie_eval.speed.cell_speed import main, parse_args
 
 
 def test_cell_speed_reports_each_cell(tmp_path, capsys):

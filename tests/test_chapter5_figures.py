@@ -17,7 +17,7 @@ from mozzie_baselines.guardians import RandomSwarming, VelocityAlignment
 from mozzie_envs.guardians import layout
 from mozzie_envs.guardians.batch import GuardiansBatch
 from mozzie_envs.guardians.config import DISC_RADIUS_PER_SQRT_N, GuardiansConfig
-from mozzie_eval.sweep import capture_probability
+from mozzie_eval.common.sweep import capture_probability
 
 #: A warm-up long enough for the swarm formed from the ring at rest to be stationary (s).
 LONG_WARMUP = 40.0

@@ -13,7 +13,7 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
-from mozzie_eval import policies  # noqa: E402
+from mozzie_eval.benchmark import policies  # noqa: E402
 from mozzie_eval.cli import COMMANDS, run  # noqa: E402
 
 #: A scripted spec longer than a file name may be (it made Path.is_file raise OSError).

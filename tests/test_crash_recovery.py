@@ -14,11 +14,11 @@ from pathlib import Path
 
 import pytest
 
-from mozzie_eval.io import read_json, remove_stale_temps, write_text_atomic
+from mozzie_eval.common.io import read_json, remove_stale_temps, write_text_atomic
 
 WORKER_SCRIPT = textwrap.dedent("""
     import os, time
-    from mozzie_eval.sweep import make_executor
+    from mozzie_eval.common.sweep import make_executor
 
     def pid(_):
         time.sleep(0.2)
@@ -91,7 +91,7 @@ def test_damaged_json_names_the_file(tmp_path, text, match):
 
 
 def test_truncated_report_cache_is_recomputed(tmp_path):
-    from mozzie_eval.report import Cache
+    from mozzie_eval.benchmark.report import Cache
 
     path = tmp_path / "cache.json"
     path.write_text('{"k": ')
@@ -108,7 +108,7 @@ def test_truncated_report_cache_is_recomputed(tmp_path):
     ('{"strategy": "random", "cells": {"k": 3}}', "'cells' must map"),
 ])
 def test_damaged_sweep_file_names_the_file(tmp_path, content, match):
-    from mozzie_eval.guardians_sweep import load_store
+    from mozzie_eval.figures.guardians_sweep import load_store
 
     path = tmp_path / "random.json"
     path.write_text(content)
@@ -169,8 +169,8 @@ def test_resumed_tensorboard_hides_the_dead_process_events(tmp_path):
 @pytest.mark.parametrize("content,match", [('{"rows": [', "truncated"),
                                            ('{"rows": []}', "needs 'rows' and 'settings'")])
 def test_damaged_refit_file_is_a_one_line_error(tmp_path, content, match, monkeypatch, capsys):
-    from mozzie_eval import swarm_speed
     from mozzie_eval.cli import run
+    from mozzie_eval.figures import swarm_speed
 
     path = tmp_path / "swarm_speed.json"
     path.write_text(content)

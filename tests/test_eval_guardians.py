@@ -14,9 +14,10 @@ from mozzie_baselines.guardians import RandomSwarming, Static
 from mozzie_envs import analysis
 from mozzie_envs.guardians.batch import GuardiansBatch
 from mozzie_envs.guardians.config import GuardiansConfig
-from mozzie_eval import capture_regions, guardians_sweep, swarm_speed, throughput
-from mozzie_eval.io import to_jsonable
-from mozzie_eval.sweep import capture_probability, chunk_policy_seed, wilson_interval
+from mozzie_eval.common.io import to_jsonable
+from mozzie_eval.common.sweep import capture_probability, chunk_policy_seed, wilson_interval
+from mozzie_eval.figures import capture_regions, guardians_sweep, swarm_speed
+from mozzie_eval.speed import throughput
 
 #: Short episodes: the intruder appears at t = 0 and reaches O within 3–4 s.
 SHORT = {"warmup": 3.0, "intruder_distance": 3.0, "arrival_spread": 1.0}
@@ -306,7 +307,7 @@ def test_a_swarm_at_rest_meets_every_intruder_at_its_speed():
     """Static guardians hold their station: speed 0 after the warm-up, and each intruder met is
     met at v_T, outside the capture ball v0 < v_T (5.6), so none aligned."""
     from mozzie_envs.tasks import get_task
-    from mozzie_eval.swarm_behaviour import encounter_statistics, summary
+    from mozzie_eval.figures.swarm_behaviour import encounter_statistics, summary
 
     task = get_task("guardians-gamma0.9").with_config(**SHORT)
     stats = encounter_statistics(task, "Static:k_p=4,k_d=4", episodes=6)
@@ -320,7 +321,7 @@ def test_a_swarm_at_rest_meets_every_intruder_at_its_speed():
 
 
 def test_the_observer_of_a_chunk_sees_each_step_with_the_episodes_still_played():
-    from mozzie_eval.sweep import play_chunk
+    from mozzie_eval.common.sweep import play_chunk
 
     seen = []
     config = tiny_config()
@@ -336,7 +337,7 @@ def test_swarm_trajectories_are_the_formed_swarm_at_the_tracking_frame_rate():
     correlation is undefined (no direction of motion) and nothing interacts, while random
     swarming's pairs have correlations."""
     from mozzie_envs.tasks import get_task
-    from mozzie_eval.swarm_behaviour import alignment_statistics, swarm_trajectories
+    from mozzie_eval.figures.swarm_behaviour import alignment_statistics, swarm_trajectories
 
     task = get_task("guardians-gamma0.9")
     swarms = swarm_trajectories(task, "RandomSwarming:k_r=0.2", episodes=2)

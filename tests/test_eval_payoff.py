@@ -1,4 +1,5 @@
-"""Tests of ``mozzie_eval.payoff_matrix`` (the §6.2.3 payoff game): the --quick run end to end, J_G
+"""Tests of ``mozzie_eval.figures.payoff_matrix`` (the §6.2.3 payoff game): the --quick run end to
+end, J_G
 against a direct computation from the environment, worker independence, and the consistency of
 the capture / intrusion probabilities. All on --quick sizes (shortened episodes, N_P = 4)."""
 
@@ -14,7 +15,7 @@ import pytest
 from mozzie_baselines.guardians import Circling, Static, VelocityAlignment
 from mozzie_envs.guardians.batch import GuardiansBatch
 from mozzie_envs.guardians.config import PAYOFF_PRESETS, GuardiansConfig
-from mozzie_eval import payoff_matrix
+from mozzie_eval.figures import payoff_matrix
 
 GUARDIANS = list(payoff_matrix.DEFAULT_GUARDIANS)
 INTRUDERS = list(payoff_matrix.INTRUDER_STRATEGIES)

@@ -13,9 +13,15 @@ import pytest
 from mozzie_baselines.pursuit import BioInspired, Naive
 from mozzie_envs.pursuit.batch import PURSUER, TARGET
 from mozzie_envs.pursuit.config import FIG_4_6_INITIAL_STATE, PursuitConfig
-from mozzie_eval import pursuit_table, throughput
-from mozzie_eval.io import to_jsonable, write_json_atomic, write_text_atomic, write_with_atomic
-from mozzie_eval.rollout import rollout
+from mozzie_eval.common.io import (
+    to_jsonable,
+    write_json_atomic,
+    write_text_atomic,
+    write_with_atomic,
+)
+from mozzie_eval.common.rollout import rollout
+from mozzie_eval.figures import pursuit_table
+from mozzie_eval.speed import throughput
 
 CONDITIONS = {"ideal", "saturated", "saturated+noise", "near_miss"}
 LAWS = {"BioInspired", "PartialStability", "SlidingMode", "Naive1", "Naive2", "PurePursuit",

@@ -6,8 +6,8 @@ import re
 import numpy as np
 import pytest
 
-from mozzie_eval import fidelity
-from mozzie_eval.sweep import Proportion
+from mozzie_eval.common.sweep import Proportion
+from mozzie_eval.figures import fidelity
 
 CHEAP = ["prop5.1", "cor5.1"]
 
@@ -59,7 +59,7 @@ def test_a_change_to_this_module_reassembles_the_claims(tmp_path, monkeypatch):
     run(tmp_path)
     real = fidelity.code_version
     monkeypatch.setattr(fidelity, "code_version", lambda modules: (
-        "edited" if tuple(modules) == ("mozzie_eval.fidelity",) else real(modules)))
+        "edited" if tuple(modules) == ("mozzie_eval.figures.fidelity",) else real(modules)))
     again = run(tmp_path)
     assert again["cache"]["computed"] == len(CHEAP)  # the claims, not the simulations
 
@@ -185,7 +185,7 @@ def test_steady_warm_up_lets_the_crystallised_lattice_settle():
     from mozzie_baselines.guardians import VelocityAlignment
     from mozzie_envs.guardians.batch import GuardiansBatch
     from mozzie_envs.guardians.config import GuardiansConfig
-    from mozzie_eval.sweep import prepare_policy
+    from mozzie_eval.common.sweep import prepare_policy
 
     config = GuardiansConfig.from_nondimensional(0.7, 0.5, 10, alert=True, warmup=60.0)
     batch = GuardiansBatch(config, 16)
@@ -219,7 +219,7 @@ def metrics(**columns):
 
 
 def test_table_4_2_naive_is_the_tables_own():
-    from mozzie_eval.pursuit_table import TABLE_4_2
+    from mozzie_eval.figures.pursuit_table import TABLE_4_2
 
     # u_D's radial command is the constant μ*, so the table's commanded μ_max is μ*.
     assert fidelity.TABLE_NAIVE_MU == TABLE_4_2["rows"]["Naive"][0] == 0.8

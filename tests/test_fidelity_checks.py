@@ -8,11 +8,11 @@ import pytest
 from mozzie_envs.guardians.config import GuardiansConfig
 from mozzie_envs.mosquito import MatingModelConfig
 from mozzie_envs.tasks import TASKS
-from mozzie_eval import fidelity
-from mozzie_eval import fidelity_checks as fc
-from mozzie_eval.evaluate import evaluate
-from mozzie_eval.mating_success import run as mating_run
-from mozzie_eval.sweep import Proportion
+from mozzie_eval.benchmark.evaluate import evaluate
+from mozzie_eval.common.sweep import Proportion
+from mozzie_eval.figures import fidelity
+from mozzie_eval.figures import fidelity_checks as fc
+from mozzie_eval.figures.mating_success import run as mating_run
 
 
 def prop(k, n):
@@ -137,7 +137,7 @@ def test_an_encounter_at_v_t_is_not_aligned():
 
 def test_the_recount_agrees_with_the_record_under_velocity_alignment():
     task = TASKS["guardians-gamma0.9"]
-    from mozzie_eval.policies import task_policy
+    from mozzie_eval.benchmark.policies import task_policy
 
     rec = fc.encounter_record(task.config, task_policy("VelocityAlignment", "guardians", task),
                               4, seed=task.seed)

@@ -13,10 +13,10 @@ from mozzie_baselines.guardians import GUARDIAN_POLICIES, Orbiting, intercept, i
 from mozzie_baselines.guardians.planner import Planner, earliest_horizon, leave_time
 from mozzie_envs.core.dynamics import integrate_zoh
 from mozzie_envs.tasks import get_task
+from mozzie_eval.benchmark.policies import parse_spec
 from mozzie_eval.ceiling import cli as ceiling_cli
 from mozzie_eval.ceiling import guardians as ceiling
-from mozzie_eval.policies import parse_spec
-from mozzie_eval.sweep import capture_probability
+from mozzie_eval.common.sweep import capture_probability
 
 DT, C, U = 0.02, 2.7, 2.7
 

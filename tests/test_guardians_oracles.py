@@ -163,7 +163,7 @@ def test_crystallised_formation_does_not_capture_below_gamma_one():
     perceived, unrecognised intruder counted as a neighbour in (5.16) and pushed the lattice
     along its path."""
     from mozzie_baselines.guardians import RandomSwarming
-    from mozzie_eval.sweep import capture_probability
+    from mozzie_eval.common.sweep import capture_probability
 
     cfg = GuardiansConfig.from_nondimensional(0.9, 0.5, n_guardians=10)
     result = capture_probability(cfg, RandomSwarming(k_r=0.0), trials=100, seed=0)

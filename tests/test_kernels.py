@@ -328,7 +328,7 @@ def test_sweeps_give_the_same_outcomes_on_both_backends(monkeypatch, seed):
     """P_cap (and every per-trial outcome) of a scripted strategy's sweep cell does not depend
     on the backend."""
     from mozzie_baselines.guardians import RandomSwarming, VelocityAlignment
-    from mozzie_eval.sweep import capture_probability
+    from mozzie_eval.common.sweep import capture_probability
 
     short = dict(warmup=4.0, intruder_distance=3.0, arrival_spread=1.0)
     cases = [(GuardiansConfig.from_nondimensional(0.9, 0.5, **short), RandomSwarming(k_r=0.3)),

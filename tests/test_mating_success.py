@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 
-from mozzie_eval.mating_success import main, parse_args, ratio_interval
+from mozzie_eval.figures.mating_success import main, parse_args, ratio_interval
 
 
 def test_reports_both_settings(tmp_path, capsys):

@@ -94,7 +94,7 @@ def test_every_test_the_notes_cite_exists():
 
 
 def test_every_fidelity_claim_the_notes_cite_exists():
-    from mozzie_eval.fidelity import CLAIMS
+    from mozzie_eval.figures.fidelity import CLAIMS
 
     cited = set(re.findall(r"mozzie-fidelity --only ([\w.-]+)`", NOTES_TEXT))
     assert cited and not cited - {claim.id for claim in CLAIMS}, cited - {c.id for c in CLAIMS}

@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 
-from mozzie_eval.mosquito_swarms import MODELS, main, parse_args
+from mozzie_eval.figures.mosquito_swarms import MODELS, main, parse_args
 
 
 def test_reports_every_model_with_per_swarm_fractions(tmp_path, capsys):

@@ -85,7 +85,8 @@ def _run(installed: Path, cwd: Path, *args: str) -> subprocess.CompletedProcess:
 
 
 def test_installed_wheel_imports_from_itself_outside_the_checkout(installed, tmp_path):
-    code = ("import mozzie_baselines.pursuit, mozzie_envs, mozzie_eval.report, mozzie_train.sb3;"
+    code = ("import mozzie_baselines.pursuit, mozzie_envs, mozzie_eval.benchmark.report, "
+            "mozzie_train.sb3;"
             "from mozzie_baselines.guardians import VelocityAlignment;"
             "print(mozzie_envs.__file__, mozzie_baselines.pursuit.__file__,"
             " mozzie_train.sb3.HYPERPARAMS_DIR / 'ppo.yml')")

@@ -14,8 +14,8 @@ from mozzie_baselines.pursuit_planner import Replanner, intercept_tables
 from mozzie_envs.pursuit.batch import PURSUER, PursuitBatch
 from mozzie_envs.pursuit.config import PursuitConfig
 from mozzie_envs.tasks import VALIDATION_OFFSET, get_task
+from mozzie_eval.benchmark.policies import make_policy, task_policy
 from mozzie_eval.ceiling import pursuit as ceiling
-from mozzie_eval.policies import make_policy, task_policy
 
 INTERCEPT = get_task("pursuit-intercept")
 NOISY = get_task("pursuit-noisy")

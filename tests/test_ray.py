@@ -14,12 +14,13 @@ import pytest
 
 from mozzie_envs.guardians.config import GuardiansConfig
 from mozzie_envs.tasks import get_task
-from mozzie_eval import capture_regions, guardians_sweep, payoff_matrix, swarm_speed, tune
-from mozzie_eval.evaluate import evaluate
-from mozzie_eval.io import to_jsonable
-from mozzie_eval.policies import make_policy
-from mozzie_eval.ray_backend import RayExecutor, open_executor
-from mozzie_eval.sweep import OUTCOMES, capture_probability
+from mozzie_eval.benchmark import tune
+from mozzie_eval.benchmark.evaluate import evaluate
+from mozzie_eval.benchmark.policies import make_policy
+from mozzie_eval.common.io import to_jsonable
+from mozzie_eval.common.ray_backend import RayExecutor, open_executor
+from mozzie_eval.common.sweep import OUTCOMES, capture_probability
+from mozzie_eval.figures import capture_regions, guardians_sweep, payoff_matrix, swarm_speed
 
 #: Shortened episodes: the intruders arrive within a few seconds.
 SHORT = {"warmup": 2.0, "max_time": 6.0, "intruder_distance": 6.0}

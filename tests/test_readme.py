@@ -132,10 +132,11 @@ def test_configuration_is_no_run_figure(text):
 
 
 def test_readme_generated_sections_match_the_published_reports():
-    """The README's figures are generated (python -m mozzie_eval.readme) from the committed
+    """The README's figures are generated (python -m mozzie_eval.benchmark.readme) from the
+    committed
     reports' report.json; a report regenerated without rerunning it fails here."""
-    from mozzie_eval.readme import render, sections
+    from mozzie_eval.benchmark.readme import render, sections
 
     root = README.parent
     text = README.read_text(encoding="utf-8")
-    assert render(text, sections(root)) == text, "run: python -m mozzie_eval.readme"
+    assert render(text, sections(root)) == text, "run: python -m mozzie_eval.benchmark.readme"

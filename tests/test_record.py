@@ -1,4 +1,5 @@
-"""mozzie_eval.record: short headless recordings of one task of each family, the GIF CLI, bad
+"""mozzie_eval.benchmark.record: short headless recordings of one task of each family, the GIF CLI,
+bad
 input."""
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ pytest.importorskip("pygame")
 Image = pytest.importorskip("PIL.Image")
 
 from mozzie_envs.tasks import get_task  # noqa: E402
-from mozzie_eval import record as rec  # noqa: E402
+from mozzie_eval.benchmark import record as rec  # noqa: E402
 
 SIZE = 96
 

@@ -1,4 +1,5 @@
-"""mozzie_eval.report on a tiny budget: every section, plot and file, and a rerun that reuses
+"""mozzie_eval.benchmark.report on a tiny budget: every section, plot and file, and a rerun that
+reuses
 them."""
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ pytest.importorskip("stable_baselines3")
 pytest.importorskip("matplotlib")
 
 from mozzie_envs.tasks import get_task  # noqa: E402
-from mozzie_eval import report  # noqa: E402
+from mozzie_eval.benchmark import report  # noqa: E402
 
 TASKS = ("pursuit-intercept", "guardians-gamma0.9", "guardians-vs-intruders")
 TINY_TRAINING = ["n_envs=2", "n_steps=64", "batch_size=64", "eval_freq=0", "eval_episodes=2",
@@ -56,7 +57,7 @@ def test_report_covers_every_task_with_baselines_and_the_quick_run(tiny_report):
 
 
 def test_report_numbers_are_those_of_eval_evaluate(tiny_report):
-    from mozzie_eval.evaluate import evaluate
+    from mozzie_eval.benchmark.evaluate import evaluate
 
     _, _, data = tiny_report
     row = next(r for r in data["sections"][f"{get_task('guardians-gamma0.9').id}/guardians"]

@@ -1,5 +1,5 @@
 """RLlib training (``mozzie_train.rllib``), its batched env (``mozzie_envs.rllib``) and the
-ray-free loader of its exported actors (``mozzie_eval.policies``).
+ray-free loader of its exported actors (``mozzie_eval.benchmark.policies``).
 
 The tests that need Ray skip without it (the dev environment); the loader and the settings are
 tested in both environments. CI runs them in RLlib's environment with ``-k rllib``, so every
@@ -17,7 +17,7 @@ import pytest
 
 from mozzie_envs.guardians import GuardiansConfig
 from mozzie_envs.tasks import get_task
-from mozzie_eval.policies import RLlibActorPolicy, is_model_path, make_policy
+from mozzie_eval.benchmark.policies import RLlibActorPolicy, is_model_path, make_policy
 from mozzie_train import rllib as train_rllib
 
 TINY = {"train_batch": 60, "minibatch": 60, "epochs": 1, "hiddens": [16], "envs_per_runner": 2}
@@ -216,7 +216,7 @@ def test_rllib_batched_runner_samples_one_core(ray_session):
 def test_rllib_run_directories_are_found_by_the_report(tmp_path):
     """The report lists a train.rllib run once per team and evaluates its latest actor."""
     torch = pytest.importorskip("torch")
-    from mozzie_eval.report import find_runs, reproduce_command
+    from mozzie_eval.benchmark.report import find_runs, reproduce_command
 
     task = get_task("guardians-gamma0.9")
     run = tmp_path / "runs" / task.id / "rllib_ppo_seed3"

@@ -1,5 +1,5 @@
 """Learned results over training seeds: recipes, IQM with its bootstrap interval, the
-probability of improvement and the normalised score (mozzie_eval.seeds)."""
+probability of improvement and the normalised score (mozzie_eval.benchmark.seeds)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import pytest
 
 pytest.importorskip("rliable")
 
-from mozzie_eval import seeds  # noqa: E402
+from mozzie_eval.benchmark import seeds  # noqa: E402
 
 
 def _row(folder, estimate, low, high, higher=True):

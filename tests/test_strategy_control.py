@@ -13,7 +13,7 @@ import pytest
 
 from mozzie_baselines.guardians import RandomSwarming, VelocityAlignment
 from mozzie_envs.guardians import GuardiansBatch, GuardiansConfig
-from mozzie_eval.sweep import capture_probability
+from mozzie_eval.common.sweep import capture_probability
 
 
 def _both(config: GuardiansConfig, policy, trials: int = 40, seed: int = 3):

@@ -1,4 +1,5 @@
-"""The task suite, policies by spec, and mozzie_eval.evaluate (Python API and CLI agree)."""
+"""The task suite, policies by spec, and mozzie_eval.benchmark.evaluate (Python API and CLI
+agree)."""
 
 from __future__ import annotations
 
@@ -11,11 +12,11 @@ from mozzie_envs.guardians.config import GuardiansConfig
 from mozzie_envs.mosquito import MatingModelConfig
 from mozzie_envs.pursuit.config import PursuitConfig
 from mozzie_envs.tasks import METRICS, TASKS, get_task
-from mozzie_eval import evaluate as evaluate_cli
-from mozzie_eval.evaluate import evaluate
-from mozzie_eval.policies import make_policy, model_algorithm, parse_spec, policy_label
-from mozzie_eval.rollout import rollout
-from mozzie_eval.sweep import capture_probability
+from mozzie_eval.benchmark import evaluate as evaluate_cli
+from mozzie_eval.benchmark.evaluate import evaluate
+from mozzie_eval.benchmark.policies import make_policy, model_algorithm, parse_spec, policy_label
+from mozzie_eval.common.rollout import rollout
+from mozzie_eval.common.sweep import capture_probability
 
 SHORT_GUARDIANS = {"warmup": 2.0, "arrival_spread": 0.5, "intruder_distance": 3.0}
 

@@ -33,7 +33,7 @@ from mozzie_envs.tasks import (
     tuned_baselines,
     tuned_entries,
 )
-from mozzie_eval.decision_interval import HeldPolicy, largest_free_hold
+from mozzie_eval.benchmark.decision_interval import HeldPolicy, largest_free_hold
 
 SHORT = {"warmup": 3.0, "arrival_spread": 1.0, "intruder_distance": 3.0}
 #: A small latency task: 3 steps of delay (0.06 s at dt = 0.02 s).
@@ -353,8 +353,8 @@ def test_largest_free_hold_stops_at_the_first_costly_hold():
 def test_the_terms_returns_add_up_to_each_versions_own_return():
     """reward_ranking sums each term at unit weight; weighted by a version's reward they give
     the return that version's own environment pays, episode for episode (on average here)."""
-    from mozzie_eval.reward_ranking import term_returns, version_return
-    from mozzie_eval.sweep import chunk_policy_seed, prepare_policy
+    from mozzie_eval.benchmark.reward_ranking import term_returns, version_return
+    from mozzie_eval.common.sweep import chunk_policy_seed, prepare_policy
 
     task = TASKS["guardians-gamma0.9"].with_config(**SHORT)
     row = term_returns(task, "VelocityAlignment", episodes=8)

@@ -18,7 +18,7 @@ import yaml  # noqa: E402
 
 from mozzie_envs.guardians.intruders import Straight  # noqa: E402
 from mozzie_envs.tasks import TASKS, get_task  # noqa: E402
-from mozzie_eval.evaluate import evaluate  # noqa: E402
+from mozzie_eval.benchmark.evaluate import evaluate  # noqa: E402
 from mozzie_train import runs  # noqa: E402
 from mozzie_train.sb3 import (  # noqa: E402
     ALGORITHMS,

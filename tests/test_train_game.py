@@ -187,7 +187,7 @@ def test_tiny_game_writes_phases_models_and_crossplay(tiny_game):
 
 @pytest.mark.filterwarnings("ignore:PolicyPool.*not balanced")
 def test_crossplay_cells_are_evaluate_results(tiny_game):
-    from mozzie_eval.evaluate import evaluate
+    from mozzie_eval.benchmark.evaluate import evaluate
     from mozzie_train.game import load_frozen
 
     run_dir, result = tiny_game

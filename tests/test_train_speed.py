@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from mozzie_eval.train_speed import SETTINGS, main, parse_args, widen
+from mozzie_eval.speed.train_speed import SETTINGS, main, parse_args, widen
 
 
 def test_widen_keeps_the_rollout_size():

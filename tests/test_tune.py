@@ -27,9 +27,9 @@ from mozzie_envs.tasks import (
     tuned_baselines_file,
     tuned_entries,
 )
-from mozzie_eval import tune as tune_mod
-from mozzie_eval.evaluate import evaluate
-from mozzie_eval.policies import make_policy, parse_spec
+from mozzie_eval.benchmark import tune as tune_mod
+from mozzie_eval.benchmark.evaluate import evaluate
+from mozzie_eval.benchmark.policies import make_policy, parse_spec
 
 TASK = get_task("guardians-gamma0.9")
 #: A tiny budget: 2 episodes per evaluation, 2 generations of 3 candidates.
@@ -298,7 +298,7 @@ def test_orbiting_and_circling_are_task_baselines(spec):
     ["--task", "guardians-gamma0.9", "--strategy", "BioInspired"],
 ])
 def test_bad_arguments_exit_2_with_one_line(argv, tmp_path):
-    proc = subprocess.run([sys.executable, "-m", "mozzie_eval.tune", *argv, "--out",
+    proc = subprocess.run([sys.executable, "-m", "mozzie_eval.benchmark.tune", *argv, "--out",
                            str(tmp_path)], capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()

@@ -16,7 +16,7 @@ from stable_baselines3 import PPO  # noqa: E402
 from mozzie_baselines.guardians import DisturbanceObserver, Static, VelocityAlignment  # noqa: E402
 from mozzie_envs.guardians.config import GuardiansConfig  # noqa: E402
 from mozzie_envs.sb3 import SharedVecEnv  # noqa: E402
-from mozzie_eval.policies import make_policy  # noqa: E402
+from mozzie_eval.benchmark.policies import make_policy  # noqa: E402
 from mozzie_train.warm_start import (  # noqa: E402
     WARM_START_DEFAULTS,
     FrozenActor,

@@ -1,7 +1,8 @@
 """SB3 callbacks of :mod:`mozzie_train.sb3`: validation during training and atomic checkpoints.
 
 Everything here is written atomically (a temporary file in the same folder, then ``os.replace``;
-see :mod:`mozzie_eval.io`), so an interrupted run never leaves a half-written model, checkpoint or
+see :mod:`mozzie_eval.common.io`), so an interrupted run never leaves a half-written model,
+checkpoint or
 learning curve behind.
 """
 
@@ -20,8 +21,8 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 from mozzie_envs.sb3 import FrozenPolicy
 from mozzie_envs.tasks import Task
-from mozzie_eval.evaluate import evaluate
-from mozzie_eval.io import (
+from mozzie_eval.benchmark.evaluate import evaluate
+from mozzie_eval.common.io import (
     read_json,
     to_jsonable,
     write_json_atomic,
@@ -159,7 +160,8 @@ class ValidationCallback(_Periodic):
     """Evaluate the model every ``freq`` timesteps and at the end of training.
 
     Each evaluation plays ``episodes`` episodes of ``task`` under its protocol with
-    :func:`mozzie_eval.evaluate.evaluate` (the model as a deterministic :class:`FrozenPolicy`,
+    :func:`mozzie_eval.benchmark.evaluate.evaluate` (the model as a deterministic
+    :class:`FrozenPolicy`,
     ``opponent`` playing the other team of a game), from episode seed ``seed`` on: the caller
     picks validation seeds disjoint from the task's test seeds. It appends a record
     ``{"timesteps", "score", "ci_low", "ci_high", "seconds", "elapsed", <metric>: estimate, …}``

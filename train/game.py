@@ -27,7 +27,8 @@ episode t
 After the last round, :func:`crossplay` plays every guardian policy (the scripted baselines of
 ``task.side("guardians").baselines`` and each round's model) against every intruder policy
 (``task.side("intruders").baselines`` and each round's model) with
-:func:`mozzie_eval.evaluate.evaluate`, the same episodes (seeds ``task.seed + t``) in every cell.
+:func:`mozzie_eval.benchmark.evaluate.evaluate`, the same episodes (seeds ``task.seed + t``) in
+every cell.
 
 Files in the run dir (all written atomically):
 
@@ -42,7 +43,7 @@ Files in the run dir (all written atomically):
 - ``crossplay.json`` (per cell: mean J_G with its 95 % interval, P(capture before/after
   intrusion), P(intrusion), …), ``crossplay.csv`` (one row per cell), ``crossplay.md`` (the J_G
   table with each row's intruder best response in bold, the guardians' maximin row) and
-  ``crossplay.png`` (heat map), in the style of :mod:`mozzie_eval.payoff_matrix`.
+  ``crossplay.png`` (heat map), in the style of :mod:`mozzie_eval.figures.payoff_matrix`.
 
 ``--set key=value`` overrides a hyperparameter of ``train/hyperparams/<algo>.yml`` for every
 phase, as ``mozzie-train --set`` does (YAML values; dotted keys reach into mappings:
@@ -66,9 +67,10 @@ import mozzie_envs
 from mozzie_envs.core.validation import require_int
 from mozzie_envs.sb3 import FrozenPolicy
 from mozzie_envs.tasks import Task, get_task
-from mozzie_eval.evaluate import evaluate
-from mozzie_eval.extras import require_extra
-from mozzie_eval.io import (
+from mozzie_eval.benchmark.evaluate import evaluate
+from mozzie_eval.benchmark.policies import is_model_path, make_policy, policy_label, task_policy
+from mozzie_eval.common.extras import require_extra
+from mozzie_eval.common.io import (
     check_output_dir,
     read_json,
     remove_stale_temps,
@@ -76,14 +78,13 @@ from mozzie_eval.io import (
     write_json_atomic,
     write_text_atomic,
 )
-from mozzie_eval.payoff_matrix import (
+from mozzie_eval.figures.payoff_matrix import (
     PROBABILITIES,
     jg_matrix,
     markdown_report,
     plot_heatmap,
     security_strategy,
 )
-from mozzie_eval.policies import is_model_path, make_policy, policy_label, task_policy
 from mozzie_train.pool import PolicyPool
 from mozzie_train.runs import CHECKPOINT_ZIP, git_state, now, versions
 from mozzie_train.sb3 import ALGORITHMS, effective_hyperparams, set_dotted, train
@@ -151,11 +152,12 @@ def crossplay(task: Task | str, guardians: Mapping[str, Any], intruders: Mapping
               ) -> dict[str, Any]:
     """J_G of every guardian policy against every intruder policy (labels -> spec or policy).
 
-    Each cell is :func:`mozzie_eval.evaluate.evaluate` of the guardian policy with the intruder one
+    Each cell is :func:`mozzie_eval.benchmark.evaluate.evaluate` of the guardian policy with the
+    intruder one
     as
     opponent: ``episodes`` episodes seeded ``seed + t`` (default the task's), the same in every
     cell, so cells are paired. Model paths are loaded once (:func:`load_frozen`). Returns a
-    report in :mod:`mozzie_eval.payoff_matrix`'s layout (``cells``, ``best_responses``,
+    report in :mod:`mozzie_eval.figures.payoff_matrix`'s layout (``cells``, ``best_responses``,
     ``security_strategy``, ``matrix``); with ``out``, also writes
     ``crossplay.{json,csv,md,png}`` there (:func:`write_crossplay`).
     """
@@ -222,7 +224,7 @@ def _describe(spec: Any) -> str:
 
 
 def _cell(result: dict[str, Any]) -> dict[str, Any]:
-    """One cell in mozzie_eval.payoff_matrix's layout, from an evaluate() result."""
+    """One cell in mozzie_eval.figures.payoff_matrix's layout, from an evaluate() result."""
     metrics = result["metrics"]
     j_g = metrics["J_G"]
     probabilities = {name: {"successes": metrics[name]["successes"], "trials": metrics[name]["n"],
@@ -239,8 +241,10 @@ def best_responses(summaries: Mapping[tuple[str, str], dict[str, Any]], guardian
                    intruders: Sequence[str]) -> dict[str, dict[str, Any]]:
     """Per guardian policy, the intruder policies with the lowest mean J_G (ties: all of them).
 
-    The layout of :func:`mozzie_eval.payoff_matrix.best_responses`, without the paired margin
-    (``margin`` is None): :func:`mozzie_eval.evaluate.evaluate` returns no per-episode J_G.
+    The layout of :func:`mozzie_eval.figures.payoff_matrix.best_responses`, without the paired
+    margin
+    (``margin`` is None): :func:`mozzie_eval.benchmark.evaluate.evaluate` returns no per-episode
+    J_G.
     """
     out: dict[str, dict[str, Any]] = {}
     for g in guardians:
@@ -262,7 +266,7 @@ def intruder_security_strategy(summaries: Mapping[tuple[str, str], dict[str, Any
 
 
 def crossplay_markdown(report: dict[str, Any]) -> str:
-    """:func:`mozzie_eval.payoff_matrix.markdown_report` under a cross-play title, plus the
+    """:func:`mozzie_eval.figures.payoff_matrix.markdown_report` under a cross-play title, plus the
     policies."""
     body = markdown_report(report).split("\n", 1)[1]  # its own title names a payoff preset
     if all(r["margin"] is None for r in report["best_responses"].values()):

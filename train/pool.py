@@ -19,7 +19,7 @@ step, as if it played alone. There is no Python loop over environments, only ove
 
 Usage::
 
-    from mozzie_eval.policies import make_policy
+    from mozzie_eval.benchmark.policies import make_policy
     from mozzie_envs.sb3 import SharedVecEnv
     from mozzie_train.pool import PolicyPool
 

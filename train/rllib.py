@@ -42,7 +42,8 @@ Exported actors: ``mozzie_actors/<team>.pt`` is a plain ``torch.save`` of tensor
 strings (no pickled objects: it loads with ``torch.load(weights_only=True)``) holding the
 actor's MLP (the RLModule's actor encoder and policy head, their Linear layers and
 activations), the action bounds, the task and the action repeat. Its output's first half is the
-Gaussian's mean, the deterministic action; :func:`mozzie_eval.policies.make_policy` (run dir,
+Gaussian's mean, the deterministic action; :func:`mozzie_eval.benchmark.policies.make_policy` (run
+dir,
 checkpoint dir or ``.pt``) rebuilds it with torch alone and clips it into the action space, so
 ``mozzie-evaluate`` and the report play RLlib policies without Ray. Each export is checked
 against the RLModule's own deterministic action on random observations before it is written.
@@ -66,15 +67,16 @@ from typing import Any
 import numpy as np
 
 from mozzie_envs.tasks import Task
-from mozzie_eval.extras import require_extra
-from mozzie_eval.io import read_json, to_jsonable, write_json_atomic, write_with_atomic
-from mozzie_eval.policies import RLLIB_ACTOR_ACTIVATIONS
-from mozzie_eval.policies import RLLIB_ACTOR_FORMAT as ACTOR_FORMAT
-from mozzie_eval.policies import RLLIB_ACTORS_DIR as ACTORS_DIR
-from mozzie_eval.policies import RLLIB_CHECKPOINT_JSON as CHECKPOINT_JSON
+from mozzie_eval.benchmark.policies import RLLIB_ACTOR_ACTIVATIONS
+from mozzie_eval.benchmark.policies import RLLIB_ACTOR_FORMAT as ACTOR_FORMAT
+from mozzie_eval.benchmark.policies import RLLIB_ACTORS_DIR as ACTORS_DIR
+from mozzie_eval.benchmark.policies import RLLIB_CHECKPOINT_JSON as CHECKPOINT_JSON
+from mozzie_eval.common.extras import require_extra
+from mozzie_eval.common.io import read_json, to_jsonable, write_json_atomic, write_with_atomic
 from mozzie_train.provenance import git_state, now, versions
 
-#: The run directory's files (the actors' folder and format: mozzie_eval.policies, their reader).
+#: The run directory's files (the actors' folder and format: mozzie_eval.benchmark.policies, their
+#: reader).
 CHECKPOINTS_DIR = "checkpoints"
 RUN_JSON = "run.json"
 PROGRESS_JSONL = "progress.jsonl"
@@ -253,7 +255,7 @@ def export_actor(module: Any, team: str, task: Task, path: Path) -> Path:
     gives the module's deterministic actions on random observations."""
     import torch
 
-    from mozzie_eval.policies import actor_network
+    from mozzie_eval.benchmark.policies import actor_network
 
     state = actor_state(module, team, task)
     rng = np.random.default_rng(0)

@@ -22,7 +22,7 @@ from stable_baselines3.common.logger import (
     TensorBoardOutputFormat,
 )
 
-from mozzie_eval.io import read_json, to_jsonable, write_json_atomic, write_text_atomic
+from mozzie_eval.common.io import read_json, to_jsonable, write_json_atomic, write_text_atomic
 from mozzie_train.provenance import git_state, now
 from mozzie_train.provenance import versions as _versions
 

@@ -108,10 +108,15 @@ from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 from mozzie_envs.core.validation import require
 from mozzie_envs.sb3 import SharedVecEnv
 from mozzie_envs.tasks import TASKS, VALIDATION_OFFSET, Task, get_task
+from mozzie_eval.benchmark.policies import make_policy, policy_label, task_policy, warn_untrusted
 from mozzie_eval.ceiling import planner_teacher
-from mozzie_eval.io import check_output_dir, remove_stale_temps, to_jsonable, write_text_atomic
-from mozzie_eval.policies import make_policy, policy_label, task_policy, warn_untrusted
-from mozzie_eval.sweep import prepare_policy
+from mozzie_eval.common.io import (
+    check_output_dir,
+    remove_stale_temps,
+    to_jsonable,
+    write_text_atomic,
+)
+from mozzie_eval.common.sweep import prepare_policy
 from mozzie_train import extractors, warm_start
 from mozzie_train.callbacks import (
     CheckpointCallback,

@@ -30,9 +30,9 @@ from typing import Any
 import numpy as np
 
 from mozzie_envs.tasks import TASKS, Task, get_task
-from mozzie_eval.io import check_output_dir, read_json, write_json_atomic, write_text_atomic
-from mozzie_eval.ray_backend import add_ray_argument, open_executor
-from mozzie_eval.sweep import Z_95, default_workers, wilson_interval
+from mozzie_eval.common.io import check_output_dir, read_json, write_json_atomic, write_text_atomic
+from mozzie_eval.common.ray_backend import add_ray_argument, open_executor
+from mozzie_eval.common.sweep import Z_95, default_workers, wilson_interval
 
 #: The modules whose source the cached answers depend on.
 CODE = ("mozzie_envs.core", "mozzie_envs.guardians", "mozzie_envs.pursuit",
@@ -77,7 +77,7 @@ def compute(tasks: Sequence[Task], bounds: Sequence[str] | None, episodes: int |
             quick: bool, chunk: int, workers: int, ray: str | None, out: Path
             ) -> dict[str, Any]:
     """Compute (or read from the cache) every chunk, then summarise; returns ceilings.json."""
-    from mozzie_eval.fidelity import code_version
+    from mozzie_eval.figures.fidelity import code_version
 
     root = out / "ceiling" / "cache" / code_version(CODE)
     jobs = []

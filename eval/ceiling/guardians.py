@@ -61,7 +61,7 @@ def planner_spec(task: Task) -> str:
 
 def make_planner(spec: str) -> Planner:
     """A :class:`Planner` from a spec ``Planner:key=value,...``."""
-    from mozzie_eval.policies import parse_spec
+    from mozzie_eval.benchmark.policies import parse_spec
 
     name, kwargs = parse_spec(spec)
     if name != "Planner":

@@ -487,7 +487,7 @@ def saturate_commands(commands: np.ndarray, limit: float) -> np.ndarray:
 
 def _replanner_chunk(task: Any, seeds: list[int]) -> dict[str, list]:
     """The Replanner on the episodes: its metric and outcomes (no bound)."""
-    from mozzie_eval.policies import task_policy
+    from mozzie_eval.benchmark.policies import task_policy
 
     config = task.config
     policy = task_policy("Replanner", "pursuer", task)

@@ -163,6 +163,6 @@ def csv_text(trajectories: Trajectories) -> str:
 
 def write_csv(trajectories: Trajectories, path: str | Path) -> Path:
     """Write :func:`csv_text` to ``path`` atomically (temporary file, then rename)."""
-    from mozzie_eval.io import write_text_atomic  # the project's one atomic writer
+    from mozzie_eval.common.io import write_text_atomic  # the project's one atomic writer
 
     return write_text_atomic(Path(path), csv_text(trajectories))

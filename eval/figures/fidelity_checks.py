@@ -1,4 +1,5 @@
-"""Three rows of the fidelity report (:mod:`mozzie_eval.fidelity`): the benchmark tasks' time step,
+"""Three rows of the fidelity report (:mod:`mozzie_eval.figures.fidelity`): the benchmark tasks'
+time step,
 the P_align record of §5.3.1, and §3.5's alignment claim.
 
 - ``tasks-dt``: every benchmark task of :data:`mozzie_envs.tasks.TASKS` is measured with its best
@@ -36,7 +37,7 @@ from mozzie_envs.mosquito import MatingModelConfig, MatingSwarm
 from mozzie_envs.tasks import TASKS, VALIDATION_OFFSET, Task, tuned_entries
 
 if TYPE_CHECKING:
-    from mozzie_eval.fidelity import Context
+    from mozzie_eval.figures.fidelity import Context
 
 # ------------------------------------------------------------------ every task's dt is converged
 #: The tolerance of a proportion metric (P_cap, p_couple) between dt and dt/2.
@@ -51,20 +52,23 @@ DT_EXTRA_CELL = ("guardians-gamma0.9", 0.7, "RandomSwarming:k_r=0.3")
 #: Modules whose source a family's episodes depend on (beside the configuration and the spec).
 FAMILY_CODE = {
     "pursuit": ("mozzie_envs.core", "mozzie_envs.pursuit", "mozzie_baselines.pursuit",
-                "mozzie_eval.rollout", "mozzie_eval.policies"),
+                "mozzie_eval.common.rollout", "mozzie_eval.benchmark.policies"),
     "guardians": ("mozzie_envs.core", "mozzie_envs.guardians", "mozzie_envs.analysis",
-                  "mozzie_baselines.guardians", "mozzie_eval.sweep", "mozzie_eval.policies"),
+                  "mozzie_baselines.guardians", "mozzie_eval.common.sweep",
+                  "mozzie_eval.benchmark.policies"),
     "game": ("mozzie_envs.core", "mozzie_envs.guardians", "mozzie_envs.analysis",
-             "mozzie_baselines.guardians", "mozzie_eval.sweep", "mozzie_eval.payoff_matrix",
-             "mozzie_eval.policies"),
+             "mozzie_baselines.guardians", "mozzie_eval.common.sweep",
+             "mozzie_eval.figures.payoff_matrix",
+             "mozzie_eval.benchmark.policies"),
     "mating": ("mozzie_envs.core", "mozzie_envs.mosquito", "mozzie_envs.swarm_analysis",
-               "mozzie_baselines.mosquito", "mozzie_eval.sweep", "mozzie_eval.policies"),
+               "mozzie_baselines.mosquito", "mozzie_eval.common.sweep",
+               "mozzie_eval.benchmark.policies"),
 }
 
 
 def _fidelity():
     """The report module, imported on use: it imports this one to list the claims."""
-    from mozzie_eval import fidelity
+    from mozzie_eval.figures import fidelity
 
     return fidelity
 
@@ -103,27 +107,28 @@ def with_gamma(config: GuardiansConfig, gamma: float) -> GuardiansConfig:
 def episode_values(task: Task, spec: str, episodes: int, seed: int, workers: int = 1
                    ) -> np.ndarray:
     """The side's metric of each episode t (seeded ``seed + t``) under the default side's
-    scripted ``spec``, as :func:`mozzie_eval.evaluate.evaluate` plays them: (episodes,) floats
+    scripted ``spec``, as :func:`mozzie_eval.benchmark.evaluate.evaluate` plays them: (episodes,)
+    floats
     whose mean is its score (1.0 / 0.0 per episode for the proportions)."""
-    from mozzie_eval.policies import task_policy
+    from mozzie_eval.benchmark.policies import task_policy
 
     side, cfg = task.side(), task.config
     own = task_policy(spec, side.team, task)
     if task.family == "pursuit":
-        from mozzie_eval.rollout import rollout
+        from mozzie_eval.common.rollout import rollout
 
         res = rollout(cfg, own, num_envs=episodes, seed=seed)
         values = {"return": res.returns, "J": res.metrics["J"],
                   "p_cap": res.metrics["captured"]}[side.metric]
     elif task.family == "guardians":
-        from mozzie_eval.evaluate import CHUNK
-        from mozzie_eval.sweep import capture_probability
+        from mozzie_eval.benchmark.evaluate import CHUNK
+        from mozzie_eval.common.sweep import capture_probability
 
         values = capture_probability(cfg, own, episodes, seed=seed, workers=workers,
                                      chunk=CHUNK).outcomes["captured"]
     elif task.family == "game":
-        from mozzie_eval.evaluate import CHUNK
-        from mozzie_eval.payoff_matrix import guardian_payoff, run_cells
+        from mozzie_eval.benchmark.evaluate import CHUNK
+        from mozzie_eval.figures.payoff_matrix import guardian_payoff, run_cells
 
         other = "intruders" if side.team == "guardians" else "guardians"
         theirs = task_policy(side.opponent, other, task)
@@ -132,7 +137,7 @@ def episode_values(task: Task, spec: str, episodes: int, seed: int, workers: int
         j_g = guardian_payoff(records)
         values = j_g if side.metric == "J_G" else -j_g
     elif task.family == "mating":
-        from mozzie_eval.evaluate import play_mating
+        from mozzie_eval.benchmark.evaluate import play_mating
 
         swarm, _ = play_mating(cfg, own, episodes, seed)
         values = swarm.male_coupled[:, :cfg.n_learners].any(axis=1)
@@ -175,7 +180,7 @@ def best_scripted(ctx: Context, task: Task) -> dict[str, Any]:
 def paired_difference(before: np.ndarray, after: np.ndarray, tol: float) -> dict[str, Any]:
     """``after − before`` episode by episode: mean with its 95 % interval, and whether it is
     within ``tol`` (the interval reaches within ``tol`` of 0, the report's "≈")."""
-    from mozzie_eval.payoff_matrix import mean_interval
+    from mozzie_eval.figures.payoff_matrix import mean_interval
 
     d = mean_interval(np.asarray(after, float) - np.asarray(before, float))
     low, high = d["ci"]
@@ -256,7 +261,7 @@ def judge_tasks_dt(data: dict[str, Any]) -> dict[str, Any]:
 # --------------------------------------------------------------------------- P_align (5.6)
 class FirstEncounters:
     """Recount of each guardian's own first close encounter (< ρ_p) with each intruder, from the
-    state :func:`mozzie_eval.sweep.play_chunk` passes its ``observe`` after every step.
+    state :func:`mozzie_eval.common.sweep.play_chunk` passes its ``observe`` after every step.
 
     Independent of the environment's booking: the distances and relative speeds are worked out
     from the positions and velocities, with the guardians still in the swarm and the intruders
@@ -286,10 +291,10 @@ class FirstEncounters:
 def encounter_record(config: GuardiansConfig, policy: Any, trials: int, seed: int,
                      chunk: int = 100) -> dict[str, Any]:
     """Play ``trials`` episodes (seeds ``seed + t``, chunks as
-    :func:`mozzie_eval.sweep.capture_probability` plays them) and set the environment's
+    :func:`mozzie_eval.common.sweep.capture_probability` plays them) and set the environment's
     ``aligned`` record beside its recount by :class:`FirstEncounters`; the relative speeds at
     every guardian's own first close encounter and at the capturer's, against v0 (5.6)."""
-    from mozzie_eval.sweep import Proportion, play_chunk
+    from mozzie_eval.common.sweep import Proportion, play_chunk
 
     v0 = config.v0
     own, capturer, captured, aligned, recount = [], [], [], [], []
@@ -326,8 +331,8 @@ def p_align_cells() -> dict[str, tuple[GuardiansConfig, Any]]:
     benchmark report's cell) and at Fig. 5.11's boundary (Γ = 0.7, N_P = 10, K_r = 0, steady
     state), and random swarming at K_r = 0.9 (Γ = 0.9), whose fast swarm meets some intruders
     within v0: the control in which the record must book aligned encounters."""
-    from mozzie_eval import guardians_sweep as gs
-    from mozzie_eval.policies import task_policy
+    from mozzie_eval.benchmark.policies import task_policy
+    from mozzie_eval.figures import guardians_sweep as gs
 
     task = TASKS["guardians-gamma0.9"]
     steady = {"warmup": _fidelity().STEADY_WARMUP}
@@ -397,7 +402,8 @@ MATING_BOOTSTRAP = 2000
 
 def pursuit_outcomes(config: MatingModelConfig, swarms: int, horizon: float, seed: int
                      ) -> dict[str, np.ndarray]:
-    """Fly ``swarms`` swarms for ``horizon`` s as :func:`mozzie_eval.mating_success.run` does;
+    """Fly ``swarms`` swarms for ``horizon`` s as :func:`mozzie_eval.figures.mating_success.run`
+    does;
     per swarm the successful and the lost pursuits (dropped ones, whose female another male
     coupled with, count as neither), and per ended pursuit ‖v_f/i‖ at its start (the state at
     the start of the step that books it) and whether it succeeded."""
@@ -444,7 +450,7 @@ def mating_summary(out: dict[str, np.ndarray], config: MatingModelConfig, seed: 
                    ) -> dict[str, Any]:
     """Success per pursuit (bootstrap interval over swarms), the pursuits that ended, and the
     start speeds: median, and the share within (3.15)'s √(c_p(ρ_s² − ρ_p²))."""
-    from mozzie_eval.mating_success import ratio_interval
+    from mozzie_eval.figures.mating_success import ratio_interval
 
     speed, won = out["start_speed"], out["won"]
     bound = math.sqrt(config.c_p * (config.rho_s**2 - config.rho_p**2))
@@ -520,10 +526,10 @@ def judge_mating(data: dict[str, Any]) -> dict[str, Any]:
 
 
 def claims(code: Sequence[str]) -> tuple[Any, ...]:
-    """The three claims, as :class:`mozzie_eval.fidelity.Claim` rows (``code``: the report's
+    """The three claims, as :class:`mozzie_eval.figures.fidelity.Claim` rows (``code``: the report's
     guardian modules, which the guardian rows depend on too)."""
     fid = _fidelity()
-    own = ("mozzie_eval.fidelity_checks",)
+    own = ("mozzie_eval.figures.fidelity_checks",)
     return (
         fid.Claim("tasks-dt", "§5.3.2 (5.18), docs/model.md (dt)",
                   "Every benchmark task's metric is converged in dt: its best tuned scripted "
@@ -538,10 +544,10 @@ def claims(code: Sequence[str]) -> tuple[Any, ...]:
                   "‖v_T/i‖ ≤ v0 (5.6), the ball of Prop. 5.2; the record counts it correctly, "
                   "so velocity alignment's P_align = 0 with P_cap = 1 is the relative speeds'",
                   measure_p_align, judge_p_align, tuple(code) + own
-                  + ("mozzie_eval.guardians_sweep",)),
+                  + ("mozzie_eval.figures.guardians_sweep",)),
         fid.Claim("sec3.5-alignment", "§3.5, Prop. 3.1 (3.12), Prop. 3.2 (3.15)",
                   "The males' velocity alignment raises the chance that a pursuit succeeds "
                   "(Definition 3.1): success per pursuit with alignment above that without",
                   measure_mating, judge_mating, FAMILY_CODE["mating"] + own
-                  + ("mozzie_eval.mating_success",)),
+                  + ("mozzie_eval.figures.mating_success",)),
     )

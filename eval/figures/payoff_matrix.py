@@ -27,7 +27,7 @@ from ``GuardiansBatch.metrics()["payoff"]`` at the step the episode ends (termin
 truncated).
 
 Common random numbers: episode t of every cell is the environment seeded ``seed + t`` (chunks as
-in :mod:`mozzie_eval.sweep`: chunk c is reset with ``seed + c·chunk``, its policy with
+in :mod:`mozzie_eval.common.sweep`: chunk c is reset with ``seed + c·chunk``, its policy with
 ``chunk_policy_seed(seed, c)``). The environment draws the same uniforms for every strategy, so
 episode t has the same azimuths and arrival draws in every cell ("grouped" uses the first
 arrival draw for all its intruders); differences between cells are paired, and the best
@@ -73,11 +73,11 @@ import numpy as np
 
 import mozzie_envs
 from mozzie_envs.guardians.config import PAYOFF_PRESETS, GuardiansConfig
-from mozzie_eval.extras import require_extra
-from mozzie_eval.io import save_figure_atomic, write_json_atomic, write_text_atomic
-from mozzie_eval.policies import parse_spec
-from mozzie_eval.ray_backend import add_ray_argument, open_executor
-from mozzie_eval.sweep import Z_95, Proportion, default_workers, make_executor, play_chunk
+from mozzie_eval.benchmark.policies import parse_spec
+from mozzie_eval.common.extras import require_extra
+from mozzie_eval.common.io import save_figure_atomic, write_json_atomic, write_text_atomic
+from mozzie_eval.common.ray_backend import add_ray_argument, open_executor
+from mozzie_eval.common.sweep import Z_95, Proportion, default_workers, make_executor, play_chunk
 
 DEFAULT_GUARDIANS = ("Static", "RandomSwarming", "VelocityAlignment", "Circling")
 #: The scripted intruder strategies that need nothing but their name ("schedule" needs a
@@ -150,7 +150,8 @@ def make_config(base: GuardiansConfig, guardian: str, intruder: str) -> Guardian
 def run_payoff_chunk(config: GuardiansConfig, policy: Any, seed: int, chunk: int, index: int,
                      size: int, intruder_policy: Any = None) -> dict[str, np.ndarray]:
     """Episodes ``index·chunk … index·chunk + size − 1`` of one cell in one batch, played and
-    seeded by :func:`mozzie_eval.sweep.play_chunk` (``intruder_policy`` flies learning intruders).
+    seeded by :func:`mozzie_eval.common.sweep.play_chunk` (``intruder_policy`` flies learning
+    intruders).
     Returns the :data:`RECORDS` (size, N_T), frozen at the step each episode is first done,
     plus ``steps`` and ``truncated`` (size,)."""
     frozen, steps, truncated = play_chunk(config, policy, seed, chunk, index, size,
@@ -174,7 +175,8 @@ def run_cells(cells: dict[tuple[str, str], tuple], episodes: int,
     ``(config, guardian policy, intruder policy)``.
 
     All (cell, chunk) jobs go to one pool (``executor`` if given, e.g. a
-    :class:`~mozzie_eval.ray_backend.RayExecutor`, else a process pool of ``workers``) so that
+    :class:`~mozzie_eval.common.ray_backend.RayExecutor`, else a process pool of ``workers``) so
+    that
     the workers stay busy across cells; ``progress(cell, records)`` is called as each cell
     completes. The records do not depend on where the chunks ran.
     """
@@ -495,7 +497,7 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     summaries = {key: summarise_cell(rec) for key, rec in records.items()}
     responses = best_responses(summaries, args.guardians, args.intruders)
     report = {
-        "script": "mozzie_eval.payoff_matrix",
+        "script": "mozzie_eval.figures.payoff_matrix",
         "version": mozzie_envs.__version__,
         "game": {"preset": args.preset, "eta": args.eta, "tau": args.tau, "gamma": args.gamma,
                  "alpha": args.alpha, "n_guardians": args.n_guardians,

@@ -10,8 +10,8 @@ exploration noise of a Gaussian policy, held with its action).
 
 Usage::
 
-    python -m mozzie_eval.decision_interval --tasks guardians-gamma0.9 guardians-latency \\
-        --holds 1 2 3 5 [--noise 0.2231] [--workers 2] [--out results]
+    python -m mozzie_eval.benchmark.decision_interval --tasks guardians-gamma0.9 \\
+        guardians-latency --holds 1 2 3 5 [--noise 0.2231] [--workers 2] [--out results]
 
 Every cell (task, strategy spec, n, noise) plays the task's protocol (``task.episodes`` test
 episodes, episode t seeded ``task.seed + t``, chunks of 100 as ``mozzie-evaluate`` plays them)
@@ -33,10 +33,10 @@ import numpy as np
 
 from mozzie_envs.core.validation import require_int, require_nonnegative
 from mozzie_envs.tasks import Task, get_task
-from mozzie_eval.evaluate import CHUNK, evaluate, output_stem, proportion
-from mozzie_eval.io import check_output_dir, read_json, remove_stale_temps, write_json_atomic
-from mozzie_eval.policies import make_policy, parse_spec
-from mozzie_eval.sweep import capture_probability
+from mozzie_eval.benchmark.evaluate import CHUNK, evaluate, output_stem, proportion
+from mozzie_eval.benchmark.policies import make_policy, parse_spec
+from mozzie_eval.common.io import check_output_dir, read_json, remove_stale_temps, write_json_atomic
+from mozzie_eval.common.sweep import capture_probability
 
 #: The mosquito-inspired strategies of Chapter 5 (random swarming, its elongation, velocity
 #: alignment), as opposed to the geometric ones (static ring, orbiting, circling).
@@ -192,7 +192,7 @@ def largest_free_hold(rows: Sequence[dict[str, Any]], tolerance: float = 0.01) -
 
 
 def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(prog="python -m mozzie_eval.decision_interval",
+    parser = argparse.ArgumentParser(prog="python -m mozzie_eval.benchmark.decision_interval",
                                      description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--tasks", nargs="+", default=list(FULL_CONTROL_TASKS))

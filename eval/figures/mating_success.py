@@ -32,8 +32,8 @@ from typing import Any
 import numpy as np
 
 from mozzie_envs.mosquito import MatingModelConfig, MatingSwarm
-from mozzie_eval.evaluate import mean, proportion
-from mozzie_eval.io import write_json_atomic
+from mozzie_eval.benchmark.evaluate import mean, proportion
+from mozzie_eval.common.io import write_json_atomic
 
 #: Bootstrap resamples of the swarms for the ratio's interval.
 BOOTSTRAP = 2000

@@ -39,7 +39,7 @@ from pathlib import Path
 from typing import Any
 
 from mozzie_envs.tasks import get_task
-from mozzie_eval.io import write_json_atomic
+from mozzie_eval.common.io import write_json_atomic
 
 #: Factor by which ``wide`` multiplies n_envs and divides n_steps.
 WIDEN = 8

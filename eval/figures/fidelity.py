@@ -4,14 +4,16 @@ Usage::
 
     mozzie-fidelity [--out results] [--quick] [--only CLAIM ...] [--trials N] [--workers N]
         [--seed 0] [--list]
-    python -m mozzie_eval.fidelity ...
+    python -m mozzie_eval.figures.fidelity ...
 
 Each claim of :data:`CLAIMS` pairs the dissertation's statement (with its section, figure or
 equation) with a measurement made by the project's own tools — the closed forms of
-:mod:`mozzie_envs.analysis`, :func:`mozzie_eval.sweep.capture_probability` on the
-configurations of :mod:`mozzie_eval.guardians_sweep` and :mod:`mozzie_eval.capture_regions`, the
-rollouts of :mod:`mozzie_eval.pursuit_table`, the speed runs of :mod:`mozzie_eval.swarm_speed` and
-the cells of :mod:`mozzie_eval.payoff_matrix` — and judges it "held" or "not held", with the
+:mod:`mozzie_envs.analysis`, :func:`mozzie_eval.common.sweep.capture_probability` on the
+configurations of :mod:`mozzie_eval.figures.guardians_sweep` and
+:mod:`mozzie_eval.figures.capture_regions`, the
+rollouts of :mod:`mozzie_eval.figures.pursuit_table`, the speed runs of
+:mod:`mozzie_eval.figures.swarm_speed` and
+the cells of :mod:`mozzie_eval.figures.payoff_matrix` — and judges it "held" or "not held", with the
 reason where not. Every environment is the environment's default configuration apart from what
 the claim sets (Γ, α, N_P, the strategy), so the report follows the project's protocol; the one
 thing a claim sets beyond those is the steady state of Figs. 5.9 and 5.11 (docs/model.md): their
@@ -59,9 +61,9 @@ import numpy as np
 import mozzie_envs
 from mozzie_envs import analysis
 from mozzie_envs.guardians.config import GuardiansConfig
-from mozzie_eval import fidelity_checks
-from mozzie_eval.io import remove_stale_temps, write_json_atomic, write_text_atomic
-from mozzie_eval.report import Cache
+from mozzie_eval.benchmark.report import Cache
+from mozzie_eval.common.io import remove_stale_temps, write_json_atomic, write_text_atomic
+from mozzie_eval.figures import fidelity_checks
 
 #: Tolerance of an "≈ p" proportion claim: held if the Wilson interval reaches within it of p.
 APPROX_TOL = 0.02
@@ -105,9 +107,9 @@ BUDGETS = {
 # -------------------------------------------------------------------------- code versions
 #: Module groups whose source a result depends on (packages: every .py file under them).
 PURSUIT_CODE = ("mozzie_envs.core", "mozzie_envs.pursuit", "mozzie_baselines.pursuit",
-                "mozzie_eval.rollout", "mozzie_eval.pursuit_table")
+                "mozzie_eval.common.rollout", "mozzie_eval.figures.pursuit_table")
 GUARDIANS_CODE = ("mozzie_envs.core", "mozzie_envs.guardians", "mozzie_envs.analysis",
-                  "mozzie_baselines.guardians", "mozzie_eval.sweep")
+                  "mozzie_baselines.guardians", "mozzie_eval.common.sweep")
 
 
 def code_version(modules: Sequence[str]) -> str:
@@ -145,9 +147,10 @@ class Context:
 
     def p_cap(self, config: GuardiansConfig, policy: Any, trials: int | None = None
               ) -> dict[str, Any]:
-        """Cached :func:`mozzie_eval.sweep.capture_probability` of one cell, with the counts the
+        """Cached :func:`mozzie_eval.common.sweep.capture_probability` of one cell, with the counts
+        the
         claims need (capture among encounters, among aligned encounters)."""
-        from mozzie_eval.sweep import Proportion, capture_probability
+        from mozzie_eval.common.sweep import Proportion, capture_probability
 
         trials = trials or self.budget.trials
         chunk = min(trials, 100)
@@ -170,11 +173,11 @@ class Context:
 
     def pursuit(self, condition: str, law: str, dt: float | None = None) -> dict[str, Any]:
         """Cached Fig. 4.6 rollout of one law under one condition of
-        :func:`mozzie_eval.pursuit_table.condition_configs` (control period ``dt`` of the
+        :func:`mozzie_eval.figures.pursuit_table.condition_configs` (control period ``dt`` of the
         deterministic ones, default the budget's): each metric's mean and interval."""
-        from mozzie_eval import pursuit_table as pt
-        from mozzie_eval.payoff_matrix import mean_interval
-        from mozzie_eval.rollout import rollout
+        from mozzie_eval.common.rollout import rollout
+        from mozzie_eval.figures import pursuit_table as pt
+        from mozzie_eval.figures.payoff_matrix import mean_interval
 
         config = pt.condition_configs(dt or self.budget.pursuit_dt)[condition]
         seeds = self.budget.pursuit_seeds
@@ -278,10 +281,11 @@ _NAIVE_MU = {"Naive1": 0.4, "Naive2": 0.7, TABLE_NAIVE: TABLE_NAIVE_MU}  # μ* o
 
 
 def pursuit_law_specs() -> dict[str, tuple[type, dict[str, Any]]]:
-    """The pursuit table's laws (:func:`mozzie_eval.pursuit_table.law_specs`) and Table 4.2's
+    """The pursuit table's laws (:func:`mozzie_eval.figures.pursuit_table.law_specs`) and Table
+    4.2's
     naive law (μ* = :data:`TABLE_NAIVE_MU`)."""
     from mozzie_baselines.pursuit import Naive
-    from mozzie_eval import pursuit_table as pt
+    from mozzie_eval.figures import pursuit_table as pt
 
     return {**pt.law_specs(), TABLE_NAIVE: (Naive, {"mu_star": TABLE_NAIVE_MU})}
 
@@ -301,7 +305,7 @@ def initial_radial_command() -> float:
     sat(x2/|v_cl| + 1) of (4.24) into (4.8), from the environment's first observation."""
     from mozzie_baselines.pursuit import BioInspired
     from mozzie_envs.pursuit.batch import PURSUER, PursuitBatch
-    from mozzie_eval import pursuit_table as pt
+    from mozzie_eval.figures import pursuit_table as pt
 
     obs = PursuitBatch(pt.base_config(), 1).reset(seed=0)[:, PURSUER]
     return float(BioInspired().acceleration(obs)[0, 0])
@@ -346,7 +350,7 @@ def judge_fig_4_7_etot(data: dict[str, Any]) -> dict[str, Any]:
 
 
 def measure_fig_4_7_etot(ctx: Context) -> dict[str, Any]:
-    from mozzie_eval import pursuit_table as pt
+    from mozzie_eval.figures import pursuit_table as pt
 
     data = _pursuit_metrics("near_miss", ("E_tot", "E_mu", "J"))(ctx)
     return {**data, "horizon": pt.NEAR_MISS_CHANGES["max_time"]}
@@ -382,7 +386,7 @@ TABLE_4_2_METRICS = ("mu_max", "U_max", "E_mu", "E_tot", "T_cap")
 def measure_table_4_2(ctx: Context) -> dict[str, Any]:
     """Table 4.2's laws (its naive law μ* = 0.8) under the motor limit and the hovercraft's
     noise, and, as the control, under the motor limit alone at the noisy condition's 10 ms."""
-    from mozzie_eval import pursuit_table as pt
+    from mozzie_eval.figures import pursuit_table as pt
 
     noisy = _pursuit_metrics("saturated+noise", TABLE_4_2_METRICS, TABLE_4_2_LAWS)(ctx)
     return {**noisy, "without_noise": _pursuit_metrics("saturated", TABLE_4_2_METRICS,
@@ -454,8 +458,8 @@ MAX_CIRCLING_NP = 40
 
 
 def _map_cell(ctx: Context, policy: str, alpha: float, gamma: float) -> dict[str, Any]:
-    """A point of :mod:`mozzie_eval.capture_regions` (its short-episode protocol)."""
-    from mozzie_eval import capture_regions as cr
+    """A point of :mod:`mozzie_eval.figures.capture_regions` (its short-episode protocol)."""
+    from mozzie_eval.figures import capture_regions as cr
 
     point = next(p for p in cr.simulation_points([alpha], [gamma], STATIC_NP, MAX_CIRCLING_NP)
                  if p["policy"] == policy)
@@ -521,7 +525,7 @@ def judge_cor_5_2(data: dict[str, Any]) -> dict[str, Any]:
 
 
 def measure_fig_5_3(ctx: Context) -> dict[str, Any]:
-    from mozzie_eval import capture_regions as cr
+    from mozzie_eval.figures import capture_regions as cr
 
     alpha = np.linspace(0.02, 0.98, 49)
     gamma = np.linspace(0.2, 10.0, 99)
@@ -551,7 +555,7 @@ def judge_fig_5_3(data: dict[str, Any]) -> dict[str, Any]:
 def measure_v0(ctx: Context) -> dict[str, Any]:
     """(5.6) against the configuration's v0, and capture among the aligned encounters of the
     static (R3), circling (R2) and random-swarming (Γ = 0.9, K_r = 0.3) cells."""
-    from mozzie_eval import guardians_sweep as gs
+    from mozzie_eval.figures import guardians_sweep as gs
 
     config = gs.make_config("random", 0.9, 0.5, 10, {})
     cells = {**{f"Static {_label(a, g)}": _map_cell(ctx, "Static", a, g) for a, g in R3_POINTS},
@@ -567,7 +571,7 @@ def measure_v0(ctx: Context) -> dict[str, Any]:
 
 
 def judge_v0(data: dict[str, Any]) -> dict[str, Any]:
-    from mozzie_eval.sweep import Proportion
+    from mozzie_eval.common.sweep import Proportion
 
     aligned = data["aligned"]
     pooled = vars(Proportion.of(sum(p["successes"] for p in aligned.values()),
@@ -600,7 +604,7 @@ def critical_speed(dt: float, latency: float | None = None, lo: float = 1.5, hi:
     """The fastest intruder the project's static guardian (``Static``, pursuit law (5.5)) still
     captures on the testbed, bisected to ``tol`` m/s."""
     from mozzie_baselines.guardians import Static
-    from mozzie_eval.sweep import play_chunk
+    from mozzie_eval.common.sweep import play_chunk
 
     def holds(v_t: float) -> bool:
         frozen, _, _ = play_chunk(testbed_config(v_t, dt, latency), Static(), 0, 1, 0, 1)
@@ -648,7 +652,7 @@ SPEED_KR = (0.1, 0.5, 0.9)
 
 def measure_fig_5_7(ctx: Context) -> dict[str, Any]:
     from mozzie_baselines.guardians import speed_maximising_w as table_w
-    from mozzie_eval import swarm_speed as ss
+    from mozzie_eval.figures import swarm_speed as ss
 
     b = ctx.budget
     out = {}
@@ -657,7 +661,7 @@ def measure_fig_5_7(ctx: Context) -> dict[str, Any]:
         for w in b.speed_w:
             key = _key("speed", k_r, w, b.speed_envs, b.speed_settle, b.speed_measure,
                        ctx.seed, GuardiansConfig().to_dict(),
-                       code_version(GUARDIANS_CODE + ("mozzie_eval.swarm_speed",)))
+                       code_version(GUARDIANS_CODE + ("mozzie_eval.figures.swarm_speed",)))
             speeds.append(ctx.cache.get_or_run(key, lambda k=k_r, w=w: ss.mean_swarm_speed(
                 k, w, b.speed_envs, b.speed_settle, b.speed_measure, ctx.seed)))
         best = ss.speed_maximising_w(b.speed_w, [s["mean_speed"] for s in speeds])
@@ -697,9 +701,10 @@ STEADY_WARMUP = 20.0
 
 def _sweep_cell(ctx: Context, strategy: str, k_r: float, gamma: float, n_p: int
                 ) -> dict[str, Any]:
-    """A cell of :mod:`mozzie_eval.guardians_sweep`: the environment's defaults, in steady state
+    """A cell of :mod:`mozzie_eval.figures.guardians_sweep`: the environment's defaults, in steady
+    state
     (warm-up :data:`STEADY_WARMUP`)."""
-    from mozzie_eval import guardians_sweep as gs
+    from mozzie_eval.figures import guardians_sweep as gs
 
     config = gs.make_config(strategy, gamma, 0.5, n_p, {"warmup": STEADY_WARMUP})
     return ctx.p_cap(config, gs.make_policy(strategy, k_r))
@@ -833,7 +838,7 @@ GAME_INTRUDERS = ("random", "grouped", "adaptive")
 
 
 def measure_game(ctx: Context) -> dict[str, Any]:
-    from mozzie_eval import payoff_matrix as pm
+    from mozzie_eval.figures import payoff_matrix as pm
 
     episodes = ctx.budget.game_episodes
     if ctx.budget.name == "quick":
@@ -848,7 +853,7 @@ def measure_game(ctx: Context) -> dict[str, Any]:
     summaries = {}
     for (g, i), (config, policy) in cells.items():
         key = _key("game", config.to_dict(), _policy_id(policy), episodes, ctx.seed, chunk,
-                   code_version(GUARDIANS_CODE + ("mozzie_eval.payoff_matrix",)))
+                   code_version(GUARDIANS_CODE + ("mozzie_eval.figures.payoff_matrix",)))
         cell = ctx.cache.get_or_run(key, lambda c={(g, i): cells[g, i]}: (
             pm.summarise_cell(pm.run_cells(c, episodes, ctx.seed, chunk, ctx.workers)
                               [next(iter(c))])))
@@ -913,49 +918,49 @@ CLAIMS: tuple[Claim, ...] = (
     Claim("prop5.1", "§5.2.1, Prop. 5.1 (5.1)",
           "Guardians at rest at close encounter never capture when Γ < 1 "
           f"(static ring, N_P = {STATIC_NP})",
-          measure_prop_5_1, judge_prop_5_1, _G5 + ("mozzie_eval.capture_regions",)),
+          measure_prop_5_1, judge_prop_5_1, _G5 + ("mozzie_eval.figures.capture_regions",)),
     Claim("cor5.1", "§5.2.1, Cor. 5.1 (5.7)",
           "A guardian at rest at close encounter captures every intruder that comes within ρ_p "
           "when Γ > 2/(1 − α)",
-          measure_cor_5_1, judge_cor_5_1, _G5 + ("mozzie_eval.capture_regions",)),
+          measure_cor_5_1, judge_cor_5_1, _G5 + ("mozzie_eval.figures.capture_regions",)),
     Claim("cor5.2", "§5.2.2, Cor. 5.2 (5.8), App. A.2 (A.8)",
           "Guardians circling O at radius ρ_p, as many as (A.8) asks, capture every intruder "
           "where (5.8) holds",
-          measure_cor_5_2, judge_cor_5_2, _G5 + ("mozzie_eval.capture_regions",)),
+          measure_cor_5_2, judge_cor_5_2, _G5 + ("mozzie_eval.figures.capture_regions",)),
     Claim("v0-5.6", "§5.2.2, Prop. 5.2 (5.6)",
           "v0 = v_T √(Γ(1 − α)/2); an intruder met with ‖v_T/P‖ ≤ v0 at close encounter is "
           "captured (static, circling and swarming guardians)",
-          measure_v0, judge_v0, _G5 + ("mozzie_eval.guardians_sweep",)),
+          measure_v0, judge_v0, _G5 + ("mozzie_eval.figures.guardians_sweep",)),
     Claim("fig5.3", "§5.2, Fig. 5.3",
           "The capture regions: R1 (Γ < 1) static never captures, R3 ((5.7)) static always does, "
           "R2 ((5.8)) circling does; ∂1 < ∂2 < ∂3",
-          measure_fig_5_3, judge_fig_5_3, _G5 + ("mozzie_eval.capture_regions",)),
+          measure_fig_5_3, judge_fig_5_3, _G5 + ("mozzie_eval.figures.capture_regions",)),
     Claim("gamma-prime-5.28", "§5.4.3 (5.28)",
           "With latency τ a static guardian needs Γ′ = Γ − 2ū_Pτ/v_T ≥ 1; on the testbed "
           "(ū_P = 6, ρ_s = 0.6, ρ_p = 0.4, τ = 0.17 s) capture needed v_T < 2.6 m/s, Γ′ = 0.99",
           measure_gamma_prime, judge_gamma_prime, _G5),
     Claim("fig5.7", "§5.3.2, Fig. 5.7",
           "For every K_r an intensity W maximises the mean swarm speed, and K_r raises it",
-          measure_fig_5_7, judge_fig_5_7, _G5 + ("mozzie_eval.swarm_speed",)),
+          measure_fig_5_7, judge_fig_5_7, _G5 + ("mozzie_eval.figures.swarm_speed",)),
     Claim("fig5.9-kr0", "§5.3.3, Fig. 5.9-a",
           "Random swarming: P_cap ≈ 0 at K_r = 0 (crystallised formation) for Γ < 1 "
           "(Γ = 0.5, 0.7, 0.9; N_P = 10)",
-          measure_fig_5_9_kr0, judge_fig_5_9_kr0, _G5 + ("mozzie_eval.guardians_sweep",)),
+          measure_fig_5_9_kr0, judge_fig_5_9_kr0, _G5 + ("mozzie_eval.figures.guardians_sweep",)),
     Claim("fig5.9a-optimum", "§5.3.3, Fig. 5.9-a",
           "P_cap is best at some K_r > 0 (the circled critical points), and the optimal K_r "
           "reduces with increasing Γ (Γ = 0.9, 0.7, 0.5; N_P = 10; steady state)",
-          measure_fig_5_9a, judge_optimum_moves, _G5 + ("mozzie_eval.guardians_sweep",)),
+          measure_fig_5_9a, judge_optimum_moves, _G5 + ("mozzie_eval.figures.guardians_sweep",)),
     Claim("fig5.9b-optimum", "§5.3.3, Fig. 5.9-b",
           "The optimal K_r increases with N_P (N_P = 6, 10, 14; Γ = 0.9; steady state)",
-          measure_fig_5_9b, judge_optimum_moves, _G5 + ("mozzie_eval.guardians_sweep",)),
+          measure_fig_5_9b, judge_optimum_moves, _G5 + ("mozzie_eval.figures.guardians_sweep",)),
     Claim("fig5.11", "§5.3.5, Fig. 5.11",
           "Velocity alignment with K_r = 0 always captures (P_cap = 1.0) \"for Γ greater than "
           "0.7\" at N_P = 10 (a), and \"for N_P > 10\" at Γ = 0.7 (b) (steady state)",
-          measure_fig_5_11, judge_fig_5_11, _G5 + ("mozzie_eval.guardians_sweep",)),
+          measure_fig_5_11, judge_fig_5_11, _G5 + ("mozzie_eval.figures.guardians_sweep",)),
     Claim("sec6.2.3-grouping", "§6.2.3",
           "Grouping the intruders to arrive together (the naive team strategy) improves the "
           "intruders' payoff: J_G(random) − J_G(grouped) > 0 against every guardian strategy",
-          measure_game, judge_game, _G5 + ("mozzie_eval.payoff_matrix",)),
+          measure_game, judge_game, _G5 + ("mozzie_eval.figures.payoff_matrix",)),
     *fidelity_checks.claims(_G5),
 )
 
@@ -979,7 +984,7 @@ def claim_key(claim: Claim, ctx: Context) -> str:
     edit here a claim is reassembled from the cached simulations."""
     return _key("claim", claim.id, inspect.getsource(claim.measure),
                 dataclasses.asdict(ctx.budget), ctx.seed, GuardiansConfig().to_dict(),
-                code_version(claim.code), code_version(("mozzie_eval.fidelity",)))
+                code_version(claim.code), code_version(("mozzie_eval.figures.fidelity",)))
 
 
 def evaluate_claim(claim: Claim, ctx: Context) -> dict[str, Any]:
@@ -1064,7 +1069,7 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
         print(f"{row['id']:22s} {'held' if row['held'] else 'NOT HELD':8s} "
               f"{row['measured']}  ({row['seconds']:.1f} s)"
               + ("" if row["held"] else f"\n{'':31s}{row['reason']}"), flush=True)
-    report = {"script": "mozzie_eval.fidelity", "version": mozzie_envs.__version__,
+    report = {"script": "mozzie_eval.figures.fidelity", "version": mozzie_envs.__version__,
               "budget": dataclasses.asdict(ctx.budget), "seed": args.seed, "rows": rows,
               "cache": {"computed": ctx.cache.computed, "reused": ctx.cache.reused}}
     paths = [write_json_atomic(out / "fidelity.json", report),

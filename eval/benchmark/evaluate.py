@@ -8,7 +8,8 @@ Usage::
         --opponent RandomSwarming:k_r=0.2
         [--episodes N] [--seed S] [--quick] [--workers N | --ray ADDRESS] [--out results]
 
-``--policy`` is a scripted spec or a saved SB3 model (see :mod:`mozzie_eval.policies`); ``--team``
+``--policy`` is a scripted spec or a saved SB3 model (see :mod:`mozzie_eval.benchmark.policies`);
+``--team``
 picks the side of a two-team task (default: the task's first side); ``--opponent`` plays the
 other team where it learns too (default: the side's ``opponent``). Episode t is the environment
 seeded ``task.seed + t`` (``--seed`` overrides the task's), the same for every policy, so two
@@ -27,9 +28,10 @@ Metrics by family (proportions with 95 % Wilson intervals, means with mean ± 1.
 
 - pursuit: ``p_cap`` (captured within the horizon), ``return`` (the pursuer's episode return),
   ``T_cap`` (over captured episodes), ``E_tot`` (∫‖u‖²dt of §4.2.4), ``J`` (∫r²dt of Fig. 4.7);
-- guardians: ``p_cap``, ``p_enctr``, ``p_align`` (:mod:`mozzie_eval.sweep`), ``capture_time``;
+- guardians: ``p_cap``, ``p_enctr``, ``p_align`` (:mod:`mozzie_eval.common.sweep`),
+  ``capture_time``;
 - game: ``J_G``, ``J_I`` per episode; per intruder ``p_capture_before``, ``p_capture_after``,
-  ``p_intrusion``, ``p_capture`` (:mod:`mozzie_eval.payoff_matrix`);
+  ``p_intrusion``, ``p_capture`` (:mod:`mozzie_eval.figures.payoff_matrix`);
 - mating: ``p_couple`` (a learning male coupled), ``p_success`` (any male coupled),
   ``success_time`` (over the episodes with a coupling), ``pursuits`` (close encounters per
   episode), ``motion_camouflage`` (mean Λ_MC (3.1) at the close encounters).
@@ -52,12 +54,17 @@ import numpy as np
 
 from mozzie_envs.core.validation import check_memory, require_int
 from mozzie_envs.tasks import METRICS, TASKS, Task, get_task
-from mozzie_eval.io import check_output_dir, write_json_atomic, write_text_atomic
-from mozzie_eval.payoff_matrix import PROBABILITIES, guardian_payoff, mean_interval, run_cells
-from mozzie_eval.policies import is_model_path, policy_label, task_policy
-from mozzie_eval.ray_backend import add_ray_argument, open_executor
-from mozzie_eval.rollout import rollout
-from mozzie_eval.sweep import Proportion, capture_probability
+from mozzie_eval.benchmark.policies import is_model_path, policy_label, task_policy
+from mozzie_eval.common.io import check_output_dir, write_json_atomic, write_text_atomic
+from mozzie_eval.common.ray_backend import add_ray_argument, open_executor
+from mozzie_eval.common.rollout import rollout
+from mozzie_eval.common.sweep import Proportion, capture_probability
+from mozzie_eval.figures.payoff_matrix import (
+    PROBABILITIES,
+    guardian_payoff,
+    mean_interval,
+    run_cells,
+)
 
 #: Episodes per batch (and per worker job) for the guardian families.
 CHUNK = 100
@@ -107,7 +114,7 @@ def play_mating(cfg: Any, policy: Any, episodes: int, seed: int) -> tuple[Any, i
     flying the learners, until every female has coupled or ``max_time``; the swarm at the end
     and the steps taken."""
     from mozzie_envs.mosquito import MatingSwarm
-    from mozzie_eval.sweep import prepare_policy
+    from mozzie_eval.common.sweep import prepare_policy
 
     swarm = MatingSwarm(cfg, episodes, seed)
     pol = prepare_policy(policy, cfg, seed)
@@ -180,7 +187,7 @@ def evaluate(task: Task | str, policy: Any, team: str | None = None, opponent: A
     ``policy``/``opponent``: a spec string, a model path, or a policy object (batch obs →
     batch actions). ``episodes`` defaults to the task's (``quick_episodes`` with ``quick``);
     ``seed`` to ``task.seed``. Learned policies are played in this process (``workers``, or
-    ``executor``, e.g. a :class:`~mozzie_eval.ray_backend.RayExecutor`, only spread the
+    ``executor``, e.g. a :class:`~mozzie_eval.common.ray_backend.RayExecutor`, only spread the
     episodes of scripted policies, guardians and game). The result's ``score`` is the side's
     metric; it does not depend on ``workers`` or ``executor``.
     """

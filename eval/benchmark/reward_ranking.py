@@ -14,7 +14,7 @@ weighted sum of these (its task's weights), and so is each term alone.
 
 Usage::
 
-    python -m mozzie_eval.reward_ranking --tasks guardians-gamma0.9 guardians-gamma0.5 \\
+    python -m mozzie_eval.benchmark.reward_ranking --tasks guardians-gamma0.9 guardians-gamma0.5 \\
         guardians-latency [--workers 2] [--out results]
 
 Each (task, strategy) is written atomically to ``<out>/reward_ranking/<task id>/<stem>.json``
@@ -38,10 +38,10 @@ from scipy import stats
 from mozzie_envs.guardians.batch import REWARD_TERMS, GuardiansBatch
 from mozzie_envs.guardians.config import GuardiansConfig
 from mozzie_envs.tasks import GUARDIAN_GAMMA, GUARDIAN_REWARD, GUARDIAN_REWARD_V1, Task, get_task
-from mozzie_eval.evaluate import CHUNK, output_stem
-from mozzie_eval.io import check_output_dir, read_json, remove_stale_temps, write_json_atomic
-from mozzie_eval.policies import make_policy
-from mozzie_eval.sweep import chunk_policy_seed, make_executor, prepare_policy
+from mozzie_eval.benchmark.evaluate import CHUNK, output_stem
+from mozzie_eval.benchmark.policies import make_policy
+from mozzie_eval.common.io import check_output_dir, read_json, remove_stale_temps, write_json_atomic
+from mozzie_eval.common.sweep import chunk_policy_seed, make_executor, prepare_policy
 
 #: The default tasks: the full-control guardian tasks.
 DEFAULT_TASKS = ("guardians-gamma0.9", "guardians-gamma0.5", "guardians-latency")
@@ -247,7 +247,7 @@ def measure(task_names: Sequence[str], out: Path, workers: int = 1,
 
 def main(argv: Sequence[str] | None = None) -> dict[str, list[dict[str, Any]]]:
     """CLI entry point: measure, print one table per task."""
-    parser = argparse.ArgumentParser(prog="python -m mozzie_eval.reward_ranking",
+    parser = argparse.ArgumentParser(prog="python -m mozzie_eval.benchmark.reward_ranking",
                                      description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--tasks", nargs="+", default=list(DEFAULT_TASKS))

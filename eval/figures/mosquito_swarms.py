@@ -28,9 +28,9 @@ import numpy as np
 
 from mozzie_envs.mosquito import SwarmModelConfig, random_walk, simulate_swarm
 from mozzie_envs.swarm_analysis import R_STAR, Trajectories, correlation_matrix, pair_values
-from mozzie_eval.evaluate import mean
-from mozzie_eval.extras import require_extra
-from mozzie_eval.io import save_figure_atomic, write_json_atomic
+from mozzie_eval.benchmark.evaluate import mean
+from mozzie_eval.common.extras import require_extra
+from mozzie_eval.common.io import save_figure_atomic, write_json_atomic
 
 #: Model label → how to make one swarm's trajectories from (males, frames, seed).
 MODELS = {

@@ -29,9 +29,9 @@ from mozzie_envs.swarm_analysis import (
     subgroups,
 )
 from mozzie_envs.tasks import Task
-from mozzie_eval.evaluate import mean
-from mozzie_eval.policies import task_policy
-from mozzie_eval.sweep import play_chunk
+from mozzie_eval.benchmark.evaluate import mean
+from mozzie_eval.benchmark.policies import task_policy
+from mozzie_eval.common.sweep import play_chunk
 
 #: Frame interval of the tracking data (§2.1, s): guardian states are sampled at it.
 FRAME_INTERVAL = 0.04

@@ -10,7 +10,8 @@ Usage::
         [--seed S] [--out results] [--fps 30] [--every N] [--max-seconds T]
         [--format gif|mp4] [--size W]
 
-``--policy``/``--team``/``--opponent`` are as in :mod:`mozzie_eval.evaluate`. The episode is the
+``--policy``/``--team``/``--opponent`` are as in :mod:`mozzie_eval.benchmark.evaluate`. The episode
+is the
 environment seeded ``--seed`` (default ``task.seed``: episode 0 of the protocol), played through
 the PettingZoo parallel face with ``render_mode="rgb_array"``; the policy sees its team's
 observations stacked to the batch shape ((1, 5) for the pursuer, (1, N, D) for a swarm) and its
@@ -23,7 +24,8 @@ is ``round(1 / (fps · dt))`` (at least 1), so that playback at ``--fps`` is abo
 time; ``--size`` scales the frames to that width in pixels.
 
 Writes, atomically, ``<out>/record/<task id>/<team>__<policy label>_seed<S>.gif`` (``.mp4``),
-the stem as :func:`mozzie_eval.evaluate.output_stem` (so a game's file names its opponent too:
+the stem as :func:`mozzie_eval.benchmark.evaluate.output_stem` (so a game's file names its opponent
+too:
 ``guardians__VelocityAlignment__vs__BreakAway_seed1000000.gif``). GIFs are written with Pillow
 (identical consecutive frames are merged, their delays added); mp4 needs ``ffmpeg`` on PATH
 (matplotlib's ``FFMpegWriter``). :func:`record` returns the frames from Python and
@@ -46,11 +48,11 @@ import numpy as np
 
 from mozzie_envs.core.validation import require_int
 from mozzie_envs.tasks import Task, get_task
-from mozzie_eval.evaluate import add_policy_arguments, output_stem
-from mozzie_eval.extras import require_extra
-from mozzie_eval.io import write_bytes_atomic, write_with_atomic
-from mozzie_eval.policies import policy_label, task_policy
-from mozzie_eval.sweep import prepare_policy
+from mozzie_eval.benchmark.evaluate import add_policy_arguments, output_stem
+from mozzie_eval.benchmark.policies import policy_label, task_policy
+from mozzie_eval.common.extras import require_extra
+from mozzie_eval.common.io import write_bytes_atomic, write_with_atomic
+from mozzie_eval.common.sweep import prepare_policy
 
 FORMATS = ("gif", "mp4")
 #: GIF delays are whole hundredths of a second and viewers clamp delays under 20 ms.
@@ -227,7 +229,8 @@ def record(task: Task | str, policy: Any, team: str | None = None, opponent: Any
     """The frames (H, W, 3) uint8 of one episode of ``task`` played by ``policy``.
 
     ``policy``/``opponent``: spec strings, model paths or batch policies (as
-    :func:`mozzie_eval.evaluate.evaluate`); ``opponent`` plays the other team of a game (default:
+    :func:`mozzie_eval.benchmark.evaluate.evaluate`); ``opponent`` plays the other team of a game
+    (default:
     the
     side's ``opponent``). ``seed`` defaults to ``task.seed``. A frame is drawn at reset, every
     ``every`` steps (default :func:`default_every`) and at the end; ``max_seconds`` cuts the

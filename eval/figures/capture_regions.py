@@ -15,7 +15,7 @@ Closed forms (:mod:`mozzie_envs.analysis`), on a fine grid:
 - R2 ∪ R3, (5.8): circling O at radius ρ_p with enough guardians guarantees capture (Cor. 5.2);
   the number needed, N_P > π/θ* (A.8), is drawn as labelled contours.
 
-Simulated, on a coarse grid (each point ``--trials`` episodes, :func:`mozzie_eval.sweep.
+Simulated, on a coarse grid (each point ``--trials`` episodes, :func:`mozzie_eval.common.sweep.
 capture_probability`): ``Static`` guardians (``--static-np`` of them, at rest on the ring of radius
 ρ_p, ``initial_layout="ring"``), and ``Circling`` guardians (radius ρ_p, speed (A.7)) started on
 their circle with the A.2 number of guardians, capped at ``--max-np`` (such points are drawn as
@@ -43,10 +43,10 @@ import numpy as np
 import mozzie_envs
 from mozzie_envs import analysis
 from mozzie_envs.guardians.config import GuardiansConfig
-from mozzie_eval.extras import require_extra
-from mozzie_eval.io import save_figure_atomic, write_json_atomic
-from mozzie_eval.ray_backend import add_ray_argument, open_executor
-from mozzie_eval.sweep import capture_probability, default_workers
+from mozzie_eval.common.extras import require_extra
+from mozzie_eval.common.io import save_figure_atomic, write_json_atomic
+from mozzie_eval.common.ray_backend import add_ray_argument, open_executor
+from mozzie_eval.common.sweep import capture_probability, default_workers
 
 DEFAULT_ALPHA = (0.1, 0.3, 0.5, 0.7, 0.9)
 DEFAULT_GAMMA = (0.5, 1.0, 1.25, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0)
@@ -257,7 +257,7 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     seconds = time.perf_counter() - start
     alpha = np.linspace(0.0, 1.0, 101)
     report = {
-        "script": "mozzie_eval.capture_regions", "version": mozzie_envs.__version__,
+        "script": "mozzie_eval.figures.capture_regions", "version": mozzie_envs.__version__,
         "settings": {"trials": args.trials, "seed": args.seed, "chunk": args.chunk,
                      "static_np": args.static_np, "max_np": args.max_np, "env": env},
         "boundaries": {k: v.tolist() for k, v in boundaries(alpha).items()},

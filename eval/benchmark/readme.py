@@ -2,8 +2,8 @@
 
 Usage::
 
-    python -m mozzie_eval.readme            # rewrite README.md's generated sections
-    python -m mozzie_eval.readme --check    # exit 2 if they differ from what the reports say
+    python -m mozzie_eval.benchmark.readme            # rewrite README.md's generated sections
+    python -m mozzie_eval.benchmark.readme --check    # exit 2 if they differ from the reports
 
 README.md marks each generated section with ``<!-- NAME:begin -->`` … ``<!-- NAME:end -->``:
 
@@ -25,9 +25,9 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from mozzie_eval.evaluate import format_interval
-from mozzie_eval.io import read_json, write_text_atomic
-from mozzie_eval.report import best, ceiling_of, quick_training_lines, task_of
+from mozzie_eval.benchmark.evaluate import format_interval
+from mozzie_eval.benchmark.report import best, ceiling_of, quick_training_lines, task_of
+from mozzie_eval.common.io import read_json, write_text_atomic
 
 #: The published reports, relative to the repository's root.
 BENCHMARK = Path("docs/benchmark")
@@ -137,7 +137,8 @@ def render(text: str, generated: dict[str, list[str]]) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """CLI entry point: rewrite (or with ``--check`` compare) the README's generated sections."""
-    parser = argparse.ArgumentParser(prog="python -m mozzie_eval.readme", description=__doc__,
+    parser = argparse.ArgumentParser(prog="python -m mozzie_eval.benchmark.readme",
+                                     description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--root", type=Path, default=Path("."),
                         help="the repository's root (default: .)")
@@ -152,7 +153,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.check:
         if new != text:
             raise ValueError(f"{readme}: its generated sections are stale: run "
-                             "python -m mozzie_eval.readme")
+                             "python -m mozzie_eval.benchmark.readme")
         return 0
     if new != text:
         write_text_atomic(readme, new)

@@ -49,9 +49,14 @@ import mozzie_envs
 from mozzie_baselines.pursuit import PURSUIT_LAWS, Naive
 from mozzie_envs.pursuit.batch import METRICS, PURSUER, TARGET
 from mozzie_envs.pursuit.config import FIG_4_6_INITIAL_STATE, PursuitConfig
-from mozzie_eval.extras import require_extra
-from mozzie_eval.io import new_figure, save_figure_atomic, write_json_atomic, write_text_atomic
-from mozzie_eval.rollout import RolloutResult, rollout
+from mozzie_eval.common.extras import require_extra
+from mozzie_eval.common.io import (
+    new_figure,
+    save_figure_atomic,
+    write_json_atomic,
+    write_text_atomic,
+)
+from mozzie_eval.common.rollout import RolloutResult, rollout
 
 #: Control period (s) of the deterministic conditions. The laws are continuous-time and the core
 #: integrates exactly under a zero-order hold, so dt is the laws' sampling period (sub-stepping
@@ -270,7 +275,7 @@ def json_report(results: dict[str, dict[str, RolloutResult]],
     return {
         "package": "mozzie-envs",
         "version": mozzie_envs.__version__,
-        "script": "mozzie_eval.pursuit_table",
+        "script": "mozzie_eval.figures.pursuit_table",
         "seeds": seeds,
         "seed": seed,
         "notes": [

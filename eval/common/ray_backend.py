@@ -1,7 +1,8 @@
 """Sweeps on a Ray cluster: a :class:`concurrent.futures.Executor` whose tasks run on Ray.
 
 Every sweep of the project splits its episodes into chunks that are seeded by their index
-(:func:`mozzie_eval.sweep.capture_probability`, :func:`mozzie_eval.payoff_matrix.run_cells`),
+(:func:`mozzie_eval.common.sweep.capture_probability`,
+:func:`mozzie_eval.figures.payoff_matrix.run_cells`),
 so a chunk's outcome depends only on what it is given, never on where or when it runs. The
 scripts hand their chunks to an executor: in this process, a local process pool
 (``--workers N``), or, with ``--ray``, :class:`RayExecutor`, which submits each chunk as a Ray
@@ -28,7 +29,7 @@ import contextlib
 from collections.abc import Callable, Iterator
 from typing import Any
 
-from mozzie_eval.extras import require_extra
+from mozzie_eval.common.extras import require_extra
 
 #: What ``--ray`` says in every script's help.
 RAY_HELP = ("run the chunks on a Ray cluster: 'auto' (the cluster this machine joined with "
@@ -37,7 +38,7 @@ RAY_HELP = ("run the chunks on a Ray cluster: 'auto' (the cluster this machine j
 
 
 def import_ray() -> Any:
-    """The ``ray`` module, or a :class:`~mozzie_eval.extras.MissingExtraError` (a ValueError)
+    """The ``ray`` module, or a :class:`~mozzie_eval.common.extras.MissingExtraError` (a ValueError)
     that names the extra to install."""
     require_extra("ray", "rllib", "--ray")
     import ray
@@ -88,7 +89,7 @@ class RayExecutor(concurrent.futures.Executor):
 class RayAddress(argparse.Action):
     """``--ray ADDRESS``, stored once Ray is known to import: a missing Ray is refused while
     the command line is read, before any work, as a
-    :class:`~mozzie_eval.extras.MissingExtraError` (one line from the console scripts; an
+    :class:`~mozzie_eval.common.extras.MissingExtraError` (one line from the console scripts; an
     argparse type error would print the usage too)."""
 
     def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace,
@@ -115,7 +116,7 @@ def open_executor(workers: int, ray: str | None = None
     if ray is not None:
         executor: concurrent.futures.Executor = RayExecutor(ray)
     else:
-        from mozzie_eval.sweep import make_executor
+        from mozzie_eval.common.sweep import make_executor
 
         executor = make_executor(workers)
     try:

@@ -4,7 +4,8 @@ Usage (RLlib's environment, ``pip install -e ".[rllib]"``)::
 
     python -m eval.rllib_throughput [--steps 4000] [--num-envs 1 8 32] [--seed 0] [--json F]
 
-The task is :func:`mozzie_eval.throughput.ppo_config` (N_P = 10, K = 10, one scripted intruder,
+The task is :func:`mozzie_eval.speed.throughput.ppo_config` (N_P = 10, K = 10, one scripted
+intruder,
 alert channel on; episodes end and autoreset) with the learners deciding every step
 (``action_repeat`` 1, so an env step is one core step). Uniform random actions
 (``env_runner.sample(num_timesteps=..., random_actions=True)``, no RLModule inference), after a
@@ -33,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from mozzie_envs.tasks import Task, get_task
-from mozzie_eval.throughput import ppo_config
+from mozzie_eval.speed.throughput import ppo_config
 
 #: The RLlib env name of the timed task (registered in this process).
 ENV_NAME = "mozzie_throughput_guardians"
@@ -174,7 +175,7 @@ def main(argv: Sequence[str] | None = None) -> dict[int, dict[str, Any]]:
     results = {b: run_rllib(args.steps, b, args.seed) for b in args.num_envs}
     print(format_rows([row for rows in results.values() for row in rows.values()]))
     if args.json:
-        from mozzie_eval.io import write_json_atomic
+        from mozzie_eval.common.io import write_json_atomic
 
         write_json_atomic(args.json, {str(b): rows for b, rows in results.items()})
     return results

@@ -149,7 +149,7 @@ def play_chunk(config: GuardiansConfig, policy: Any, seed: int, chunk: int, inde
     change later either; freezing them makes the result independent of that.) Returns the
     records, the steps and whether each episode was truncated. ``observe(batch, playing)``, if
     given, is called after every step with the mask of the episodes that were still being played
-    (e.g. to sample the state, as :mod:`mozzie_eval.swarm_behaviour` does).
+    (e.g. to sample the state, as :mod:`mozzie_eval.figures.swarm_behaviour` does).
     """
     if (intruder_policy is None) != (config.intruders != "agents"):
         raise ValueError(f"intruder_policy={intruder_policy!r}: needed exactly when "

@@ -11,7 +11,8 @@ Usage::
 For every task of :mod:`mozzie_envs.tasks` (or ``--tasks``) and each of its learning sides, the
 side's scripted baselines and every trained model found under ``--runs`` (a folder holding
 ``<task id>/<run>/model.zip`` beside the ``run.json`` that :mod:`mozzie_train.sb3` writes) are
-evaluated with :func:`mozzie_eval.evaluate.evaluate` on the task's protocol (the same seeds for
+evaluated with :func:`mozzie_eval.benchmark.evaluate.evaluate` on the task's protocol (the same
+seeds for
 every
 policy). In the game (guardians vs intruders) every guardian policy meets every intruder policy
 (scripted and trained) in a J_G matrix. ``--episodes`` caps the protocol's episode count.
@@ -67,11 +68,12 @@ from mozzie_envs import analysis
 from mozzie_envs.guardians.config import GuardiansConfig
 from mozzie_envs.swarm_analysis import R_STAR
 from mozzie_envs.tasks import SUPERSEDED, TASKS, Task, get_task, tuned_entries
-from mozzie_eval import seeds
+from mozzie_eval.benchmark import seeds
+from mozzie_eval.benchmark.evaluate import evaluate, format_interval
+from mozzie_eval.benchmark.policies import is_model_path, task_policy
 from mozzie_eval.ceiling import planner_specs
-from mozzie_eval.evaluate import evaluate, format_interval
-from mozzie_eval.extras import require_extra
-from mozzie_eval.io import (
+from mozzie_eval.common.extras import require_extra
+from mozzie_eval.common.io import (
     check_output_dir,
     new_figure,
     read_json,
@@ -81,9 +83,8 @@ from mozzie_eval.io import (
     write_json_atomic,
     write_text_atomic,
 )
-from mozzie_eval.policies import is_model_path, task_policy
-from mozzie_eval.swarm_behaviour import summary as swarm_summary
-from mozzie_eval.sweep import default_workers
+from mozzie_eval.common.sweep import default_workers
+from mozzie_eval.figures.swarm_behaviour import summary as swarm_summary
 
 QUICK_TRAIN_TIMESTEPS = 250_000
 #: Seeds of the quick run, trained side by side (one per core).
@@ -170,7 +171,8 @@ def find_runs(folders: Sequence[Path]) -> list[Run]:
 
 def _rllib_runs(meta: Path) -> list[Run]:
     """The runs of a ``train.rllib`` run directory, one per learning team (its latest
-    checkpoint's actor, which :func:`~mozzie_eval.policies.make_policy` loads from the folder)."""
+    checkpoint's actor, which :func:`~mozzie_eval.benchmark.policies.make_policy` loads from the
+    folder)."""
     if not (meta.parent / "checkpoint.json").is_file():
         return []
     info = read_json(meta)
@@ -229,7 +231,8 @@ def _file_digest(path: str, mtime_ns: int, size: int) -> str:
 
 
 class Evaluator:
-    """:func:`mozzie_eval.evaluate.evaluate` through the cache, with the report's episode budget."""
+    """:func:`mozzie_eval.benchmark.evaluate.evaluate` through the cache, with the report's episode
+    budget."""
 
     def __init__(self, cache: Cache, quick: bool, episodes: int | None, workers: int):
         self.cache, self.quick, self.episodes, self.workers = cache, quick, episodes, workers
@@ -566,8 +569,8 @@ def plot_learning_curves(runs: list[Run], path: Path, sections: dict[str, Any] |
 
 def plot_pursuit_paths(runs: list[Run], path: Path) -> Path:
     """Episode 0 of pursuit-intercept (the protocol's first seed): every policy's path."""
-    from mozzie_eval.pursuit_table import _law_colors, plot_pursuer_paths
-    from mozzie_eval.rollout import rollout
+    from mozzie_eval.common.rollout import rollout
+    from mozzie_eval.figures.pursuit_table import _law_colors, plot_pursuer_paths
 
     task = get_task("pursuit-intercept")
     specs = {spec: spec for spec in task.side().baselines}
@@ -587,7 +590,7 @@ def guardian_paths(task: Task, spec: Any, max_steps: int | None = None) -> dict[
     """Episode 0 of ``task`` (seed ``task.seed``) under a guardian policy: positions over time
     of the guardians (T, N_P, 2) and intruders (T, N_T, 2), until the episode ends."""
     from mozzie_envs.guardians.batch import GuardiansBatch
-    from mozzie_eval.sweep import chunk_policy_seed, prepare_policy
+    from mozzie_eval.common.sweep import chunk_policy_seed, prepare_policy
 
     batch = GuardiansBatch(task.config, 1)
     obs = batch.reset(seed=task.seed)
@@ -609,9 +612,10 @@ def guardian_paths(task: Task, spec: Any, max_steps: int | None = None) -> dict[
 
 
 def swarm_behaviour(runs: list[Run], quick: bool) -> dict[str, dict[str, Any]]:
-    """:func:`mozzie_eval.swarm_behaviour.encounter_statistics` of :func:`gamma_0_9_policies`
+    """:func:`mozzie_eval.figures.swarm_behaviour.encounter_statistics` of
+    :func:`gamma_0_9_policies`
     over the protocol's first 100 episodes (10 with ``quick``)."""
-    from mozzie_eval.swarm_behaviour import encounter_statistics
+    from mozzie_eval.figures.swarm_behaviour import encounter_statistics
 
     episodes = 10 if quick else 100
     return {name: encounter_statistics(on, spec, episodes) for name, (spec, on) in
@@ -650,11 +654,12 @@ def plot_swarm_behaviour(data: dict[str, dict[str, Any]], path: Path) -> Path:
 
 
 def mosquito_alignment(runs: list[Run], quick: bool) -> dict[str, dict[str, Any]]:
-    """Chapter 2's correlation analysis (:func:`mozzie_eval.swarm_behaviour.alignment_statistics`)
+    """Chapter 2's correlation analysis
+    (:func:`mozzie_eval.figures.swarm_behaviour.alignment_statistics`)
     of the guardian swarms of :func:`gamma_0_9_policies` in the swarming phase (50 episodes, 5
     with ``quick``), beside the §2.3 mosquito models (8 swarms, 2 with ``quick``)."""
-    from mozzie_eval.mosquito_swarms import MODELS
-    from mozzie_eval.swarm_behaviour import alignment_statistics, swarm_trajectories
+    from mozzie_eval.figures.mosquito_swarms import MODELS
+    from mozzie_eval.figures.swarm_behaviour import alignment_statistics, swarm_trajectories
 
     episodes, swarms = (5, 2) if quick else (50, 8)
     data = {name: alignment_statistics(swarm_trajectories(on, spec, episodes))

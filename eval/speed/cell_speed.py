@@ -7,9 +7,9 @@ Usage::
                       [--out results]
 
 A cell is what ``mozzie-guardians-sweep`` computes for one (K_r, Γ, N_P): the configuration
-:func:`mozzie_eval.guardians_sweep.make_config` (Γ through v_T, α = 0.5; the alert channel for
-alignment) and its policy, ``RandomSwarming(k_r=0.5)`` (Table 5.3) or
-``VelocityAlignment(k_r=0)`` (§5.3.5), run by :func:`mozzie_eval.sweep.capture_probability`
+:func:`mozzie_eval.figures.guardians_sweep.make_config` (Γ through v_T, α = 0.5; the alert channel
+for alignment) and its policy, ``RandomSwarming(k_r=0.5)`` (Table 5.3) or
+``VelocityAlignment(k_r=0)`` (§5.3.5), run by :func:`mozzie_eval.common.sweep.capture_probability`
 with ``--trials`` trials on ``--workers`` processes (a pool of its own, as a single call makes
 it). ``--warmups`` lists the warm-ups (s) to time: ``default`` is the configuration's own, a
 number is passed explicitly (a later intruder means more steps per trial). One small untimed
@@ -27,9 +27,9 @@ from pathlib import Path
 from typing import Any
 
 import mozzie_envs
-from mozzie_eval.guardians_sweep import STRATEGIES, make_config, make_policy
-from mozzie_eval.io import write_json_atomic
-from mozzie_eval.sweep import capture_probability
+from mozzie_eval.common.io import write_json_atomic
+from mozzie_eval.common.sweep import capture_probability
+from mozzie_eval.figures.guardians_sweep import STRATEGIES, make_config, make_policy
 
 #: K_r of each strategy's cell: Table 5.3's default, and §5.3.5's crystallised formation.
 CELL_KR = {"random": 0.5, "alignment": 0.0}
@@ -108,7 +108,7 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     print(f"P_cap cells, Γ = {args.gamma:g}, N_P = {args.n_guardians}, {args.trials} trials, "
           f"{args.workers} workers, best of {args.repeats}")
     print(format_cells(rows))
-    report = {"script": "mozzie_eval.cell_speed", "version": mozzie_envs.__version__,
+    report = {"script": "mozzie_eval.speed.cell_speed", "version": mozzie_envs.__version__,
               "settings": {k: v for k, v in vars(args).items() if k != "out"}, "cells": rows}
     path = write_json_atomic(args.out / "cell_speed" / "cell_speed.json", report)
     print(f"wrote {path}")

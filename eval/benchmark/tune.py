@@ -41,7 +41,8 @@ v_cl < 0 (4.3), κ > 0 (4.5), N'_r, N'_θ ≥ ū_T (4.17) through (4.24), η1, �
 than its tuning stay fixed (BioInspired's saturated form (4.24), Naive's v_cl, the range
 floor and command limit).
 
-Every candidate is scored with :func:`mozzie_eval.evaluate.evaluate` on the same ``episodes``
+Every candidate is scored with :func:`mozzie_eval.benchmark.evaluate.evaluate` on the same
+``episodes``
 validation episodes, seeded ``task.seed + VALIDATION_OFFSET + t`` (the training code's
 convention; the test episodes ``task.seed + t`` are never seen), with the same policy seed:
 common random numbers, so two candidates differ only by their gains, and one candidate always
@@ -110,11 +111,11 @@ from mozzie_envs.tasks import (
     get_task,
     same_dynamics,
 )
-from mozzie_eval.evaluate import evaluate
-from mozzie_eval.extras import require_extra
-from mozzie_eval.io import read_json, remove_stale_temps, to_jsonable, write_json_atomic
-from mozzie_eval.policies import make_policy, parse_spec
-from mozzie_eval.ray_backend import add_ray_argument, open_executor
+from mozzie_eval.benchmark.evaluate import evaluate
+from mozzie_eval.benchmark.policies import make_policy, parse_spec
+from mozzie_eval.common.extras import require_extra
+from mozzie_eval.common.io import read_json, remove_stale_temps, to_jsonable, write_json_atomic
+from mozzie_eval.common.ray_backend import add_ray_argument, open_executor
 
 #: Fig. 5.9's abscissa: K_r from 0 (crystallised) to 1 in steps of 0.1.
 K_R_GRID = tuple(round(0.1 * i, 1) for i in range(11))
@@ -259,7 +260,8 @@ def _round_down(value: float) -> float:
 
 
 def spec_string(strategy: str, params: dict[str, float]) -> str:
-    """``"Name:key=value,..."`` (a :mod:`mozzie_eval.policies` spec); no params: ``"Name"``."""
+    """``"Name:key=value,..."`` (a :mod:`mozzie_eval.benchmark.policies` spec); no params:
+    ``"Name"``."""
     if not params:
         return strategy
     return f"{strategy}:" + ",".join(f"{k}={v!r}" for k, v in params.items())
@@ -477,7 +479,8 @@ def tune(task: Task | str, strategy: str, out: str | Path, *, team: str | None =
          executor: Executor | None = None) -> dict[str, Any]:
     """Tune ``strategy`` on ``task`` (see the module docstring); writes and returns the result.
 
-    ``executor`` (e.g. a :class:`~mozzie_eval.ray_backend.RayExecutor`) runs each evaluation's
+    ``executor`` (e.g. a :class:`~mozzie_eval.common.ray_backend.RayExecutor`) runs each
+    evaluation's
     episode chunks instead of ``workers`` processes; the search is the same either way."""
     task = get_task(task) if isinstance(task, str) else task
     own = strategy_team(strategy)  # validates the name
@@ -552,7 +555,7 @@ def collect_tuned(out: str | Path) -> dict[str, Any]:
 
 
 _ABOUT = ("Tuned scripted baselines, written by mozzie-tune --write-task-baselines from its "
-          "validation-episode searches (see mozzie_eval.tune).")
+          "validation-episode searches (see mozzie_eval.benchmark.tune).")
 
 
 def merge_tuned(old: dict[str, Any], new: dict[str, Any]) -> dict[str, Any]:

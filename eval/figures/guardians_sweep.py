@@ -12,7 +12,8 @@ Each cell is a configuration ``GuardiansConfig.from_nondimensional(Γ, α, N_P)`
 through the intruder speed v_T with the guardians of Table 5.1 fixed, §5.3.3; ``alert=True``
 for alignment) and a policy: ``RandomSwarming(k_r=K_r)`` with the speed-maximising W of
 ``mozzie_baselines.guardians.SPEED_MAXIMISING_W``, or ``VelocityAlignment(k_r=K_r)``.
-:func:`mozzie_eval.sweep.capture_probability` estimates P_cap with its 95 % Wilson interval (and
+:func:`mozzie_eval.common.sweep.capture_probability` estimates P_cap with its 95 % Wilson interval
+(and
 P_enctr, P_align) from ``--trials`` episodes.
 
 The figures have two panels: (a) Γ varied at N_P = ``--ref-np``; (b) N_P varied at
@@ -44,16 +45,16 @@ from typing import Any
 
 import mozzie_envs
 from mozzie_envs.guardians.config import GuardiansConfig
-from mozzie_eval.extras import require_extra
-from mozzie_eval.io import (
+from mozzie_eval.common.extras import require_extra
+from mozzie_eval.common.io import (
     check_output_dir,
     read_json,
     remove_stale_temps,
     save_figure_atomic,
     write_json_atomic,
 )
-from mozzie_eval.ray_backend import add_ray_argument, open_executor
-from mozzie_eval.sweep import CaptureResult, capture_probability, default_workers
+from mozzie_eval.common.ray_backend import add_ray_argument, open_executor
+from mozzie_eval.common.sweep import CaptureResult, capture_probability, default_workers
 
 STRATEGIES = ("random", "alignment")
 DEFAULT_KR = tuple(round(0.1 * i, 1) for i in range(10))
@@ -119,7 +120,7 @@ def cell_key(params: dict[str, Any]) -> str:
 def load_store(path: Path, strategy: str) -> dict[str, Any]:
     """The results file, or a new empty one."""
     if not path.exists():
-        return {"script": "mozzie_eval.guardians_sweep", "strategy": strategy, "runs": 0,
+        return {"script": "mozzie_eval.figures.guardians_sweep", "strategy": strategy, "runs": 0,
                 "cells": {}}
     store = read_json(path)  # ValueError naming the file if truncated or not a mapping
     if not isinstance(store.get("cells"), dict) or not all(

@@ -54,7 +54,7 @@ missing; ``pip install -e ".[bench]"`` has them all):
 * RLlib (``--rllib``, default on when ray[rllib] is importable, i.e. in RLlib's environment):
   the guardians sampled through RLlib's env runner on B = ``--rllib-envs`` copies of the plain
   PettingZoo face and on one batched core (:class:`mozzie_envs.rllib.BatchedEnvRunner`), against
-  SharedVecEnv stepped directly (:mod:`mozzie_eval.rllib_throughput`), ``--rllib-steps`` env
+  SharedVecEnv stepped directly (:mod:`mozzie_eval.speed.rllib_throughput`), ``--rllib-steps`` env
   steps a row. Writes ``<out>/throughput/rllib.json``;
 * PPO training throughput (``--ppo``, default on when stable-baselines3 is importable): the same
   SB3 PPO (:data:`PPO_HYPERPARAMETERS`, ``--ppo-timesteps`` a repetition, repetitions of the two
@@ -101,7 +101,7 @@ import numpy as np
 import mozzie_envs
 from mozzie_envs.pursuit.batch import ACT_DIM
 from mozzie_envs.pursuit.config import PursuitConfig
-from mozzie_eval.io import write_json_atomic
+from mozzie_eval.common.io import write_json_atomic
 
 DEFAULT_SIZES = (1, 32, 1024, 8192)
 ENVS = ("pursuit", "guardians")
@@ -596,10 +596,11 @@ def memory_child(num_envs: int, steps: int) -> None:
 
 def measure_memory(num_envs: int, steps: int, timeout: float = 600.0) -> dict[str, Any]:
     """Run :func:`memory_child` in a fresh interpreter; its result, or ``{"skipped": reason}``."""
-    root = Path(__file__).resolve().parent.parent
+    root = Path(__file__).resolve().parents[2]  # the checkout (eval/speed/ is two below)
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(root), env.get("PYTHONPATH")]))
-    code = f"from mozzie_eval.throughput import memory_child; memory_child({num_envs}, {steps})"
+    code = (f"from mozzie_eval.speed.throughput import memory_child; "
+            f"memory_child({num_envs}, {steps})")
     try:
         proc = subprocess.run([sys.executable, "-c", code], cwd=root, env=env, text=True,
                               capture_output=True, timeout=timeout, check=False)
@@ -993,7 +994,7 @@ def run_pursuit(args: argparse.Namespace, machine: dict[str, Any]) -> dict[str, 
           "(median), random normalised actions")
     print(format_rows(rows, peer))
     report = {
-        "script": "mozzie_eval.throughput",
+        "script": "mozzie_eval.speed.throughput",
         "version": mozzie_envs.__version__,
         "machine": machine,
         "config": config.to_dict(),
@@ -1031,7 +1032,7 @@ def run_guardians(args: argparse.Namespace, machine: dict[str, Any],
         print("guardians_v1.parallel_env (PettingZoo, dictionaries), B = 1:")
         print(format_rows(face, None))
     report = {
-        "script": "mozzie_eval.throughput",
+        "script": "mozzie_eval.speed.throughput",
         "version": mozzie_envs.__version__,
         "machine": machine,
         "config": config.to_dict(),
@@ -1056,27 +1057,27 @@ def run_np_curve(args: argparse.Namespace) -> list[dict[str, Any]] | None:
           "turn (median), random actions")
     print(format_np_curve(rows))
     path = write_json_atomic(args.out / "throughput" / "np_curve.json",
-                             {"script": "mozzie_eval.throughput",
+                             {"script": "mozzie_eval.speed.throughput",
                               "version": mozzie_envs.__version__, "rows": rows})
     print(f"wrote {path}")
     return rows
 
 
 def run_rllib(args: argparse.Namespace) -> dict[str, Any]:
-    """Time RLlib's sampling of the guardians (:func:`mozzie_eval.rllib_throughput.run_rllib`:
+    """Time RLlib's sampling of the guardians (:func:`mozzie_eval.speed.rllib_throughput.run_rllib`:
     the plain face, the batched core, SharedVecEnv) at each ``--rllib-envs``, print it, write
     rllib.json; ``{"skipped": reason}`` without ``--rllib``."""
     if not args.rllib:
         print("RLlib sampling skipped (--no-rllib, or ray[rllib] is not installed)")
         return {"skipped": "--no-rllib or ray[rllib] not installed"}
-    from mozzie_eval import rllib_throughput
+    from mozzie_eval.speed import rllib_throughput
 
     rows = [row for num_envs in args.rllib_envs
             for row in _rllib_rows(rllib_throughput.run_rllib(args.rllib_steps, num_envs))]
     print(f"guardians sampled through RLlib's env runner (N_P=10, K=10, alert on, random "
           f"actions, {args.rllib_steps} env steps a row) against SharedVecEnv stepped directly:")
     print(rllib_throughput.format_rows(rows))
-    report = {"script": "mozzie_eval.throughput", "version": mozzie_envs.__version__,
+    report = {"script": "mozzie_eval.speed.throughput", "version": mozzie_envs.__version__,
               "steps": args.rllib_steps, "rows": rows}
     path = write_json_atomic(args.out / "throughput" / "rllib.json", report)
     print(f"wrote {path}")
@@ -1097,7 +1098,7 @@ def run_summary(args: argparse.Namespace, out: dict[str, Any]) -> dict[str, Any]
     print("targets (all numbers from this run):")
     print(format_targets(targets))
     summary = {
-        "script": "mozzie_eval.throughput",
+        "script": "mozzie_eval.speed.throughput",
         "version": mozzie_envs.__version__,
         "machine": out["machine"],
         "settings": vars(args),

@@ -40,10 +40,10 @@ import numpy as np
 import mozzie_envs
 from mozzie_envs.guardians.batch import GuardiansBatch
 from mozzie_envs.guardians.config import GuardiansConfig
-from mozzie_eval.extras import require_extra
-from mozzie_eval.io import read_json, save_figure_atomic, write_json_atomic
-from mozzie_eval.ray_backend import add_ray_argument, open_executor
-from mozzie_eval.sweep import default_workers
+from mozzie_eval.common.extras import require_extra
+from mozzie_eval.common.io import read_json, save_figure_atomic, write_json_atomic
+from mozzie_eval.common.ray_backend import add_ray_argument, open_executor
+from mozzie_eval.common.sweep import default_workers
 
 DEFAULT_KR = tuple(round(0.1 * i, 1) for i in range(1, 10))
 DEFAULT_W_RANGE = (0.1, 20.0, 25)
@@ -223,7 +223,7 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     folder = args.out / "swarm_speed"
     config = swarming_config(args.settle, args.measure)
     report = {
-        "script": "mozzie_eval.swarm_speed", "version": mozzie_envs.__version__,
+        "script": "mozzie_eval.figures.swarm_speed", "version": mozzie_envs.__version__,
         "settings": {"envs": args.envs, "settle": args.settle, "measure": args.measure,
                      "seed": args.seed, "w_units": "rad/sqrt(s), theta += W sqrt(dt) N(0,1)"},
         "config": config.to_dict(), "rows": rows,
