@@ -64,7 +64,10 @@ class _MovedFinder(importlib.abc.MetaPathFinder):
         if package != __name__ or name not in MOVED:
             return None
         new = f"{__name__}.{MOVED[name]}.{name}"
-        return importlib.machinery.ModuleSpec(fullname, _MovedLoader(fullname, new))
+        # The new file as origin: ``python -m <old name>`` sets sys.argv[0] from it.
+        origin = importlib.util.find_spec(new).origin
+        return importlib.machinery.ModuleSpec(fullname, _MovedLoader(fullname, new),
+                                              origin=origin)
 
 
 if not any(isinstance(finder, _MovedFinder) for finder in sys.meta_path):

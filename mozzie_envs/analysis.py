@@ -329,7 +329,7 @@ def pursuit_force(r_rel, v_rel, c, b, accel_limit):
 
 def potential(rho, accel_limit, k_c=None):
     """Potential U(ρ) of the central force (5.10): ū_P ρ when k_c is None (always saturated, as
-    §5.3.1 assumes), else Remark 5.1's k_c ρ²/2 for |ρ| < ū_P/k_c and ū_P (ρ − ū_P/(2k_c))
+    §5.3.1 assumes), else Remark 5.1's k_c ρ²/2 for abs(ρ) < ū_P/k_c and ū_P (ρ − ū_P/(2k_c))
     beyond (continuous at ρ = ū_P/k_c)."""
     rho, u = _f(rho), _f(accel_limit)
     if k_c is None:
@@ -451,9 +451,11 @@ def certificate_captures(r_rel, v_rel, c, rho_s, intruder_accel=0.0):
         with ∫h = 1/c, so ‖r_f(t)‖ ≤ ū_T/c for any ‖a_T‖ ≤ ū_T (equality for a constant push:
         the spring's steady lag). Hence ‖r(t)‖ ≤ √(2V(t0)) + ū_T/c < ρ_s when
         V(t0) < ½(ρ_s − ū_T/c)².
+
     (ii) Saturated (β < 1), ‖βbv‖ ≥ ū_P − c‖r‖, so cV̇ ≤ ‖v‖(ū_T − ū_P + c‖r‖) < 0 wherever
-        ‖r‖ < (ū_P − ū_T)/c (≥ ρ_s − ū_T/c under (5.3)): full thrust only drains V.
-    (i) and (ii) bound each regime; that their alternation keeps ‖r‖ < ρ_s is checked by
+         ‖r‖ < (ū_P − ū_T)/c (≥ ρ_s − ū_T/c under (5.3)): full thrust only drains V.
+
+    The two bound each regime; that their alternation keeps ‖r‖ < ρ_s is checked by
     simulation against the worst intruders we could script (pushing away along r, pumping
     along v, turning), from states across the accepted set. Needs ū_T < cρ_s.
     """

@@ -42,6 +42,7 @@ Observation space — ``Box(-inf, inf, (4 + 7K + 2D,), float32)``
     + 0–1          applied, a/ū_P (D = latency/dt of them, oldest first;
                    D = 0 otherwise): the state of the delayed actuation
     =============  ==========================================================  ======
+
     ``full_observation=True`` (an ablation) perceives every agent at any range and always
     recognises the intruder. :mod:`mozzie_envs.guardians.layout` unpacks these arrays.
 
@@ -105,63 +106,64 @@ Infos
     one dict.
 
 Arguments (all fields of :class:`mozzie_envs.guardians.GuardiansConfig`)
-    ================  ===========  ======================================================
-    name              default      meaning (source)
-    ================  ===========  ======================================================
-    n_guardians       10           N_P (Table 5.1)
-    accel_limit       2.7          ū_P, m/s² (Table 5.1)
-    rho_s             1.0          perceptual range ρ_s, m (Table 5.1)
-    rho_p             0.5          close-encounter range ρ_p, m (Table 5.1)
-    intruder_speed    3.0          v_T, m/s (Table 5.1)
-    n_intruders       1            N_T (Table 5.1)
-    dt                0.02         control step, s
-    latency           0.0          actuation latency τ, s, whole steps (§5.4.1: 0.17)
-    observe_in_flight False        observations end with the commands in flight
-    max_time          None         horizon, s (None: long enough for every pass)
-    warmup            10.0         earliest arrival at O, s
-    arrival_spread    5.0          spread of the arrival time, s
-    intruder_distance 8.0          appearance distance and area radius, m
-    intruder_azimuth  None         ψ, rad (None: uniform)
-    intruder_offset   0.0          distance of the path from O, m
-    capture           None         "energy" (§5.3.3), "robust" or "hold" (Definition 5.1);
-                                   None: by the intruders (see Episode end)
-    capture_gain      None         c of the certificate (None: ū_P/ρ_s, (5.3))
-    hold_time         3.0          "hold": time to stay within ρ_s, s
-    k_neighbors       10           K neighbour slots
-    full_observation  False        ablation: perceive all, always recognise
-    alert             False        one-bit alert channel (§5.3.5)
-    phi1              None         sender cone φ1, degrees (5.29)
-    phi2              None         receiver cone φ2, degrees (5.30)
-    alert_range       None         channel range, m (None: ρ_s)
-    alert_delay       0            channel delay, steps
-    alert_drop        0.0          probability a link drops a bit
-    control           "full"       "full": the action steers always; "strategy": (5.9),
-                                   pursuit (5.5) once an intruder is recognised
-    pursuit_c         None         c of that pursuit (None: the certificate's c, ū_P/ρ_s)
-    pursuit_b         None         b of that pursuit (None: 4√c, damping ratio 2)
-    guardian_init     None         explicit positions/velocities (None: initial_layout)
-    initial_layout    "disc"       at rest, uniform in a disc drawn per episode (the formed
-                                   swarm's size: steady state at arrival), or "ring"
-    initial_radius    None         layout radius, m (None: 0.42ρ_s√N_P disc, ρ_p ring)
-    accel_bias        None         acceleration disturbance (§5.4.2)
-    intruders         "random"     "random", "schedule", "grouped", "adaptive", "agents"
-    intruder_schedule None         explicit arrival times (s) and azimuths (rad)
-    intruder_accel_limit 1.0       ū_T, intruder acceleration bound, m/s²
-    intruder_sense_range None      intruder perceptual range, m (None: ρ_s)
-    intruder_k_neighbors 10        neighbour slots of an intruder
-    intrusion_radius  0.1          reaching O means passing this close, m
-    reward            "capture"    "capture" or "payoff" (§6.2.3)
-    eta               0.5          η, capture cost to the intruders (Fig. 6.1)
-    payoff_tau        inf          τ of V_int (6.2), s
-    capture_reward    1.0          reward per capture
-    encounter_reward  0.0          reward per first close encounter
-    station_cost      0.0          shaping: cost/s of mean (‖r_i‖/ρ_s)² ("capture" reward)
-    certificate_shaping 0.0        shaping: potential-based, Φ from Prop. 5.2's V ("capture")
-    formation_shaping 0.0          shaping: potential-based, Φ_f = −mean (‖r_i‖/ρ_s)²
-    shaping_gamma     1.0          γ of the shaping terms γΦ(s′) − Φ(s)
-    shaping_potential "escape"     "escape" (version 1's potentials) or "absorbing" (0 at
-                                   the end of an episode)
-    ================  ===========  ======================================================
+    ====================  ===========  ==========================================================
+    name                  default      meaning (source)
+    ====================  ===========  ==========================================================
+    n_guardians           10           N_P (Table 5.1)
+    accel_limit           2.7          ū_P, m/s² (Table 5.1)
+    rho_s                 1.0          perceptual range ρ_s, m (Table 5.1)
+    rho_p                 0.5          close-encounter range ρ_p, m (Table 5.1)
+    intruder_speed        3.0          v_T, m/s (Table 5.1)
+    n_intruders           1            N_T (Table 5.1)
+    dt                    0.02         control step, s
+    latency               0.0          actuation latency τ, s, whole steps (§5.4.1: 0.17)
+    observe_in_flight     False        observations end with the commands in flight
+    max_time              None         horizon, s (None: long enough for every pass)
+    warmup                10.0         earliest arrival at O, s
+    arrival_spread        5.0          spread of the arrival time, s
+    intruder_distance     8.0          appearance distance and area radius, m
+    intruder_azimuth      None         ψ, rad (None: uniform)
+    intruder_offset       0.0          distance of the path from O, m
+    capture               None         "energy" (§5.3.3), "robust" or "hold" (Definition 5.1);
+                                       None: by the intruders (see Episode end)
+    capture_gain          None         c of the certificate (None: ū_P/ρ_s, (5.3))
+    hold_time             3.0          "hold": time to stay within ρ_s, s
+    k_neighbors           10           K neighbour slots
+    full_observation      False        ablation: perceive all, always recognise
+    alert                 False        one-bit alert channel (§5.3.5)
+    phi1                  None         sender cone φ1, degrees (5.29)
+    phi2                  None         receiver cone φ2, degrees (5.30)
+    alert_range           None         channel range, m (None: ρ_s)
+    alert_delay           0            channel delay, steps
+    alert_drop            0.0          probability a link drops a bit
+    control               "full"       "full": the action steers always; "strategy": (5.9),
+                                       pursuit (5.5) once an intruder is recognised
+    pursuit_c             None         c of that pursuit (None: the certificate's c, ū_P/ρ_s)
+    pursuit_b             None         b of that pursuit (None: 4√c, damping ratio 2)
+    guardian_init         None         explicit positions/velocities (None: initial_layout)
+    initial_layout        "disc"       at rest, uniform in a disc drawn per episode (the formed
+                                       swarm's size: steady state at arrival), or "ring"
+    initial_radius        None         layout radius, m (None: 0.42ρ_s√N_P disc, ρ_p ring)
+    accel_bias            None         acceleration disturbance (§5.4.2)
+    intruders             "random"     "random", "schedule", "grouped", "adaptive", "agents"
+    intruder_schedule     None         explicit arrival times (s) and azimuths (rad)
+    intruder_accel_limit  1.0          ū_T, intruder acceleration bound, m/s²
+    intruder_sense_range  None         intruder perceptual range, m (None: ρ_s)
+    intruder_k_neighbors  10           neighbour slots of an intruder
+    intrusion_radius      0.1          reaching O means passing this close, m
+    reward                "capture"    "capture" or "payoff" (§6.2.3)
+    eta                   0.5          η, capture cost to the intruders (Fig. 6.1)
+    payoff_tau            inf          τ of V_int (6.2), s
+    capture_reward        1.0          reward per capture
+    encounter_reward      0.0          reward per first close encounter
+    station_cost          0.0          shaping: cost/s of mean (‖r_i‖/ρ_s)² ("capture" reward)
+    certificate_shaping   0.0          shaping: potential-based, Φ from Prop. 5.2's V ("capture")
+    formation_shaping     0.0          shaping: potential-based, Φ_f = −mean (‖r_i‖/ρ_s)²
+    shaping_gamma         1.0          γ of the shaping terms γΦ(s′) − Φ(s)
+    shaping_potential     "escape"     "escape" (version 1's potentials) or "absorbing" (0 at
+                                       the end of an episode)
+    ====================  ===========  ==========================================================
+
     ``GuardiansConfig.from_nondimensional(gamma, alpha, n_guardians)`` builds a config from Γ and α
     of (5.2), Γ set through the intruder speed v_T with the guardians of Table 5.1 kept (§5.3.3);
     the config reports ``gamma``, ``alpha``, ``gamma_prime`` (5.28) and ``v0`` (5.6).

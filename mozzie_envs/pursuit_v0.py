@@ -24,6 +24,7 @@ Observation space — ``Box(-inf, inf, (5,), float32)``
     3      own velocity along ê_r (toward the other)     m/s
     4      own velocity along ê_θ = ẑ × ê_r              m/s
     =====  ============================================  =====
+
     The pursuer's indices 0–2 carry the noise model (``noise``: Table 4.1 for "hovercraft");
     its own velocity is exact (an IMU). The target observes the same x without noise, in its own
     LOS frame (ê'_r = −ê_r, which leaves x unchanged), and its own velocity in that frame.
@@ -82,6 +83,7 @@ Arguments (all fields of :class:`mozzie_envs.pursuit.PursuitConfig`)
     range_weight          0.1          reward weight of r² dt
     capture_reward        10.0         reward at capture ("intercept")
     ====================  ===========  =================================================
+
     Random starts put the pursuer at rest at O and the target at a uniform bearing.
 
 Bad input

@@ -91,7 +91,7 @@ def test_damaged_json_names_the_file(tmp_path, text, match):
 
 
 def test_truncated_report_cache_is_recomputed(tmp_path):
-    from mozzie_eval.benchmark.report import Cache
+    from mozzie_eval.benchmark.report_cache import Cache
 
     path = tmp_path / "cache.json"
     path.write_text('{"k": ')

@@ -17,7 +17,8 @@ from mozzie_envs.guardians.config import GuardiansConfig
 from mozzie_eval.common.io import to_jsonable
 from mozzie_eval.common.sweep import capture_probability, chunk_policy_seed, wilson_interval
 from mozzie_eval.figures import capture_regions, guardians_sweep, swarm_speed
-from mozzie_eval.speed import throughput
+from mozzie_eval.speed import peers, targets, throughput, timing
+from mozzie_eval.speed import ppo as ppo_throughput
 
 #: Short episodes: the intruder appears at t = 0 and reaches O within 3–4 s.
 SHORT = {"warmup": 3.0, "intruder_distance": 3.0, "arrival_spread": 1.0}
@@ -221,14 +222,14 @@ def test_b_curve_is_the_median_of_the_rounds_ratios():
     medians would not see through it."""
     base = _timed_row(10, [1.0, 2.0, 1.0, 2.0, 1.0])  # rounds 2 and 4 ran under load
     large = _timed_row(80, [8.0, 16.0, 8.0, 16.0, 8.0 / 0.9])  # 8x the work: ratio 1, 1, ..., 0.9
-    ratio, (low, high) = throughput.paired_ratio(large, base)
+    ratio, (low, high) = timing.paired_ratio(large, base)
     assert ratio == pytest.approx(1.0) and low == pytest.approx(0.9) and high == pytest.approx(1.0)
-    both = throughput.evaluate_targets(None, [base | {"num_envs": 1024},
-                                             large | {"num_envs": 8192}], None, None, None)
+    both = targets.evaluate_targets(None, [base | {"num_envs": 1024},
+                                          large | {"num_envs": 8192}], None, None, None)
     curve = next(t for t in both if "does not fall" in t["name"])
     assert curve["status"] == "PASS" and "median of 5 rounds" in curve["detail"]
     sequential = _timed_row(80, [8.0, 16.0, 8.0, 16.0, 16.0], interleaved=False)
-    value, interval = throughput.paired_ratio(sequential, base)
+    value, interval = timing.paired_ratio(sequential, base)
     assert interval is None and value == pytest.approx(sequential["agent_steps_per_s"]
                                                       / base["agent_steps_per_s"])
 
@@ -287,15 +288,15 @@ def test_throughput_missing_peers_skip_with_a_reason(monkeypatch, capsys):
     monkeypatch.setattr(importlib.util, "find_spec",
                         lambda name, *a: None if name == "mpe2" else real_find_spec(name, *a))
     args = throughput.parse_args(["--no-memory", "--repeats", "1"])
-    assert "mpe2 is not installed" in throughput.run_mpe(args)["skipped"]
+    assert "mpe2 is not installed" in peers.run_mpe(args)["skipped"]
 
     def missing(config, num_envs, seed):
         raise ModuleNotFoundError("No module named 'mozzie_envs.sb3'")
 
-    for name in list(throughput.PPO_BACKENDS):
-        monkeypatch.setitem(throughput.PPO_BACKENDS, name, (name, missing))
+    for name in list(ppo_throughput.PPO_BACKENDS):
+        monkeypatch.setitem(ppo_throughput.PPO_BACKENDS, name, (name, missing))
     if args.ppo:  # stable-baselines3 importable
-        ppo = throughput.run_ppo(args)
+        ppo = ppo_throughput.run_ppo(args)
         assert ppo["ratio"] is None and all("ModuleNotFoundError" in b["skipped"]
                                             for b in ppo["backends"].values())
     out = capsys.readouterr().out

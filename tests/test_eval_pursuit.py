@@ -22,6 +22,7 @@ from mozzie_eval.common.io import (
 from mozzie_eval.common.rollout import rollout
 from mozzie_eval.figures import pursuit_table
 from mozzie_eval.speed import throughput
+from mozzie_eval.speed.targets import evaluate_targets, format_targets
 
 CONDITIONS = {"ideal", "saturated", "saturated+noise", "near_miss"}
 LAWS = {"BioInspired", "PartialStability", "SlidingMode", "Naive1", "Naive2", "PurePursuit",
@@ -221,7 +222,7 @@ def test_throughput_targets_are_checked_on_one_runs_numbers():
 
     mpe = {"rows": [{"num_envs": 1, "env_steps_per_s": 500.0, "agent_steps_per_s": 5_500.0}]}
     memory = {"num_envs": 8192, "peak_growth_bytes": 2**29, "final_growth_bytes": 2**28}
-    targets = throughput.evaluate_targets(
+    targets = evaluate_targets(
         rows(b32=9e6, b1024=6e5, b8192=4e5), rows(b1=1e4, b1024=2e5, b8192=1.9e5),
         rows(b1=3e3), mpe, memory)
     assert [t["status"] for t in targets] == ["PASS", "FAIL", "PASS", "PASS", "PASS"]
@@ -230,11 +231,11 @@ def test_throughput_targets_are_checked_on_one_runs_numbers():
     assert targets[2]["value"] == pytest.approx(0.95)  # the B curve: 8192 over 1024
     assert targets[3]["value"] == 6e5  # the best B >= 1024, not the B = 32 row
     assert targets[4]["value"] == 0.5
-    failing = throughput.evaluate_targets(rows(b1024=4e5), rows(b1024=2e5, b8192=1e5), None,
-                                          None, {**memory, "peak_growth_bytes": 2**30})
+    failing = evaluate_targets(rows(b1024=4e5), rows(b1024=2e5, b8192=1e5), None,
+                               None, {**memory, "peak_growth_bytes": 2**30})
     assert [t["status"] for t in failing] == ["SKIP", "SKIP", "FAIL", "FAIL", "FAIL"]
     assert failing[2]["value"] == pytest.approx(0.5)
-    text = throughput.format_targets(targets + failing)
+    text = format_targets(targets + failing)
     assert text.count("PASS") == 4 and "target ≥ 300×" in text and "target < 1 GiB" in text
     assert "0.95× (target ≥ 0.9×)" in text
 

@@ -11,7 +11,7 @@ import pytest
 
 from mozzie_envs.tasks import get_task
 from mozzie_eval.benchmark.evaluate import evaluate
-from mozzie_eval.benchmark.report import DEFAULT_TRAIN_TASK, quick_train
+from mozzie_eval.benchmark.report_quick import DEFAULT_TRAIN_TASK, quick_train
 
 #: A small budget of the quick recipe: seeds 0 and 1 capture every validation target by here
 #: (seeds 0–7 of the recipe's full 250,000 by 175,000; train/hyperparams/ppo.yml).

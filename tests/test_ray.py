@@ -123,3 +123,17 @@ def test_ray_open_executor_picks_the_backend(ray_session):
         assert isinstance(executor, RayExecutor) and executor.workers >= 1
     with pytest.raises(ValueError, match="ray=''"):
         RayExecutor("")
+
+
+def _ray_tutorial_blocks():
+    from test_readme import RAY_TUTORIALS, ROOT, python_blocks
+    return [pytest.param(page, index, code, id=f"{page.relative_to(ROOT).as_posix()}-{index}")
+            for page in RAY_TUTORIALS for index, code in enumerate(python_blocks(page))]
+
+
+@pytest.mark.parametrize(("page", "index", "code"), _ray_tutorial_blocks())
+def test_ray_and_rllib_tutorials_run_as_scripts(page, index, code, tmp_path):
+    """The tutorials that need Ray (docs/tutorials/rllib.md, ray_sweep.md) run as scripts."""
+    pytest.importorskip("ray.rllib", reason="RLlib is not installed (pip install ray[rllib])")
+    from test_readme import run_block
+    run_block(page, index, code, tmp_path)

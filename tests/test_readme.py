@@ -1,8 +1,9 @@
 """The README and the documentation pages.
 
-Every ```python block of README.md and of the pages docs/*.md (not the generated docs/benchmark/)
-runs as a script, outside the checkout; and the README states no figure about a run: those come
-from generated files, which it links or which fill its marked sections.
+Every ```python block of README.md, of the pages docs/*.md (not the generated docs/benchmark/) and
+of the tutorials docs/tutorials/*.md runs as a script, outside the checkout; and the README states
+no figure about a run: those come from generated files, which it links or which fill its marked
+sections.
 """
 
 from __future__ import annotations
@@ -17,8 +18,13 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
-#: The Markdown files whose ```python blocks run: the README, then the documentation pages.
-PAGES = [README, *sorted((ROOT / "docs").glob("*.md"))]
+#: The tutorials that need Ray (the ``rllib`` extra, an environment of its own): they run in
+#: tests/test_ray.py, in that environment.
+RAY_TUTORIALS = [ROOT / "docs" / "tutorials" / name for name in ("rllib.md", "ray_sweep.md")]
+#: The Markdown files whose ```python blocks run: the README, the documentation pages and the
+#: tutorials (but those of RAY_TUTORIALS).
+PAGES = [README, *sorted((ROOT / "docs").glob("*.md")),
+         *sorted(set((ROOT / "docs" / "tutorials").glob("*.md")) - set(RAY_TUTORIALS))]
 #: Seconds a block may take (each is a short example; the slowest trains one PPO rollout).
 TIME_LIMIT = 240
 
@@ -38,8 +44,8 @@ def test_readme_has_python_blocks():
     assert len(BLOCKS) >= 6
 
 
-@pytest.mark.parametrize(("page", "index", "code"), BLOCKS)
-def test_block_runs_as_a_script(page, index, code, tmp_path):
+def run_block(page: Path, index: int, code: str, tmp_path: Path) -> None:
+    """Run one ```python block as a user's script, from an empty folder; fail with its stderr."""
     script = tmp_path / f"block_{index}.py"
     script.write_text(code, encoding="utf-8")
     # Run from an empty folder, as a user's script: only the installed packages are importable.
@@ -49,6 +55,11 @@ def test_block_runs_as_a_script(page, index, code, tmp_path):
                             capture_output=True, text=True, timeout=TIME_LIMIT)
     name = page.relative_to(ROOT).as_posix()
     assert result.returncode == 0, f"{name} block {index}:\n{code}\n{result.stderr}"
+
+
+@pytest.mark.parametrize(("page", "index", "code"), BLOCKS)
+def test_block_runs_as_a_script(page, index, code, tmp_path):
+    run_block(page, index, code, tmp_path)
 
 
 # ------------------------------------------------------------------------ no run figures

@@ -90,6 +90,8 @@ def test_bad_input_raises(tmp_path, monkeypatch):
         rec.record("pursuit-intercept", "BioInspired", max_seconds=0)
     with pytest.raises(ValueError, match="frames"):
         rec.write_gif([], tmp_path / "x.gif", 30)
+    with pytest.raises(ValueError, match="mating-swarm-v0.*no renderer"):
+        rec.main(["--task", "mating-swarm", "--policy", "Chapter3Male", "--out", str(tmp_path)])
     monkeypatch.setattr(rec.shutil, "which", lambda name: None)
     with pytest.raises(ValueError, match="ffmpeg"):
         rec.main(["--task", "pursuit-intercept", "--policy", "BioInspired",

@@ -14,7 +14,14 @@ pytest.importorskip("stable_baselines3")
 pytest.importorskip("matplotlib")
 
 from mozzie_envs.tasks import get_task  # noqa: E402
-from mozzie_eval.benchmark import report  # noqa: E402
+from mozzie_eval.benchmark import (  # noqa: E402
+    report,
+    report_curves,
+    report_quick,
+    report_runs,
+    report_sweeps,
+    report_tables,
+)
 
 TASKS = ("pursuit-intercept", "guardians-gamma0.9", "guardians-vs-intruders")
 TINY_TRAINING = ["n_envs=2", "n_steps=64", "batch_size=64", "eval_freq=0", "eval_episodes=2",
@@ -42,7 +49,7 @@ def test_report_covers_every_task_with_baselines_and_the_quick_run(tiny_report):
     assert kinds.count("learned") == 1  # the quick PPO run (--train-seeds 1)
     quick = data["quick_training"]
     assert [s["seed"] for s in quick["seeds"]] == [0]
-    assert quick["learned"] == sum(s["p_cap"] >= report.LEARNED_P_CAP for s in quick["seeds"])
+    assert quick["learned"] == sum(s["p_cap"] >= report_quick.LEARNED_P_CAP for s in quick["seeds"])
     assert "## The quick run" in text and "of 1 seeds learned" in text
     assert all(r["episodes"] == 2 for r in rows)
     game = data["sections"][f"{get_task('guardians-vs-intruders').id}/game"]
@@ -110,17 +117,17 @@ def test_reproduce_command_of_recorded_argv(tmp_path):
     def run_with(argv, folder):
         folder.mkdir(parents=True)
         (folder / "run.json").write_text(json.dumps({"argv": argv, "timesteps": 64}))
-        return report.Run(task="pursuit-intercept-v1", team="pursuer", algo="ppo", seed=0,
+        return report_runs.Run(task="pursuit-intercept-v1", team="pursuer", algo="ppo", seed=0,
                           model=folder / "model.zip", folder=folder, timesteps=64)
 
     sb3 = run_with(["/src/train/sb3.py", "--task", "pursuit-noisy", "--seed", "0"], tmp_path / "a")
     game = run_with(["/venv/bin/mozzie-game", "--rounds", "1"], tmp_path / "g" / "round0_guardians")
     (tmp_path / "g" / "game.json").write_text("{}")
-    assert report.reproduce_command(sb3) == "mozzie-train --task pursuit-noisy --seed 0"
-    assert report.reproduce_command(game) == "mozzie-game --rounds 1"
+    assert report_runs.reproduce_command(sb3) == "mozzie-train --task pursuit-noisy --seed 0"
+    assert report_runs.reproduce_command(game) == "mozzie-game --rounds 1"
     python = run_with(["/usr/bin/pytest"], tmp_path / "g2" / "round1_intruders")
     (tmp_path / "g2" / "game.json").write_text("{}")
-    assert report.reproduce_command(python).startswith("# ")
+    assert report_runs.reproduce_command(python).startswith("# ")
 
 
 def test_report_lists_the_models_before_loading_them(tiny_report, capsys):
@@ -138,11 +145,11 @@ def test_runs_of_an_older_task_version_are_evaluated_on_the_current_one(tmp_path
     (folder / "model.zip").write_bytes(b"")
     (folder / "run.json").write_text(json.dumps({"task": {"id": "pursuit-intercept-v0"},
                                                  "team": "pursuer", "algo": "ppo"}))
-    run, = report.find_runs([tmp_path])
+    run, = report_runs.find_runs([tmp_path])
     assert run.stale and run.task_name == "pursuit-intercept"
     assert "trained on pursuit-intercept-v0" in run.label
     seen = []
-    rows = report.side_rows(get_task("pursuit-intercept"), "pursuer", [run],
+    rows = report_tables.side_rows(get_task("pursuit-intercept"), "pursuer", [run],
                             lambda task, spec, team, label=None: seen.append((task.id, label))
                             or {"policy": label or spec})
     assert rows[-1]["kind"] == "learned" and seen[-1] == ("pursuit-intercept-v1", run.label)
@@ -162,9 +169,9 @@ def test_learning_curves_draw_the_best_tuned_scripted_baseline():
         task = get_task(name)
         entries = [e for e in tuned[name]["baselines"] if e["team"] == task.team]
         expected = max(e["validation"]["estimate"] for e in entries)
-        best = report.tuned_best(task.id, task.team)
+        best = report_curves.tuned_best(task.id, task.team)
         assert best["validation"]["estimate"] == expected
-    assert report.tuned_best("guardians-gamma0.9-v0", "guardians") is None
+    assert report_curves.tuned_best("guardians-gamma0.9-v0", "guardians") is None
 
 
 def test_learning_curves_are_read_against_the_best_bio_the_planner_and_the_ceiling():
@@ -178,25 +185,25 @@ def test_learning_curves_are_read_against_the_best_bio_the_planner_and_the_ceili
             row("Planner:r_min=0.1", "planner", 0.777), row("PPO seed0", "learned", 0.9)]
     ceilings = {task.id: {"bounds": {"omniscient": {"bound": {"estimate": 1.0}},
                                      "own-sight": {"bound": {"estimate": 0.866}}}}}
-    lines = report.reference_lines(task.id, "guardians", {f"{task.id}/guardians": rows},
+    lines = report_curves.reference_lines(task.id, "guardians", {f"{task.id}/guardians": rows},
                                    ceilings)
     assert [(value, style) for _, value, style in lines] == [(0.357, ":"), (0.777, "--"),
                                                              (1.0, "-.")]
     assert "Orbiting (tuned) 0.357" in lines[0][0] and "Planner 0.777" in lines[1][0]
     assert "omniscient" in lines[2][0]
     # Without the report's section: the best tuned baseline's validation score, no ceiling.
-    fallback = report.reference_lines(task.id, "guardians", None, None)
+    fallback = report_curves.reference_lines(task.id, "guardians", None, None)
     assert len(fallback) == 1 and fallback[0][0].startswith("best tuned scripted")
 
 
 def test_a_learned_swarm_is_swept_in_its_own_track(tmp_path):
     from pathlib import Path
 
-    sweep_task = get_task(report.SWEEP_TASK)
+    sweep_task = get_task(report_sweeps.SWEEP_TASK)
     for task_id, control in (("guardians-strategy-gamma0.5-v1", "strategy"),
                              ("guardians-gamma0.5-v1", "full")):
-        run = report.Run(task=task_id, team="guardians", algo="ppo", seed=0,
+        run = report_runs.Run(task=task_id, team="guardians", algo="ppo", seed=0,
                          model=Path("m.zip"), folder=tmp_path, timesteps=1)
-        base = report._sweep_base(run, sweep_task)
+        base = report_sweeps._sweep_base(run, sweep_task)
         assert base.config.control == control
         assert base.config.intruder_speed == sweep_task.config.intruder_speed

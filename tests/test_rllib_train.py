@@ -216,7 +216,7 @@ def test_rllib_batched_runner_samples_one_core(ray_session):
 def test_rllib_run_directories_are_found_by_the_report(tmp_path):
     """The report lists a train.rllib run once per team and evaluates its latest actor."""
     torch = pytest.importorskip("torch")
-    from mozzie_eval.benchmark.report import find_runs, reproduce_command
+    from mozzie_eval.benchmark.report_runs import find_runs, reproduce_command
 
     task = get_task("guardians-gamma0.9")
     run = tmp_path / "runs" / task.id / "rllib_ppo_seed3"

@@ -28,6 +28,7 @@ from mozzie_envs.tasks import (
     tuned_entries,
 )
 from mozzie_eval.benchmark import tune as tune_mod
+from mozzie_eval.benchmark import tune_space
 from mozzie_eval.benchmark.evaluate import evaluate
 from mozzie_eval.benchmark.policies import make_policy, parse_spec
 
@@ -54,7 +55,7 @@ def test_grid_and_cma_give_a_valid_spec_within_bounds(tmp_path, short_grid):
     name, kwargs = parse_spec(result["spec"])
     assert name == "RandomSwarming" and kwargs == result["params"]
     make_policy(result["spec"], "guardians", TASK.config).bind(TASK.config)  # playable
-    space = tune_mod.search_space("RandomSwarming", TASK.config)
+    space = tune_space.search_space("RandomSwarming", TASK.config)
     for record in result["history"]:
         for key, value in record["params"].items():
             low, high = space[key]
@@ -175,16 +176,16 @@ def test_resume_with_other_settings_is_refused(tmp_path):
 
 def test_decode_respects_bounds_and_feasibility():
     config = TASK.config
-    for strategy in tune_mod.GUARDIAN_STRATEGIES:
-        space = tune_mod.search_space(strategy, config)
+    for strategy in tune_space.GUARDIAN_STRATEGIES:
+        space = tune_space.search_space(strategy, config)
         for x in ([-1.0] * len(space), [2.0] * len(space), [0.5] * len(space)):
-            params = tune_mod.decode(strategy, x, config)
+            params = tune_space.decode(strategy, x, config)
             assert set(params) == set(space)
             for key, value in params.items():
                 assert space[key][0] <= value <= space[key][1]
-            make_policy(tune_mod.spec_string(strategy, params), "guardians",
+            make_policy(tune_space.spec_string(strategy, params), "guardians",
                         config).bind(config)  # feasible: the strategy accepts it
-    assert tune_mod.search_space("RandomSwarming", config)["c"][1] == pytest.approx(
+    assert tune_space.search_space("RandomSwarming", config)["c"][1] == pytest.approx(
         config.accel_limit / config.rho_s)  # (5.3)
 
 
@@ -311,10 +312,10 @@ PURSUIT_TASKS = ("pursuit-intercept", "pursuit-noisy", "pursuit-tracking")
 
 def test_pursuit_laws_are_the_tunable_baselines_of_the_pursuit_tasks():
     names = [parse_spec(spec)[0] for spec in PURSUIT_BASELINES]
-    assert list(tune_mod.PURSUIT_LAWS) == names
+    assert list(tune_space.PURSUIT_LAWS) == names
     for name in PURSUIT_TASKS:
         assert tune_mod.task_strategies(get_task(name)) == names
-        assert all(tune_mod.strategy_team(law) == "pursuer" for law in names)
+        assert all(tune_space.strategy_team(law) == "pursuer" for law in names)
     assert tune_mod.task_strategies(TASK) == ["Static", "RandomSwarming", "VelocityAlignment",
                                              "Orbiting", "Circling"]
 
@@ -323,16 +324,16 @@ def test_pursuit_laws_are_the_tunable_baselines_of_the_pursuit_tasks():
 def test_pursuit_spaces_bounds_and_feasibility(task_name):
     config = get_task(task_name).config
     u_t = config.target_accel_limit
-    for law in tune_mod.PURSUIT_LAWS:
-        space = tune_mod.search_space(law, config)
-        default = tune_mod.defaults(law, config)
+    for law in tune_space.PURSUIT_LAWS:
+        space = tune_space.search_space(law, config)
+        default = tune_space.defaults(law, config)
         assert set(default) == set(space)
         for key, value in default.items():  # the CMA-ES start is the default itself
             assert space[key][0] <= value <= space[key][1], (law, key)
-        assert tune_mod.decode(law, tune_mod.encode(law, default, config), config) == default
+        assert tune_space.decode(law, tune_space.encode(law, default, config), config) == default
         for x in ([-1.0] * len(space), [2.0] * len(space), [0.5] * len(space),
                   [0.0, 1.0] * len(space)):
-            params = tune_mod.decode(law, x[:len(space)], config)
+            params = tune_space.decode(law, x[:len(space)], config)
             for key, value in params.items():
                 assert space[key][0] <= value <= space[key][1], (law, key, value)
             # the chapter's conditions: v_cl < 0 (4.3); η1, η2 > ū_T (4.25)–(4.26) and
@@ -342,14 +343,14 @@ def test_pursuit_spaces_bounds_and_feasibility(task_name):
                 assert params.get(key, u_t) >= u_t
             if law == "SlidingMode":
                 assert params["epsilon"] <= abs(params["v_cl"])
-            spec = tune_mod.spec_string(law, params)
+            spec = tune_space.spec_string(law, params)
             policy = make_policy(spec, "pursuer", config)  # the law accepts the gains
             for key, value in params.items():
                 assert getattr(policy, key) == value
     # κ and N'_θ on a log scale: the box's midpoint is their geometric mean
-    mid = tune_mod.decode("BioInspired", [0.5] * 4, config)
+    mid = tune_space.decode("BioInspired", [0.5] * 4, config)
     assert mid["kappa"] == pytest.approx((1.0 * 1000.0) ** 0.5, rel=1e-3)
-    assert mid["v_cl"] == pytest.approx(sum(tune_mod.search_space("BioInspired", config)["v_cl"])
+    assert mid["v_cl"] == pytest.approx(sum(tune_space.search_space("BioInspired", config)["v_cl"])
                                         / 2)
 
 
@@ -463,7 +464,7 @@ def test_tuned_specs_join_their_own_side(tmp_path):
 def test_committed_file_gives_the_pursuit_tasks_their_tuned_laws(task_name):
     task = get_task(task_name)
     entries = tuned_entries(task.id)
-    assert {e["strategy"] for e in entries} == set(tune_mod.PURSUIT_LAWS)
+    assert {e["strategy"] for e in entries} == set(tune_space.PURSUIT_LAWS)
     baselines = task.side().baselines
     assert baselines[:len(PURSUIT_BASELINES)] == PURSUIT_BASELINES
     for entry in entries:
@@ -486,7 +487,7 @@ def test_initial_random_points_are_seeded_in_the_box_and_start_the_search(tmp_pa
                                             if r["phase"] == "random"]
     assert [r["spec"] for r in randoms] != [r["spec"] for r in other["history"]
                                             if r["phase"] == "random"]
-    space = tune_mod.search_space("PurePursuit", task.config)
+    space = tune_space.search_space("PurePursuit", task.config)
     for record in randoms:
         for key, value in record["params"].items():
             assert space[key][0] <= value <= space[key][1]

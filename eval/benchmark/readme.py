@@ -26,7 +26,8 @@ from pathlib import Path
 from typing import Any
 
 from mozzie_eval.benchmark.evaluate import format_interval
-from mozzie_eval.benchmark.report import best, ceiling_of, quick_training_lines, task_of
+from mozzie_eval.benchmark.report_quick import quick_training_lines
+from mozzie_eval.benchmark.report_tables import best, ceiling_of, task_of
 from mozzie_eval.common.io import read_json, write_text_atomic
 
 #: The published reports, relative to the repository's root.

@@ -94,6 +94,10 @@ def default_every(dt: float, fps: float) -> int:
 
 
 # ---------------------------------------------------------------------------------- episode
+#: The task families whose PettingZoo face renders (the mating swarm has no renderer).
+RECORDABLE = ("pursuit", "guardians", "game")
+
+
 def make_env(task: Task, render_mode: str | None = "rgb_array") -> Any:
     """The PettingZoo parallel face of ``task``'s configuration."""
     if task.family == "pursuit":
@@ -180,6 +184,9 @@ def play(task: Task | str, policy: Any, team: str | None = None, opponent: Any =
     ``episode_metrics()`` when it ended), ``task``, ``team``, ``policy``, ``opponent``, ``seed``.
     """
     task = get_task(task) if isinstance(task, str) else task
+    if task.family not in RECORDABLE:
+        raise ValueError(f"task {task.id!r}: the {task.family} environment has no renderer; "
+                         f"mozzie-record draws the {', '.join(RECORDABLE)} tasks")
     fps = _check_fps(fps)
     every = _check_int("every", every, 1)
     size = _check_int("size", size, 2)

@@ -77,7 +77,7 @@ def compute(tasks: Sequence[Task], bounds: Sequence[str] | None, episodes: int |
             quick: bool, chunk: int, workers: int, ray: str | None, out: Path
             ) -> dict[str, Any]:
     """Compute (or read from the cache) every chunk, then summarise; returns ceilings.json."""
-    from mozzie_eval.figures.fidelity import code_version
+    from mozzie_eval.figures.fidelity_core import code_version
 
     root = out / "ceiling" / "cache" / code_version(CODE)
     jobs = []

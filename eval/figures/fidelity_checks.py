@@ -28,16 +28,16 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Sequence
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from mozzie_envs.guardians.config import GuardiansConfig
 from mozzie_envs.mosquito import MatingModelConfig, MatingSwarm
 from mozzie_envs.tasks import TASKS, VALIDATION_OFFSET, Task, tuned_entries
-
-if TYPE_CHECKING:
-    from mozzie_eval.figures.fidelity import Context
+from mozzie_eval.figures import fidelity_core as fid
+from mozzie_eval.figures import fidelity_guardians
+from mozzie_eval.figures.fidelity_core import Context
 
 # ------------------------------------------------------------------ every task's dt is converged
 #: The tolerance of a proportion metric (P_cap, p_couple) between dt and dt/2.
@@ -64,13 +64,6 @@ FAMILY_CODE = {
                "mozzie_baselines.mosquito", "mozzie_eval.common.sweep",
                "mozzie_eval.benchmark.policies"),
 }
-
-
-def _fidelity():
-    """The report module, imported on use: it imports this one to list the claims."""
-    from mozzie_eval.figures import fidelity
-
-    return fidelity
 
 
 def dt_tolerance(task: Task, value: float) -> float:
@@ -148,7 +141,6 @@ def episode_values(task: Task, spec: str, episodes: int, seed: int, workers: int
 
 def _values(ctx: Context, task: Task, spec: str, episodes: int, seed: int) -> np.ndarray:
     """Cached :func:`episode_values`."""
-    fid = _fidelity()
     key = fid._key("episode_values", task.id, task.to_dict()["config"], spec, episodes, seed,
                    fid.code_version(FAMILY_CODE[task.family]))
     out = ctx.cache.get_or_run(key, lambda: {"values": episode_values(
@@ -254,8 +246,8 @@ def judge_tasks_dt(data: dict[str, Any]) -> dict[str, Any]:
     rows = {**data["tasks"], **data["extra"]}
     bad = [_not_converged(n, r) for n, r in rows.items() if not r["steps"][0]["within"]]
     measured = "; ".join(_dt_line(n, r) for n, r in rows.items())
-    return _fidelity().verdict(measured, "paired differences dt/2 − dt, mean ± 1.96 s/√n",
-                               not bad, "; ".join(bad))
+    return fid.verdict(measured, "paired differences dt/2 − dt, mean ± 1.96 s/√n",
+                       not bad, "; ".join(bad))
 
 
 # --------------------------------------------------------------------------- P_align (5.6)
@@ -335,7 +327,7 @@ def p_align_cells() -> dict[str, tuple[GuardiansConfig, Any]]:
     from mozzie_eval.figures import guardians_sweep as gs
 
     task = TASKS["guardians-gamma0.9"]
-    steady = {"warmup": _fidelity().STEADY_WARMUP}
+    steady = {"warmup": fidelity_guardians.STEADY_WARMUP}
     return {
         "VelocityAlignment guardians-gamma0.9": (task.config, task_policy(
             "VelocityAlignment", "guardians", task)),
@@ -348,7 +340,6 @@ def p_align_cells() -> dict[str, tuple[GuardiansConfig, Any]]:
 
 def measure_p_align(ctx: Context) -> dict[str, Any]:
     """:func:`encounter_record` of every cell of :func:`p_align_cells`, ``budget.trials`` each."""
-    fid = _fidelity()
     out = {}
     for name, (config, policy) in p_align_cells().items():
         key = fid._key("encounter_record", config.to_dict(), fid._policy_id(policy),
@@ -362,7 +353,6 @@ def judge_p_align(data: dict[str, Any]) -> dict[str, Any]:
     """Held if the record equals its recount in every episode of every cell and some cell books
     aligned encounters (the record can book one): P_align = 0 is then the relative speeds', not
     the bookkeeping's."""
-    fid = _fidelity()
     reasons = [f"{n}: the record and its recount differ in {c['mismatches']} episodes"
                for n, c in data.items() if c["mismatches"]]
     if not any(c["p_align"]["successes"] for c in data.values()):
@@ -471,7 +461,6 @@ def _share(won: np.ndarray, where: np.ndarray) -> float:
 def measure_mating(ctx: Context) -> dict[str, Any]:
     """Every variant of :data:`MATING_VARIANTS` with its alignment (ν_a) and without (ν_a = 0),
     on the same swarms (seeds ``seed + b``)."""
-    fid = _fidelity()
     swarms = MATING_SWARMS["quick" if ctx.budget.name == "quick" else "default"]
     out = {}
     for name, changes in MATING_VARIANTS.items():
@@ -522,13 +511,12 @@ def judge_mating(data: dict[str, Any]) -> dict[str, Any]:
               f"[{default['difference']['ci'][0]:+.3f}, {default['difference']['ci'][1]:+.3f}]); "
               + (f"it does with {', '.join(others)}" if others
                  else "nor with any variant tried"))
-    return _fidelity().verdict(measured, intervals, rises[names[0]], reason)
+    return fid.verdict(measured, intervals, rises[names[0]], reason)
 
 
 def claims(code: Sequence[str]) -> tuple[Any, ...]:
-    """The three claims, as :class:`mozzie_eval.figures.fidelity.Claim` rows (``code``: the report's
-    guardian modules, which the guardian rows depend on too)."""
-    fid = _fidelity()
+    """The three claims, as :class:`mozzie_eval.figures.fidelity_core.Claim` rows (``code``: the
+    report's guardian modules, which the guardian rows depend on too)."""
     own = ("mozzie_eval.figures.fidelity_checks",)
     return (
         fid.Claim("tasks-dt", "§5.3.2 (5.18), docs/model.md (dt)",

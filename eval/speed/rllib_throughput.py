@@ -2,10 +2,10 @@
 
 Usage (RLlib's environment, ``pip install -e ".[rllib]"``)::
 
-    python -m eval.rllib_throughput [--steps 4000] [--num-envs 1 8 32] [--seed 0] [--json F]
+    python -m mozzie_eval.speed.rllib_throughput [--steps 4000] [--num-envs 1 8 32] [--seed 0]
+        [--json F]
 
-The task is :func:`mozzie_eval.speed.throughput.ppo_config` (N_P = 10, K = 10, one scripted
-intruder,
+The task is :func:`mozzie_eval.speed.ppo.ppo_config` (N_P = 10, K = 10, one scripted intruder,
 alert channel on; episodes end and autoreset) with the learners deciding every step
 (``action_repeat`` 1, so an env step is one core step). Uniform random actions
 (``env_runner.sample(num_timesteps=..., random_actions=True)``, no RLModule inference), after a
@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from mozzie_envs.tasks import Task, get_task
-from mozzie_eval.speed.throughput import ppo_config
+from mozzie_eval.speed.ppo import ppo_config
 
 #: The RLlib env name of the timed task (registered in this process).
 ENV_NAME = "mozzie_throughput_guardians"

@@ -1,5 +1,8 @@
 """The batched guardians task: B environments of N_P guardians and N_T intruders in arrays.
 
+Long because it is one class, :class:`GuardiansBatch`, whose step, alert channel, sensing and
+bookkeeping work in place on the same arrays and belong together.
+
 Particles are stored guardians first: ``pos``/``vel`` are (B, N_P + N_T, 2). The faces add names
 and spaces; this module holds all the physics, sensing, alert channel and bookkeeping once.
 
