@@ -14,12 +14,13 @@ import pytest
 
 from mozzie_envs.guardians.config import GuardiansConfig
 from mozzie_envs.tasks import get_task
-from mozzie_eval import capture_regions, guardians_sweep, payoff_matrix, swarm_speed, tune
-from mozzie_eval.evaluate import evaluate
-from mozzie_eval.io import to_jsonable
-from mozzie_eval.policies import make_policy
-from mozzie_eval.ray_backend import RayExecutor, open_executor
-from mozzie_eval.sweep import OUTCOMES, capture_probability
+from mozzie_eval.benchmark import tune
+from mozzie_eval.benchmark.evaluate import evaluate
+from mozzie_eval.benchmark.policies import make_policy
+from mozzie_eval.common.io import to_jsonable
+from mozzie_eval.common.ray_backend import RayExecutor, open_executor
+from mozzie_eval.common.sweep import OUTCOMES, capture_probability
+from mozzie_eval.figures import capture_regions, guardians_sweep, payoff_matrix, swarm_speed
 
 #: Shortened episodes: the intruders arrive within a few seconds.
 SHORT = {"warmup": 2.0, "max_time": 6.0, "intruder_distance": 6.0}
@@ -122,3 +123,17 @@ def test_ray_open_executor_picks_the_backend(ray_session):
         assert isinstance(executor, RayExecutor) and executor.workers >= 1
     with pytest.raises(ValueError, match="ray=''"):
         RayExecutor("")
+
+
+def _ray_tutorial_blocks():
+    from test_readme import RAY_TUTORIALS, ROOT, python_blocks
+    return [pytest.param(page, index, code, id=f"{page.relative_to(ROOT).as_posix()}-{index}")
+            for page in RAY_TUTORIALS for index, code in enumerate(python_blocks(page))]
+
+
+@pytest.mark.parametrize(("page", "index", "code"), _ray_tutorial_blocks())
+def test_ray_and_rllib_tutorials_run_as_scripts(page, index, code, tmp_path):
+    """The tutorials that need Ray (docs/tutorials/rllib.md, ray_sweep.md) run as scripts."""
+    pytest.importorskip("ray.rllib", reason="RLlib is not installed (pip install ray[rllib])")
+    from test_readme import run_block
+    run_block(page, index, code, tmp_path)

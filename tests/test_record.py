@@ -1,4 +1,5 @@
-"""mozzie_eval.record: short headless recordings of one task of each family, the GIF CLI, bad
+"""mozzie_eval.benchmark.record: short headless recordings of one task of each family, the GIF CLI,
+bad
 input."""
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ pytest.importorskip("pygame")
 Image = pytest.importorskip("PIL.Image")
 
 from mozzie_envs.tasks import get_task  # noqa: E402
-from mozzie_eval import record as rec  # noqa: E402
+from mozzie_eval.benchmark import record as rec  # noqa: E402
 
 SIZE = 96
 
@@ -89,6 +90,8 @@ def test_bad_input_raises(tmp_path, monkeypatch):
         rec.record("pursuit-intercept", "BioInspired", max_seconds=0)
     with pytest.raises(ValueError, match="frames"):
         rec.write_gif([], tmp_path / "x.gif", 30)
+    with pytest.raises(ValueError, match="mating-swarm-v0.*no renderer"):
+        rec.main(["--task", "mating-swarm", "--policy", "Chapter3Male", "--out", str(tmp_path)])
     monkeypatch.setattr(rec.shutil, "which", lambda name: None)
     with pytest.raises(ValueError, match="ffmpeg"):
         rec.main(["--task", "pursuit-intercept", "--policy", "BioInspired",
