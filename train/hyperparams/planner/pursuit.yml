@@ -5,6 +5,10 @@
 # (best_model.zip). A flat mapping over the task's entry of ppo.yml:
 #   mozzie-train --task pursuit-intercept --seed S --hyperparams train/hyperparams/planner/pursuit.yml
 # ~10 min per seed on one core of this machine, almost all of it the cloning's least squares.
+# On pursuit-noisy the Replanner estimates the state with a filter over its noisy measurements
+# (LosFilter); a student without memory cannot copy that: seed 0 validated at 6.40 [5.45, 7.34]
+# there, against the Replanner's 9.21 and the tuned BioInspired law's 8.86 (a student needs the
+# filter's memory: frame stacking or a recurrent policy).
 n_timesteps: 2048
 policy_kwargs: {net_arch: [256, 256]}
 eval_episodes: 100
