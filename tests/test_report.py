@@ -207,3 +207,22 @@ def test_a_learned_swarm_is_swept_in_its_own_track(tmp_path):
         base = report_sweeps._sweep_base(run, sweep_task)
         assert base.config.control == control
         assert base.config.intruder_speed == sweep_task.config.intruder_speed
+
+
+def test_the_sweeps_over_gamma_take_one_seed_of_each_recipe(tmp_path):
+    from pathlib import Path
+
+    def run(task: str, folder: str, seed: int):
+        return report_runs.Run(task=task, team="guardians", algo="ppo", seed=seed,
+                               model=Path(f"{folder}/best_model.zip"), folder=tmp_path / folder,
+                               timesteps=1)
+
+    runs = [run("guardians-gamma0.9-v2", "ppo_guardians_planner_seed2", 2),
+            run("guardians-gamma0.9-v2", "ppo_guardians_planner_seed0", 0),
+            run("guardians-gamma0.9-v2", "ppo_guardians_seed1", 1),
+            run("guardians-strategy-gamma0.9-v2", "ppo_guardians_planner_seed1", 1)]
+    kept = report_sweeps.first_seed_of_each_recipe(runs)
+    assert [(r.task, r.folder.name) for r in kept] == [
+        ("guardians-gamma0.9-v2", "ppo_guardians_planner_seed0"),
+        ("guardians-gamma0.9-v2", "ppo_guardians_seed1"),
+        ("guardians-strategy-gamma0.9-v2", "ppo_guardians_planner_seed1")]

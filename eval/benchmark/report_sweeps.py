@@ -16,6 +16,7 @@ from mozzie_envs.tasks import SUPERSEDED, Task, get_task
 from mozzie_eval.benchmark.report_cache import Evaluator
 from mozzie_eval.benchmark.report_runs import Run
 from mozzie_eval.benchmark.report_tables import HEADLINE_BASELINES
+from mozzie_eval.benchmark.seeds import recipe_name
 from mozzie_eval.common.io import new_figure, save_figure_atomic
 
 #: P_cap sweeps: K_r of random swarming at the Γ of guardians-gamma0.9, and Γ for every policy.
@@ -62,9 +63,18 @@ def gamma_0_9_policies(runs: list[Run]) -> dict[str, tuple[Any, Task]]:
     task = get_task(SWEEP_TASK)
     policies: dict[str, tuple[Any, Task]] = {spec: (spec, task) for spec in HEADLINE_BASELINES}
     policies.update({f"{run.label} [{run.task}]": (str(run.model), _sweep_base(run, task))
-                     for run in runs if run.team == "guardians"
+                     for run in first_seed_of_each_recipe(runs) if run.team == "guardians"
                      and run.task_name in GAMMA_0_9_TASKS})
     return policies
+
+
+def first_seed_of_each_recipe(runs: list[Run]) -> list[Run]:
+    """One run per task and recipe, its lowest seed: the sweeps over Γ show a recipe, not each
+    of its seeds (a seed chosen by its score would flatter it); the tables report every seed."""
+    first: dict[tuple[str, str], Run] = {}
+    for run in sorted(runs, key=lambda r: r.seed):
+        first.setdefault((run.task, recipe_name(run.folder)), run)
+    return [run for run in runs if run in first.values()]
 
 
 def sweeps(runs: list[Run], evaluator: Evaluator, quick: bool) -> dict[str, Any]:
