@@ -22,15 +22,22 @@ from typing import Any
 
 DOCS = Path(__file__).resolve().parents[1]
 
-#: Environment id -> (its module, its picture under _static/envs/).
+#: Environment id -> its picture under _static/envs/ (the module comes from the registration).
 ENVIRONMENTS = {
-    "mozzie/pursuit-v0": ("mozzie_envs.pursuit_v0", "pursuit.gif"),
-    "mozzie/guardians-v1": ("mozzie_envs.guardians_v1", "guardians.gif"),
-    "mozzie/guardians_vs_intruders-v1": ("mozzie_envs.guardians_vs_intruders_v1", "game.gif"),
-    "mozzie/mating_swarm-v0": ("mozzie_envs.mating_swarm_v0", "mating.png"),
+    "mozzie/pursuit-v0": "pursuit.gif",
+    "mozzie/guardians-v1": "guardians.gif",
+    "mozzie/guardians_vs_intruders-v1": "game.gif",
+    "mozzie/mating_swarm-v0": "mating.png",
 }
 #: Gymnasium ids, each the single-agent face of a PettingZoo environment above.
 GYMNASIUM = {"mozzie/Pursuit-v0": "mozzie/pursuit-v0"}
+
+
+def module_of(env_id: str) -> str:
+    """The module of a registered PettingZoo id, read off its entry point."""
+    from mozzie_envs.registration import PETTINGZOO_IDS
+
+    return PETTINGZOO_IDS[env_id][0].split(":")[0]
 
 
 def slug(env_id: str) -> str:
@@ -58,7 +65,7 @@ def _spaces(spaces: dict[str, Any]) -> str:
 
 def environment_page(env_id: str) -> str:
     """The Markdown of one environment's page."""
-    module_name, picture = ENVIRONMENTS[env_id]
+    module_name, picture = module_of(env_id), ENVIRONMENTS[env_id]
     module = importlib.import_module(module_name)
     env = module.parallel_env()
     agents = list(env.possible_agents)

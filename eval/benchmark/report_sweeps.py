@@ -74,7 +74,8 @@ def first_seed_of_each_recipe(runs: list[Run]) -> list[Run]:
     first: dict[tuple[str, str], Run] = {}
     for run in sorted(runs, key=lambda r: r.seed):
         first.setdefault((run.task, recipe_name(run.folder)), run)
-    return [run for run in runs if run in first.values()]
+    kept = {id(run) for run in first.values()}
+    return [run for run in runs if id(run) in kept]
 
 
 def sweeps(runs: list[Run], evaluator: Evaluator, quick: bool) -> dict[str, Any]:
