@@ -19,9 +19,10 @@ from typing import Any
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback
 
-from mozzie_envs.sb3 import FrozenPolicy
+from mozzie_envs.residual import RESIDUAL_ATTRIBUTE
 from mozzie_envs.tasks import Task
 from mozzie_eval.benchmark.evaluate import evaluate
+from mozzie_eval.benchmark.policies import model_policy
 from mozzie_eval.common.io import (
     read_json,
     to_jsonable,
@@ -42,8 +43,9 @@ from mozzie_train.runs import (
 
 
 def save_model_atomic(model: BaseAlgorithm, path: Path) -> Path:
-    """``model.save`` to ``path`` atomically."""
-    return write_with_atomic(path, model.save)
+    """``model.save`` to ``path`` atomically (with a residual model's base and scale)."""
+    include = [RESIDUAL_ATTRIBUTE] if hasattr(model, RESIDUAL_ATTRIBUTE) else None
+    return write_with_atomic(path, lambda file: model.save(file, include=include))
 
 
 def save_checkpoint(model: BaseAlgorithm, run_dir: Path) -> dict[str, Any]:
@@ -161,7 +163,7 @@ class ValidationCallback(_Periodic):
 
     Each evaluation plays ``episodes`` episodes of ``task`` under its protocol with
     :func:`mozzie_eval.benchmark.evaluate.evaluate` (the model as a deterministic
-    :class:`FrozenPolicy`,
+    :class:`~mozzie_envs.sb3.FrozenPolicy`, or on its base if it is a residual,
     ``opponent`` playing the other team of a game), from episode seed ``seed`` on: the caller
     picks validation seeds disjoint from the task's test seeds. It appends a record
     ``{"timesteps", "score", "ci_low", "ci_high", "seconds", "elapsed", <metric>: estimate, …}``
@@ -182,7 +184,7 @@ class ValidationCallback(_Periodic):
         self.evaluations = earlier
         self.best: dict[str, Any] | None = None
         for record in earlier:
-            if self._improves(record["score"]):
+            if not record.get("base_only") and self._improves(record["score"]):
                 self.best = record
         self._start = time.perf_counter()
 
@@ -194,8 +196,10 @@ class ValidationCallback(_Periodic):
         best = self.best["score"]
         return score > best if self.side.higher_is_better else score < best
 
-    def fire(self) -> None:
-        policy = FrozenPolicy(self.model, action_repeat=self.task.action_repeat)
+    def fire(self, eligible: bool = True) -> None:
+        """Validate now; ``eligible=False`` records the score without making the model the
+        best (a residual's timestep 0 is its base alone, not a trained model)."""
+        policy = model_policy(self.model, self.team, self.task.config, self.task.action_repeat)
         result = evaluate(self.task, policy, team=self.team, opponent=self.opponent,
                           episodes=self.episodes, seed=self.seed)
         score = result["score"]
@@ -204,7 +208,8 @@ class ValidationCallback(_Periodic):
             "timesteps": self.model.num_timesteps, "score": score["estimate"],
             "ci_low": score["ci"][0], "ci_high": score["ci"][1], "seconds": result["seconds"],
             "elapsed": time.perf_counter() - self._start,
-            **{name: m["estimate"] for name, m in result["metrics"].items()}})
+            **{name: m["estimate"] for name, m in result["metrics"].items()},
+            **({} if eligible else {"base_only": True})})
         self.evaluations.append(record)
         for name, metric in result["metrics"].items():
             self.logger.record(f"eval/{name}", float(metric["estimate"]))
@@ -212,7 +217,7 @@ class ValidationCallback(_Periodic):
         # Dump now (as SB3's EvalCallback does): the final evaluation comes after the
         # algorithm's last dump and would otherwise never reach the logs.
         self.logger.dump(record["timesteps"])
-        if self._improves(record["score"]):
+        if eligible and self._improves(record["score"]):
             self.best = record
             save_model_atomic(self.model, self.run_dir / BEST_MODEL_ZIP)
         write_evaluations(self.run_dir, self.summary())

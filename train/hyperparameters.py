@@ -22,14 +22,14 @@ from stable_baselines3.common.utils import LinearSchedule
 from mozzie_envs.core.validation import require
 from mozzie_envs.tasks import TASKS, Task, get_task
 from mozzie_eval.common.io import to_jsonable
-from mozzie_train import extractors, warm_start
+from mozzie_train import extractors, residual, warm_start
 
 ALGORITHMS: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "sac": SAC, "td3": TD3}
 HYPERPARAMS_DIR = Path(__file__).resolve().parent / "hyperparams"
 #: Hyperparameters train() consumes itself; all others are the algorithm's keyword arguments.
 TRAIN_KEYS = ("n_timesteps", "n_envs", "policy", "policy_kwargs", "eval_freq", "eval_episodes",
               "checkpoint_freq", "noise_std", "normalize_reward", "warm_start",
-              "train_config")
+              "train_config", "residual")
 #: What may change when a run is resumed (the rest is fixed by the checkpoint).
 RESUMABLE_KEYS = ("n_timesteps", "eval_freq", "eval_episodes", "checkpoint_freq")
 #: Hyperparameters that may be given as ``lin_<value>`` (linear decay to 0).
@@ -226,6 +226,8 @@ def check_hyperparams(hp: dict[str, Any], algo: str) -> dict[str, Any]:
     hp["policy_kwargs"] = kwargs
     if hp.get("warm_start") is not None:
         hp["warm_start"] = warm_start.check_warm_start(hp["warm_start"], algo)
+    if hp.get("residual") is not None:
+        hp["residual"] = residual.check_residual(hp["residual"], algo, hp.get("warm_start"))
     if hp.get("train_config") is not None and not isinstance(hp["train_config"], dict):
         raise ValueError(f"train_config={hp['train_config']!r} must be a mapping of "
                          "configuration fields to values")

@@ -108,7 +108,7 @@ from mozzie_eval.benchmark.policies import make_policy, policy_label, task_polic
 from mozzie_eval.ceiling import planner_teacher
 from mozzie_eval.common.io import check_output_dir, remove_stale_temps, write_text_atomic
 from mozzie_eval.common.sweep import prepare_policy
-from mozzie_train import extractors, warm_start
+from mozzie_train import extractors, residual, warm_start
 from mozzie_train.callbacks import (
     CheckpointCallback,
     PhaseTimer,
@@ -326,12 +326,20 @@ def train(task: Task | str, algo: str = "ppo", *, timesteps: int | None = None, 
         if spec == "planner":  # the side's model-based reference (mozzie-ceiling's planners)
             spec = planner_teacher(task, team)
         teacher = prepare_policy(make_policy(spec, team, task.config), task.config, seed)
+    res = hp.get("residual")
+    if res is not None:  # the base, resolved and bound before the run directory exists
+        res = {**res, "base": planner_teacher(task, team) if res["base"] == "planner"
+               else res["base"]}
+        base = prepare_policy(make_policy(res["base"], team, task.config), task.config, seed)
     opponent, opponent_label = _resolve_opponent(task, team, opponent)
     # train_config changes the training environments only (e.g. their reward terms); the
     # validation and the test episodes are the task's.
     trained_on = task.with_config(**hp["train_config"]) if hp.get("train_config") else task
-    venv = VecMonitor(SharedVecEnv(trained_on.config, hp["n_envs"], team=team, opponent=opponent,
-                                   seed=seed, action_repeat=task.action_repeat))
+    venv = SharedVecEnv(trained_on.config, hp["n_envs"], team=team, opponent=opponent,
+                        seed=seed, action_repeat=task.action_repeat)
+    if res is not None:
+        venv = residual.ResidualVecEnv(venv, base, res["scale"])
+    venv = VecMonitor(venv)
     if hp.get("normalize_reward"):
         venv = normalized_rewards(venv, hp.get("gamma", 0.99),
                                   run_dir / VECNORMALIZE_PKL if resume else None)
@@ -365,6 +373,14 @@ def train(task: Task | str, algo: str = "ppo", *, timesteps: int | None = None, 
     callbacks = [timer, validation, checkpoint]
     if teacher is not None and not resume:  # a resumed run is past its warm start
         _warm_start(model, teacher, spec, settings, seed, validation, run_dir, meta)
+    if res is not None and not resume:  # the loaded checkpoint carries its residual settings
+        residual.zero_residual(model, res["base"], res["scale"])
+        meta["residual"] = res
+        validation.init_callback(model)
+        # Timestep 0 is the base itself: the curve's first point, never best_model.zip (which
+        # is always a trained correction, so that the learned result is the learner's).
+        validation.fire(eligible=False)
+        write_run_json(run_dir, meta)
     if settings is not None and settings["critic_timesteps"] > model.num_timesteps:
         callbacks.append(warm_start.FrozenActor(settings["critic_timesteps"]))
     if settings is not None and settings["kickstart_timesteps"] > model.num_timesteps:

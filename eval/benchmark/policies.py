@@ -9,7 +9,8 @@ A *spec* is either
   ``"RandomSwarming:k_r=0.2"``); intruders: :data:`INTRUDER_POLICIES` (``"Straight"``,
   ``"BreakAway"``); or
 - a path to a model saved by Stable-Baselines3 (``.zip``; the algorithm is read from the file),
-  wrapped as a deterministic :class:`~mozzie_envs.sb3.FrozenPolicy`; or
+  wrapped as a deterministic :class:`~mozzie_envs.sb3.FrozenPolicy` (a model trained as a
+  residual, as the :class:`~mozzie_envs.residual.ResidualPolicy` on the base it names); or
 - an RLlib run of ``mozzie_train.rllib``: its run directory (the latest checkpoint), a
   checkpoint directory, or an exported actor ``mozzie_actors/<team>.pt``, played
   deterministically (the Gaussian's mean, clipped into the action space, as SB3 clips) by
@@ -247,17 +248,13 @@ def make_policy(spec: Any, team: str, config: Any = None, action_repeat: int = 1
     # The SB3 face only for SB3 models: RLlib's environment has no Stable-Baselines3.
     if not isinstance(spec, (str, Path)):
         if callable(getattr(spec, "predict", None)) and not callable(spec):
-            from mozzie_envs.sb3 import FrozenPolicy
-
-            return FrozenPolicy(spec, action_repeat=action_repeat)
+            return model_policy(spec, team, config, action_repeat)
         return spec
     if is_model_path(spec):
-        from mozzie_envs.sb3 import FrozenPolicy
-
         model = load_model(spec)
         if config is not None:
             check_model_spaces(model, config, team, spec)
-        return FrozenPolicy(model, action_repeat=action_repeat)
+        return model_policy(model, team, config, action_repeat)
     name, kwargs = parse_spec(str(spec))
     classes = scripted_policies(team)
     if name not in classes:
@@ -273,6 +270,20 @@ def make_policy(spec: Any, team: str, config: Any = None, action_repeat: int = 1
         except ValueError as err:
             raise ValueError(f"policy {spec!r}: {err}") from err
     return policy
+
+
+def model_policy(model: Any, team: str, config: Any = None, action_repeat: int = 1) -> Any:
+    """An SB3 model as a deterministic batch policy: a :class:`~mozzie_envs.sb3.FrozenPolicy`,
+    or, for a model trained as a residual (:mod:`mozzie_envs.residual`), a
+    :class:`~mozzie_envs.residual.ResidualPolicy` on the scripted base its file names."""
+    from mozzie_envs.residual import ResidualPolicy, residual_settings
+    from mozzie_envs.sb3 import FrozenPolicy
+
+    settings = residual_settings(model)
+    if settings is None:
+        return FrozenPolicy(model, action_repeat=action_repeat)
+    base = make_policy(settings["base"], team, config)
+    return ResidualPolicy(base, model, settings["scale"], action_repeat)
 
 
 def task_policy(spec: Any, team: str, task: Any) -> Any:
