@@ -159,3 +159,25 @@ def test_an_unknown_base_is_refused_before_the_run_directory_exists(tmp_path):
         quick(get_task(TASK), run_dir=tmp_path / "run",
               hyperparams={"residual": {"base": "NoSuchLaw"}})
     assert not (tmp_path / "run").exists()
+
+
+@pytest.mark.filterwarnings("ignore:PolicyPool.*not balanced")
+def test_a_game_gives_each_team_its_own_base_and_plays_the_residual_models_composed(tmp_path):
+    """mozzie-game shares hyperparameters between its phases: residual.base maps each team to
+    its base, and the frozen guardian model the intruders train against is played composed."""
+    from mozzie_train.game import load_frozen, train_game
+    from tests.test_train_game import SHORT_GAME, TINY
+
+    bases = {"guardians": "VelocityAlignment", "intruders": "BreakAway"}
+    train_game(SHORT_GAME, "ppo", rounds=1, timesteps=64, seed=0, run_dir=tmp_path / "game",
+               episodes=1, hyperparams={**TINY, "residual": {"base": bases, "scale": 0.2}},
+               tensorboard=False)
+    for team, base in bases.items():
+        meta = json.loads((tmp_path / "game" / f"round0_{team}" / "run.json").read_text())
+        assert meta["residual"]["base"] == base
+        frozen = load_frozen(tmp_path / "game" / f"round0_{team}" / "model.zip", SHORT_GAME,
+                             team)
+        assert isinstance(frozen, ResidualPolicy)
+    with pytest.raises(ValueError, match="names no policy for team 'guardians'"):
+        quick(SHORT_GAME, run_dir=tmp_path / "bad",
+              hyperparams={"residual": {"base": {"intruders": "BreakAway"}}})

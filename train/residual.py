@@ -27,7 +27,7 @@ from mozzie_envs.sb3 import SharedVecEnv
 
 #: Keys of the ``residual`` hyperparameter and their defaults.
 RESIDUAL_DEFAULTS: dict[str, Any] = {
-    "base": None,   # scripted spec of the learning team, or "planner" (required)
+    "base": None,   # scripted spec of the learning team, "planner", or {team: spec} (required)
     "scale": 0.2,   # the correction's bound, in the action's normalised units
 }
 
@@ -50,9 +50,11 @@ def check_residual(value: Any, algo: str, warm: Any = None) -> dict[str, Any] | 
     if unknown:
         raise ValueError(f"residual keys {unknown} are not among {sorted(RESIDUAL_DEFAULTS)}")
     out = {**RESIDUAL_DEFAULTS, **value}
-    if not isinstance(out["base"], str) or not out["base"].strip():
+    bases = out["base"] if isinstance(out["base"], dict) else {None: out["base"]}
+    if not bases or not all(isinstance(b, str) and b.strip() for b in bases.values()):
         raise ValueError(f"residual.base={out['base']!r} must be a scripted policy spec of the "
-                         "learning team or 'planner'")
+                         "learning team or 'planner', or a mapping of team names to such "
+                         "(a game's two teams)")
     out["scale"] = require_range("residual.scale", out["scale"], 1e-3, 2.0)
     return out
 

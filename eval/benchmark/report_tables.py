@@ -13,6 +13,7 @@ from mozzie_envs.tasks import SUPERSEDED, Task, get_task
 from mozzie_eval.benchmark.evaluate import format_interval
 from mozzie_eval.benchmark.report_cache import Evaluator
 from mozzie_eval.benchmark.report_runs import Run
+from mozzie_eval.benchmark.seeds import residual_base_of
 from mozzie_eval.ceiling import planner_specs
 from mozzie_eval.common.io import read_json
 
@@ -71,8 +72,13 @@ def side_rows(task: Task, team: str, runs: list[Run], evaluator: Evaluator
     """Evaluations of the side's scripted baselines, its planner, then its trained models."""
     side = task.side(team)
     rows = [{**evaluator(task, spec, team), "kind": "scripted"} for spec in side.baselines]
-    rows += [{**evaluator(task, spec, team), "kind": "planner"}
-             for spec in planner_specs(task, team)]
+    planners = planner_specs(task, team)
+    own_runs = [run for run in runs if run.task_name == task.name and run.team == team]
+    # A residual's base (e.g. the planner replanning at every step) on the same episodes, so
+    # that what its learned correction adds can be read off.
+    planners += [base for base in dict.fromkeys(residual_base_of(run.folder) for run in own_runs)
+                 if base is not None and base not in planners]
+    rows += [{**evaluator(task, spec, team), "kind": "planner"} for spec in planners]
     for run in runs:
         if run.task_name == task.name and run.team == team:
             # A superseded version is still defined: its runs play the task they learned.

@@ -29,13 +29,26 @@ def recipe_name(folder: str | Path) -> str:
     return _SEED_SUFFIX.sub("", Path(folder).name)
 
 
+def residual_base_of(folder: str | Path) -> str | None:
+    """The scripted base of a run trained as a residual (its ``run.json``), else None."""
+    try:
+        meta = json.loads((Path(folder) / "run.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    residual = meta.get("residual")
+    return str(residual["base"]) if isinstance(residual, dict) and "base" in residual else None
+
+
 def warm_start_of(folder: str | Path) -> str:
-    """How the run began: ``DAgger from <teacher>`` (its ``run.json``'s warm start), else
-    ``from scratch``."""
+    """How the run began: ``residual on <base>`` (a correction learned on a scripted base),
+    ``DAgger from <teacher>`` (its ``run.json``'s warm start), else ``from scratch``."""
     try:
         meta = json.loads((Path(folder) / "run.json").read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return "unknown (no run.json)"
+    base = residual_base_of(folder)
+    if base is not None:
+        return f"residual on {base}"
     warm = meta.get("warm_start") or (meta.get("hyperparams") or {}).get("warm_start")
     if not warm:
         return "from scratch"
@@ -93,6 +106,12 @@ def recipe_rows(rows: list[dict[str, Any]], scripted: dict[str, Any] | None,
             "scores": [m["score"] for m in members], "policies": [m["policy"] for m in members],
             "iqm": iqm, "iqm_ci": interval,
             "warm_start": sorted({warm_start_of(m["run"]) for m in members})}
+        bases = {residual_base_of(m["run"]) for m in members} - {None}
+        base_rows = [r for r in rows if r["kind"] != "learned" and r["policy"] in bases]
+        if base_rows:  # a residual recipe: what its base alone scores on the same episodes
+            summary["base"] = {"policy": base_rows[0]["policy"],
+                               "score": base_rows[0]["score"],
+                               "gain": iqm - base_rows[0]["score"]["estimate"]}
         if scripted is not None:
             best = scripted["score"]["estimate"]
             summary["poi"] = probability_of_improvement(scores, best, higher)
@@ -122,7 +141,12 @@ def recipe_table(summaries: list[dict[str, Any]], scripted: dict[str, Any] | Non
         poi = f"{s['poi']:.2f}" if "poi" in s else "—"
         clear = f"{s['clear']} of {s['seeds']}" if "clear" in s else "—"
         norm = f"{s['normalised_iqm']:.2f}" if "normalised_iqm" in s else "—"
-        lines.append(f"| {s['recipe']} | {', '.join(s['warm_start'])} | {s['seeds']} | "
+        warm = ", ".join(s["warm_start"])
+        if "base" in s:
+            base = s["base"]["score"]
+            warm += (f" (base alone {base['estimate']:.3f} [{base['ci'][0]:.3f}, "
+                     f"{base['ci'][1]:.3f}]; IQM − base {s['base']['gain']:+.3f})")
+        lines.append(f"| {s['recipe']} | {warm} | {s['seeds']} | "
                      f"{per_seed} | {s['iqm']:.3f} [{s['iqm_ci'][0]:.3f}, {s['iqm_ci'][1]:.3f}] "
                      f"| {poi} | {clear} | {norm} |")
     return lines
