@@ -181,3 +181,29 @@ def test_a_game_gives_each_team_its_own_base_and_plays_the_residual_models_compo
     with pytest.raises(ValueError, match="names no policy for team 'guardians'"):
         quick(SHORT_GAME, run_dir=tmp_path / "bad",
               hyperparams={"residual": {"base": {"intruders": "BreakAway"}}})
+
+
+def test_mozzie_game_reads_a_hyperparameter_file_with_set_over_it(tmp_path):
+    from mozzie_train.game import parse_args
+
+    path = tmp_path / "game.yml"
+    path.write_text("n_envs: 4\nresidual: {base: {guardians: Circling, intruders: BreakAway}}\n")
+    args = parse_args(["--hyperparams", str(path), "--set", "n_envs=8",
+                       "--set", "residual.scale=0.1"])
+    assert args.hyperparams == {"n_envs": 8, "residual": {
+        "base": {"guardians": "Circling", "intruders": "BreakAway"}, "scale": 0.1}}
+    assert parse_args([]).hyperparams is None
+
+
+def test_the_published_residual_recipes_are_valid_hyperparameters():
+    from pathlib import Path
+
+    from mozzie_train.hyperparameters import load_yaml
+    from mozzie_train.sb3 import effective_hyperparams
+
+    folder = Path(__file__).resolve().parents[1] / "train" / "hyperparams" / "residual"
+    recipes = sorted(folder.glob("*.yml"))
+    assert len(recipes) >= 6
+    for path in recipes:
+        hp = effective_hyperparams("ppo", get_task(path.stem), load_yaml(path))
+        assert hp["residual"]["scale"] > 0 and not hp.get("warm_start")

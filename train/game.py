@@ -45,8 +45,10 @@ Files in the run dir (all written atomically):
   table with each row's intruder best response in bold, the guardians' maximin row) and
   ``crossplay.png`` (heat map), in the style of :mod:`mozzie_eval.figures.payoff_matrix`.
 
-``--set key=value`` overrides a hyperparameter of ``train/hyperparams/<algo>.yml`` for every
-phase, as ``mozzie-train --set`` does (YAML values; dotted keys reach into mappings:
+``--hyperparams FILE.yml`` (a flat mapping, as ``mozzie-train``'s; a ``residual.base`` or
+``warm_start.teacher`` in it may map each team to its own spec) and then ``--set key=value``
+override the hyperparameters of ``train/hyperparams/<algo>.yml`` for every phase, as
+``mozzie-train``'s do (``--set``: YAML values; dotted keys reach into mappings:
 ``policy_kwargs.net_arch=[64,64]``).
 """
 
@@ -87,7 +89,7 @@ from mozzie_eval.figures.payoff_matrix import (
 )
 from mozzie_train.pool import PolicyPool
 from mozzie_train.runs import CHECKPOINT_ZIP, git_state, now, versions
-from mozzie_train.sb3 import ALGORITHMS, effective_hyperparams, set_dotted, train
+from mozzie_train.sb3 import ALGORITHMS, effective_hyperparams, load_yaml, set_dotted, train
 
 DEFAULT_TASK = "guardians-vs-intruders"
 TEAMS = ("guardians", "intruders")
@@ -524,15 +526,21 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
                         help="continue the game in --run-dir from its game.json")
     parser.add_argument("--episodes", type=int, default=None,
                         help="cross-play episodes per cell (default the task's quick_episodes)")
+    parser.add_argument("--hyperparams", type=Path, default=None,
+                        help="YAML mapping merged over the task's entry for every phase (as "
+                        "mozzie-train's); --set applies over it")
     parser.add_argument("--set", dest="overrides", action="append", default=[],
                         metavar="KEY=VALUE", help="hyperparameter override (repeatable)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--no-tensorboard", action="store_true", help="no TensorBoard logs")
     args = parser.parse_args(argv)
     try:
-        args.hyperparams = parse_set(args.overrides) or None
+        merged = load_yaml(args.hyperparams) if args.hyperparams else {}
+        for item in args.overrides:
+            set_dotted(merged, item)
     except ValueError as err:
         parser.error(str(err))
+    args.hyperparams = merged or None
     return args
 
 
