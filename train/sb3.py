@@ -26,6 +26,11 @@ Hyperparameters are data: ``train/hyperparams/<algo>.yml`` (its task entry merge
 mapping, e.g. a run's ``hyperparams.yml``), then ``--set key=value`` (YAML values; dotted keys
 reach into mappings), then the explicit flags (``--timesteps`` etc.). Mappings merge key by key.
 
+Warm starts and residuals: ``warm_start`` clones a scripted teacher into the policy before PPO
+(:mod:`mozzie_train.warm_start`); ``residual`` instead makes PPO learn a bounded correction on
+top of a scripted base that acts at every step (:mod:`mozzie_train.residual`; the saved model
+carries its base, so evaluation plays the composed policy). The two do not combine.
+
 Run directory (default ``runs/<task id>/<algo>_<team>_seed<seed>/``)::
 
     run.json            task (to_dict), algo, team, seed, timesteps target, effective

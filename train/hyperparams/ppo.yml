@@ -16,6 +16,9 @@
 #   warm_start       behaviour cloning (DAgger) from a scripted teacher before PPO, e.g.
 #                    {teacher: VelocityAlignment, samples: 200000, dagger_rounds: 4,
 #                     critic_timesteps: 204800}; keys and defaults: mozzie_train.warm_start
+#   residual         learn a correction on top of a scripted base instead of a whole policy,
+#                    e.g. {base: planner, scale: 0.3} (mozzie_train.residual; recipes in
+#                    train/hyperparams/residual/); not with warm_start
 #   train_config     configuration fields changed in the training environments only, e.g.
 #                    {certificate_shaping: 0.0} (validation and tests play the task)
 # learning_rate and clip_range may be `lin_<value>`: linear decay from <value> to 0.
