@@ -98,7 +98,7 @@ def test_training_starts_at_the_base_and_the_saved_model_plays_the_composed_poli
     result = quick(task, run_dir=tmp_path / "run", timesteps=64, eval_episodes=4,
                    hyperparams={"residual": {"base": "Replanner", "scale": 0.25}})
     meta = json.loads((tmp_path / "run" / "run.json").read_text())
-    assert meta["residual"] == {"base": "Replanner", "scale": 0.25}
+    assert meta["residual"] == {"base": "Replanner", "scale": 0.25, "critic_timesteps": 0}
     first = result.evaluations[0]
     assert first["timesteps"] == 0 and first["base_only"] is True
     best_record = json.loads((tmp_path / "run" / "evaluations.json").read_text())["best"]
@@ -130,6 +130,8 @@ def test_a_plain_model_stays_a_plain_policy():
     ({"base": "Replanner", "scale": float("nan")}, "residual.scale"),
     ({"scale": 0.2}, "residual.base"),
     ({"base": "Replanner", "gain": 1}, "residual keys"),
+    ({"base": "Replanner", "critic_timesteps": -1}, "residual.critic_timesteps"),
+    ({"base": "Replanner", "critic_timesteps": 1.5}, "residual.critic_timesteps"),
     ("Replanner", "must be a mapping"),
 ])
 def test_bad_residual_settings_are_refused_naming_the_key(value, message):
@@ -207,3 +209,13 @@ def test_the_published_residual_recipes_are_valid_hyperparameters():
     for path in recipes:
         hp = effective_hyperparams("ppo", get_task(path.stem), load_yaml(path))
         assert hp["residual"]["scale"] > 0 and not hp.get("warm_start")
+
+
+def test_a_critic_burn_in_keeps_the_correction_at_zero_while_the_critic_learns(tmp_path):
+    task = short(TASK)
+    result = quick(task, run_dir=tmp_path / "run", timesteps=64, eval_episodes=1,
+                   hyperparams={"residual": {"base": "Replanner", "critic_timesteps": 10**6},
+                                "n_epochs": 2})
+    model = PPO.load(result.model_path)
+    assert torch.count_nonzero(model.policy.action_net.weight) == 0  # the actor never moved
+    assert torch.count_nonzero(model.policy.action_net.bias) == 0

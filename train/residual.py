@@ -9,7 +9,10 @@ its memory restarted per row when that row's episode begins, and the action appl
 :func:`mozzie_envs.residual.compose` of its action and the model's. The model's action head
 starts at exactly 0 (:func:`zero_residual`), so the first validation (timestep 0) scores the
 base itself; it is kept on the learning curve but never becomes ``best_model.zip``, which is
-always a trained correction. The settings travel in the saved model
+always a trained correction. With ``critic_timesteps`` only the value function learns at first
+(:class:`~mozzie_train.warm_start.FrozenActor`, Silver et al. 2018's critic burn-in), so that
+the first corrections follow advantages of a critic that knows the base's returns. The
+settings travel in the saved model
 (:data:`~mozzie_envs.residual.RESIDUAL_ATTRIBUTE`), so evaluation plays the composed policy.
 """
 
@@ -29,6 +32,7 @@ from mozzie_envs.sb3 import SharedVecEnv
 RESIDUAL_DEFAULTS: dict[str, Any] = {
     "base": None,   # scripted spec of the learning team, "planner", or {team: spec} (required)
     "scale": 0.2,   # the correction's bound, in the action's normalised units
+    "critic_timesteps": 0,  # PPO timesteps during which only the critic learns (burn-in)
 }
 
 
@@ -56,6 +60,11 @@ def check_residual(value: Any, algo: str, warm: Any = None) -> dict[str, Any] | 
                          "learning team or 'planner', or a mapping of team names to such "
                          "(a game's two teams)")
     out["scale"] = require_range("residual.scale", out["scale"], 1e-3, 2.0)
+    burn_in = out["critic_timesteps"]
+    if isinstance(burn_in, bool) or not isinstance(burn_in, (int, float)) \
+            or not float(burn_in).is_integer() or burn_in < 0:
+        raise ValueError(f"residual.critic_timesteps={burn_in!r} must be an integer >= 0")
+    out["critic_timesteps"] = int(burn_in)
     return out
 
 

@@ -387,8 +387,12 @@ def train(task: Task | str, algo: str = "ppo", *, timesteps: int | None = None, 
         # is always a trained correction, so that the learned result is the learner's).
         validation.fire(eligible=False)
         write_run_json(run_dir, meta)
-    if settings is not None and settings["critic_timesteps"] > model.num_timesteps:
-        callbacks.append(warm_start.FrozenActor(settings["critic_timesteps"]))
+    # Critic burn-in (a warm start's or a residual's): the first updates use advantages of a
+    # critic that has seen the starting policy's returns, not of a random one.
+    burn_in = max(settings["critic_timesteps"] if settings else 0,
+                  res["critic_timesteps"] if res else 0)
+    if burn_in > model.num_timesteps:
+        callbacks.append(warm_start.FrozenActor(burn_in))
     if settings is not None and settings["kickstart_timesteps"] > model.num_timesteps:
         callbacks.append(warm_start.Kickstart(teacher, settings, seed))
     try:
