@@ -69,15 +69,46 @@ def best_recipe(summaries: list[dict[str, Any]]) -> dict[str, Any] | None:
                                          s["iqm"] if s["higher_is_better"] else -s["iqm"]))
 
 
+def is_residual(recipe: dict[str, Any]) -> bool:
+    """Whether a recipe learned a correction on a scripted base (``residual on …``)."""
+    return any(w.startswith("residual on ") for w in recipe["warm_start"])
+
+
+def recipe_cell(recipe: dict[str, Any] | None) -> str:
+    """A recipe's README cell: IQM [95 % over seeds] (or one seed's interval), how many seeds'
+    lower bounds clear the best bio-inspired estimate, and how it began (a residual: what its
+    base alone scores and the IQM minus that)."""
+    if recipe is None:
+        return "—"
+    if recipe["seeds"] > 1:
+        text = (f"{recipe['recipe']}: {recipe['iqm']:.3f} [{recipe['iqm_ci'][0]:.3f}, {recipe['iqm_ci'][1]:.3f}], "
+                f"{recipe['seeds']} seeds")
+    else:  # one seed: its own interval over test episodes, not one over seeds
+        text = f"{recipe['recipe']}: {format_interval(recipe['scores'][0])}, 1 seed"
+    trained_on = re.search(r"trained on ([\w.-]+)", recipe["policies"][0])
+    if trained_on:
+        text += f" (trained on {trained_on.group(1)})"
+    if "clear" in recipe:
+        text += f"; {recipe['clear']} of {recipe['seeds']} above"
+    if "base" in recipe:
+        text += (f"; base alone {recipe['base']['score']['estimate']:.3f}, "
+                 f"IQM − base {recipe['base']['gain']:+.3f}")
+    else:
+        text += "; " + "; ".join(short_policy(w) for w in recipe["warm_start"])
+    return text
+
+
 def results_table(report: dict[str, Any]) -> list[str]:
     """Per task side: the best bio-inspired strategy, the planner and the ceiling on the test
-    episodes, and the learned recipe over its training seeds (IQM with its 95 % stratified
+    episodes, then two learned recipes over their training seeds (IQM with its 95 % stratified
     bootstrap interval over seeds, how many seeds' lower bounds clear the best bio-inspired
-    estimate, the warm start)."""
+    estimate): the best whole policy (with its warm start) and the best residual on a scripted
+    base (with what the base alone scores)."""
     ceilings = report.get("ceilings", {})
-    lines = ["| task (metric) | best bio-inspired | planner | ceiling | learned recipe: IQM "
-             "[95 % over seeds] | seeds above the best bio-inspired | warm start |",
-             "|---|---|---|---|---|---|---|"]
+    lines = ["| task (metric) | best bio-inspired | planner | ceiling | learned policy: IQM "
+             "[95 % over seeds]; seeds above the best bio-inspired; warm start | residual on "
+             "the planner: IQM [95 % over seeds]; seeds above; base alone |",
+             "|---|---|---|---|---|---|"]
     for key, rows in report["sections"].items():
         scripted = best(rows, "scripted") if not key.endswith("/game") else None
         if scripted is None:
@@ -85,26 +116,15 @@ def results_table(report: dict[str, Any]) -> list[str]:
         planner = best(rows, "planner")
         task = task_of(key.split("/")[0])
         ceiling = ceiling_of(task, ceilings) if task is not None else None
-        recipe = best_recipe(report.get("recipes", {}).get(key, []))
-        if recipe is None:
-            learned, clear, warm = "—", "—", "—"
-        else:
-            if recipe["seeds"] > 1:
-                learned = (f"{recipe['recipe']}: {recipe['iqm']:.3f} [{recipe['iqm_ci'][0]:.3f},"
-                           f" {recipe['iqm_ci'][1]:.3f}], {recipe['seeds']} seeds")
-            else:  # one seed: its own interval over test episodes, not one over seeds
-                learned = (f"{recipe['recipe']}: {format_interval(recipe['scores'][0])}, "
-                           "1 seed")
-            trained_on = re.search(r"trained on ([\w.-]+)", recipe["policies"][0])
-            if trained_on:
-                learned += f" (trained on {trained_on.group(1)})"
-            clear = f"{recipe['clear']} of {recipe['seeds']}" if "clear" in recipe else "—"
-            warm = "; ".join(short_policy(w) for w in recipe["warm_start"]) or "none"
+        recipes = report.get("recipes", {}).get(key, [])
+        whole = best_recipe([r for r in recipes if not is_residual(r)])
+        residual = best_recipe([r for r in recipes if is_residual(r)])
         lines.append(
             f"| {key} ({scripted['metric']}) | {short_policy(scripted['policy'])} "
             f"{format_interval(scripted['score'])} | "
             f"{format_interval(planner['score']) if planner else '—'} | "
-            f"{format_interval(ceiling) if ceiling else '—'} | {learned} | {clear} | {warm} |")
+            f"{format_interval(ceiling) if ceiling else '—'} | {recipe_cell(whole)} | "
+            f"{recipe_cell(residual)} |")
     return lines
 
 
