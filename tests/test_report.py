@@ -226,3 +226,18 @@ def test_the_sweeps_over_gamma_take_one_seed_of_each_recipe(tmp_path):
         ("guardians-gamma0.9-v2", "ppo_guardians_planner_seed0"),
         ("guardians-gamma0.9-v2", "ppo_guardians_seed1"),
         ("guardians-strategy-gamma0.9-v2", "ppo_guardians_planner_seed1")]
+
+
+def test_a_published_run_with_its_best_model_alone_is_found(tmp_path):
+    """A run published with best_model.zip only (its final model's validation is in
+    evaluations.csv) is a run; a run.json with neither model is not (unless it is RLlib's)."""
+    kept = tmp_path / "t" / "ppo_pursuer_seed0"
+    kept.mkdir(parents=True)
+    (kept / "run.json").write_text(json.dumps({"task": {"id": "pursuit-noisy-v1"},
+                                               "team": "pursuer", "algo": "ppo", "seed": 0}))
+    (kept / "best_model.zip").write_bytes(b"")
+    empty = tmp_path / "t" / "ppo_pursuer_seed1"
+    empty.mkdir()
+    (empty / "run.json").write_text((kept / "run.json").read_text())
+    runs = report_runs.find_runs([tmp_path])
+    assert [run.model for run in runs] == [kept / "best_model.zip"]

@@ -81,7 +81,8 @@ def recipe_cell(recipe: dict[str, Any] | None) -> str:
     if recipe is None:
         return "—"
     if recipe["seeds"] > 1:
-        text = (f"{recipe['recipe']}: {recipe['iqm']:.3f} [{recipe['iqm_ci'][0]:.3f}, {recipe['iqm_ci'][1]:.3f}], "
+        low, high = recipe["iqm_ci"]
+        text = (f"{recipe['recipe']}: {recipe['iqm']:.3f} [{low:.3f}, {high:.3f}], "
                 f"{recipe['seeds']} seeds")
     else:  # one seed: its own interval over test episodes, not one over seeds
         text = f"{recipe['recipe']}: {format_interval(recipe['scores'][0])}, 1 seed"

@@ -52,19 +52,22 @@ class Run:
 
 
 def find_runs(folders: Sequence[Path]) -> list[Run]:
-    """Every ``model.zip`` with a ``run.json`` beside it under ``folders``, sorted by path, and
-    every ``train.rllib`` run (a ``run.json`` beside a ``checkpoint.json``), one per team.
+    """Every ``model.zip`` or ``best_model.zip`` with a ``run.json`` beside it under
+    ``folders``, sorted by path, and every ``train.rllib`` run (a ``run.json`` beside a
+    ``checkpoint.json``), one per team.
 
     The model evaluated is the run's ``best_model.zip`` where it has one (the checkpoint with the
     best validation score: model selection on the validation episodes, which the test episodes
-    never meet), else its final ``model.zip``; an RLlib run's, its latest checkpoint's actor."""
+    never meet), else its final ``model.zip``; an RLlib run's, its latest checkpoint's actor. A
+    published run may keep its best model alone (its final one's validation is in
+    ``evaluations.csv``)."""
     runs = []
     for folder in folders:
         for meta in sorted(Path(folder).glob("**/run.json")):
-            if not (meta.parent / "model.zip").is_file():
+            best = meta.parent / "best_model.zip"
+            if not ((meta.parent / "model.zip").is_file() or best.is_file()):
                 runs += _rllib_runs(meta)
                 continue
-            best = meta.parent / "best_model.zip"
             model = best if best.is_file() else meta.parent / "model.zip"
             info = read_json(meta)
             task = info.get("task", {})
