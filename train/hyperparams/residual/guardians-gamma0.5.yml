@@ -6,6 +6,10 @@
 # A small, clipped step (learning rate 1e-4, clip 0.1) and exploration of 0.3·e^-1.6 ≈ 0.06 of
 # ū_P, which the Planner tolerates (P_cap 0.78 with Gaussian action noise of 0.05, 0.66 with
 # 0.15, on 200 validation episodes).
+# Seeds 0-2 on the 1,000 test episodes: 0.770, 0.786, 0.773, IQM 0.776 [0.770, 0.786]
+# (mozzie-report), against the base alone 0.777 (IQM - base -0.001): the correction holds the
+# base's score and adds nothing measurable; the validation wanders within about 0.05 of the
+# base's. ~9 min per seed on one core.
 n_timesteps: 4000000
 n_envs: 64
 n_steps: 32

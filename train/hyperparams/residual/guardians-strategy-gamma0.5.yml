@@ -1,11 +1,15 @@
-# guardians-strategy-gamma0.5, as guardians-gamma0.5.yml: PPO learns a correction of at most 0.3 (of ū_P) on top
-# of the Planner replanning at every step on the task's tuned formation (mozzie_train.residual;
-# the side's planner of mozzie-ceiling). The action head starts at 0, so the validation at
-# timestep 0 is the Planner alone (kept on the curve, never best_model.zip).
+# guardians-strategy-gamma0.5: PPO learns a correction of at most 0.3 (of ū_P) on top of the
+# Planner replanning at every step on the task's tuned formation (mozzie_train.residual; the
+# side's planner of mozzie-ceiling), as guardians-gamma0.5.yml. The action head starts at 0,
+# so the validation at timestep 0 is the Planner alone (kept on the curve, never best_model.zip).
 #   mozzie-train --task guardians-strategy-gamma0.5 --seed S --hyperparams train/hyperparams/residual/guardians-strategy-gamma0.5.yml
 # A small, clipped step (learning rate 1e-4, clip 0.1) and exploration of 0.3·e^-1.6 ≈ 0.06 of
 # ū_P, which the Planner tolerates (P_cap 0.78 with Gaussian action noise of 0.05, 0.66 with
 # 0.15, on 200 validation episodes).
+# Seeds 0-2 on the 1,000 test episodes: 0.768, 0.779, 0.762, IQM 0.770 [0.762, 0.779]
+# (mozzie-report), against the base alone 0.763 (IQM - base +0.007): the correction holds the
+# base's score and adds nothing measurable; the validation wanders within about 0.05 of the
+# base's. ~9 min per seed on one core.
 n_timesteps: 4000000
 n_envs: 64
 n_steps: 32

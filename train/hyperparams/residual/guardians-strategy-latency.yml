@@ -1,11 +1,13 @@
-# guardians-strategy-latency, as guardians-gamma0.5.yml: PPO learns a correction of at most 0.3 (of ū_P) on top
-# of the Planner replanning at every step on the task's tuned formation (mozzie_train.residual;
-# the side's planner of mozzie-ceiling). The action head starts at 0, so the validation at
-# timestep 0 is the Planner alone (kept on the curve, never best_model.zip).
+# guardians-strategy-latency: PPO learns a correction of at most 0.3 (of ū_P) on top of the
+# Planner replanning at every step on the task's tuned formation (mozzie_train.residual; the
+# side's planner of mozzie-ceiling), as guardians-gamma0.5.yml. The action head starts at 0,
+# so the validation at timestep 0 is the Planner alone (kept on the curve, never best_model.zip).
 #   mozzie-train --task guardians-strategy-latency --seed S --hyperparams train/hyperparams/residual/guardians-strategy-latency.yml
 # A small, clipped step (learning rate 1e-4, clip 0.1) and exploration of 0.3·e^-1.6 ≈ 0.06 of
 # ū_P, which the Planner tolerates (P_cap 0.78 with Gaussian action noise of 0.05, 0.66 with
 # 0.15, on 200 validation episodes).
+# Not yet run to the end: at dt = 0.01 s with the Planner replanning every step, a seed
+# takes ~30 min here (validation of 200 episodes ~90 s); the Planner alone scores 1.000.
 n_timesteps: 4000000
 n_envs: 64
 n_steps: 32

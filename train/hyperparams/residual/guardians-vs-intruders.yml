@@ -4,6 +4,15 @@
 # the intruders on BreakAway (every scripted row's best response). The action heads start at
 # 0, so each phase's validation at timestep 0 is its base alone.
 #   mozzie-game --rounds 1 --episodes 300 --hyperparams train/hyperparams/residual/guardians-vs-intruders.yml
+# The discount spans the episode (0.999 at dt = 0.02 s: 20 s): at 0.99 (2 s) an intrusion or a
+# capture seconds away hardly counted, and both teams' corrections drifted from their bases.
+gamma: 0.999
+gae_lambda: 0.98
+# One round, seed 0 (mozzie-report, 300 episodes per cell): the guardians' best model (1M
+# timesteps) scores J_G -0.002 against Straight and -0.263 against BreakAway, where Circling
+# alone scores -0.038 and -0.312 (inside each other's intervals); the intruders' correction
+# collapsed (J_G -0.15 to +0.68 against the scripted guardians, BreakAway -2.49 to -0.31),
+# at gamma 0.99 and at 0.999 alike.
 n_timesteps: 3000000
 n_envs: 64                 # a multiple of both pools' sizes (2 intruder and 4 guardian members)
 n_steps: 32
