@@ -180,7 +180,7 @@ def test_a_game_gives_each_team_its_own_base_and_plays_the_residual_models_compo
         frozen = load_frozen(tmp_path / "game" / f"round0_{team}" / "model.zip", SHORT_GAME,
                              team)
         assert isinstance(frozen, ResidualPolicy)
-    with pytest.raises(ValueError, match="names no policy for team 'guardians'"):
+    with pytest.raises(ValueError, match="names no base for team 'guardians'"):
         quick(SHORT_GAME, run_dir=tmp_path / "bad",
               hyperparams={"residual": {"base": {"intruders": "BreakAway"}}})
 

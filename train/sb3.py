@@ -333,7 +333,7 @@ def train(task: Task | str, algo: str = "ppo", *, timesteps: int | None = None, 
         teacher = prepare_policy(make_policy(spec, team, task.config), task.config, seed)
     res = hp.get("residual")
     if res is not None:  # the base, resolved and bound before the run directory exists
-        base_spec = warm_start.team_spec(res["base"], team, "residual.base")
+        base_spec = warm_start.team_spec(res["base"], team, "residual.base", "base")
         res = {**res, "base": planner_teacher(task, team) if base_spec == "planner"
                else base_spec}
         base = prepare_policy(make_policy(res["base"], team, task.config), task.config, seed)

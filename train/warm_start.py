@@ -98,16 +98,17 @@ def check_warm_start(value: Any, algo: str) -> dict[str, Any] | None:
 def teacher_spec(settings: dict[str, Any], team: str) -> str:
     """The teacher of ``team``: ``settings["teacher"]``, or its entry for ``team`` when it maps
     teams to specs (ValueError when it has none)."""
-    return team_spec(settings["teacher"], team, "warm_start.teacher")
+    return team_spec(settings["teacher"], team, "warm_start.teacher", "teacher")
 
 
-def team_spec(value: str | dict[str, str], team: str, name: str) -> str:
+def team_spec(value: str | dict[str, str], team: str, name: str, role: str) -> str:
     """``value`` (a policy spec), or its entry for ``team`` when it maps teams to specs (a
-    game's phases share their hyperparameters); ValueError names ``name`` when it has none."""
+    game's phases share their hyperparameters); ValueError names ``name`` and says it has no
+    ``role`` (teacher, base) for ``team`` when it has none."""
     if not isinstance(value, dict):
         return value
     if team not in value:
-        raise ValueError(f"{name}={value!r} names no policy for team {team!r}")
+        raise ValueError(f"{name}={value!r} names no {role} for team {team!r}")
     return value[team]
 
 
