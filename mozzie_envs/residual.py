@@ -73,9 +73,8 @@ class ResidualPolicy:
         return compose(self.base(obs), self.residual(obs), self.scale)
 
     def __deepcopy__(self, memo: dict) -> ResidualPolicy:
-        twin = ResidualPolicy(copy.deepcopy(self.base, memo), self.residual.model, self.scale,
+        return ResidualPolicy(copy.deepcopy(self.base, memo), self.residual.model, self.scale,
                               self.residual.action_repeat)
-        return twin
 
     def __repr__(self) -> str:
         return f"ResidualPolicy({self.base!r} + {self.scale:g}·{self.residual!r})"

@@ -27,6 +27,12 @@ from stable_baselines3.common.vec_env import VecEnvWrapper
 from mozzie_envs.core.validation import require_range
 from mozzie_envs.residual import RESIDUAL_ATTRIBUTE, compose
 from mozzie_envs.sb3 import SharedVecEnv
+from mozzie_train.warm_start import (
+    act_on_rows,
+    check_team_specs,
+    ppo_settings,
+    require_integers,
+)
 
 #: Keys of the ``residual`` hyperparameter and their defaults.
 RESIDUAL_DEFAULTS: dict[str, Any] = {
@@ -40,31 +46,18 @@ def check_residual(value: Any, algo: str, warm: Any = None) -> dict[str, Any] | 
     """The ``residual`` hyperparameter with its defaults (None stays None); ValueError names a
     key that is unknown, missing or out of range, an algorithm other than PPO, or a warm start
     beside it (both would drive the same physics hook)."""
-    if value is None:
+    out = ppo_settings(value, RESIDUAL_DEFAULTS, "residual", algo,
+                       "a residual policy is trained with")
+    if out is None:
         return None
-    if not isinstance(value, dict):
-        raise ValueError(f"residual={value!r} must be a mapping with keys "
-                         f"{sorted(RESIDUAL_DEFAULTS)}")
-    if algo != "ppo":
-        raise ValueError(f"residual: a residual policy is trained with PPO, not {algo!r}")
     if warm is not None:
         raise ValueError("residual and warm_start cannot be combined: a residual starts at its "
                          "base already (drop warm_start, or residual)")
-    unknown = sorted(set(value) - set(RESIDUAL_DEFAULTS))
-    if unknown:
-        raise ValueError(f"residual keys {unknown} are not among {sorted(RESIDUAL_DEFAULTS)}")
-    out = {**RESIDUAL_DEFAULTS, **value}
-    bases = out["base"] if isinstance(out["base"], dict) else {None: out["base"]}
-    if not bases or not all(isinstance(b, str) and b.strip() for b in bases.values()):
-        raise ValueError(f"residual.base={out['base']!r} must be a scripted policy spec of the "
-                         "learning team or 'planner', or a mapping of team names to such "
-                         "(a game's two teams)")
+    check_team_specs(out["base"], "residual.base",
+                     "a scripted policy spec of the learning team or 'planner', or a mapping of "
+                     "team names to such (a game's two teams)")
     out["scale"] = require_range("residual.scale", out["scale"], 1e-3, 2.0)
-    burn_in = out["critic_timesteps"]
-    if isinstance(burn_in, bool) or not isinstance(burn_in, (int, float)) \
-            or not float(burn_in).is_integer() or burn_in < 0:
-        raise ValueError(f"residual.critic_timesteps={burn_in!r} must be an integer >= 0")
-    out["critic_timesteps"] = int(burn_in)
+    require_integers(out, "residual", (("critic_timesteps", 0),))
     return out
 
 
@@ -99,7 +92,6 @@ class ResidualVecEnv(VecEnvWrapper):
         super().__init__(venv)
         self.base, self.scale, self.env = base, float(scale), env
         self._residual: np.ndarray | None = None
-        self._reset_rows = getattr(base, "reset_rows", None)
         env.physics_hook = self._hook
 
     def reset(self) -> np.ndarray:
@@ -115,10 +107,8 @@ class ResidualVecEnv(VecEnvWrapper):
 
     def _hook(self, obs: np.ndarray, started: np.ndarray, inner: int) -> np.ndarray:
         """The physics hook: the composed actions (B, N, A) for observations (B, N, D)."""
-        envs, n, dim = obs.shape
-        if self._reset_rows is not None and started.any():
-            self._reset_rows(np.repeat(started, n))  # row b·N + i is agent i of environment b
-        base = self.base(obs.reshape(envs * n, dim))
+        envs, n, _ = obs.shape
+        base = act_on_rows(self.base, obs, started)
         return compose(base, self._residual, self.scale).reshape(envs, n, -1)
 
     def close(self) -> None:

@@ -327,15 +327,12 @@ def train(task: Task | str, algo: str = "ppo", *, timesteps: int | None = None, 
     settings = hp.get("warm_start")
     teacher = None  # made before the run directory, so that a bad spec leaves none behind
     if settings is not None:
-        spec = warm_start.teacher_spec(settings, team)
-        if spec == "planner":  # the side's model-based reference (mozzie-ceiling's planners)
-            spec = planner_teacher(task, team)
+        spec = _scripted_spec(task, team, warm_start.teacher_spec(settings, team))
         teacher = prepare_policy(make_policy(spec, team, task.config), task.config, seed)
     res = hp.get("residual")
     if res is not None:  # the base, resolved and bound before the run directory exists
-        base_spec = warm_start.team_spec(res["base"], team, "residual.base", "base")
-        res = {**res, "base": planner_teacher(task, team) if base_spec == "planner"
-               else base_spec}
+        res = {**res, "base": _scripted_spec(task, team, warm_start.team_spec(
+            res["base"], team, "residual.base", "base"))}
         base = prepare_policy(make_policy(res["base"], team, task.config), task.config, seed)
     opponent, opponent_label = _resolve_opponent(task, team, opponent)
     # train_config changes the training environments only (e.g. their reward terms); the
@@ -412,6 +409,12 @@ def train(task: Task | str, algo: str = "ppo", *, timesteps: int | None = None, 
     return TrainResult(run_dir=run_dir, model_path=model_path,
                        num_timesteps=int(model.num_timesteps),
                        evaluations=validation.evaluations, seconds=seconds)
+
+
+def _scripted_spec(task: Task, team: str, spec: str) -> str:
+    """``spec``, with ``"planner"`` resolved to the side's model-based reference
+    (:func:`mozzie_eval.ceiling.planner_teacher`)."""
+    return planner_teacher(task, team) if spec == "planner" else spec
 
 
 def _warm_start(model: BaseAlgorithm, teacher: Any, teacher_spec: str, settings: dict[str, Any],

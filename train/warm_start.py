@@ -66,33 +66,57 @@ WARM_START_DEFAULTS: dict[str, Any] = {
 def check_warm_start(value: Any, algo: str) -> dict[str, Any] | None:
     """The ``warm_start`` hyperparameter with its defaults filled in (None stays None);
     ValueError names a key that is unknown, missing or out of range."""
-    if value is None:
+    out = ppo_settings(value, WARM_START_DEFAULTS, "warm_start", algo,
+                       "behaviour cloning is implemented for")
+    if out is None:
         return None
-    if not isinstance(value, dict):
-        raise ValueError(f"warm_start={value!r} must be a mapping with keys "
-                         f"{sorted(WARM_START_DEFAULTS)}")
-    if algo != "ppo":
-        raise ValueError(f"warm_start: behaviour cloning is implemented for PPO, not {algo!r}")
-    unknown = sorted(set(value) - set(WARM_START_DEFAULTS))
-    if unknown:
-        raise ValueError(f"warm_start keys {unknown} are not among {sorted(WARM_START_DEFAULTS)}")
-    out = {**WARM_START_DEFAULTS, **value}
-    teachers = out["teacher"] if isinstance(out["teacher"], dict) else {None: out["teacher"]}
-    if not teachers or not all(isinstance(t, str) and t for t in teachers.values()):
-        raise ValueError(f"warm_start.teacher={out['teacher']!r} must be a scripted policy spec "
-                         "or a mapping of team names to specs (a game's two teams)")
-    for key, minimum in (("samples", 1), ("dagger_rounds", 0), ("epochs", 1),
-                         ("batch_size", 1), ("critic_timesteps", 0), ("kickstart_timesteps", 0),
-                         ("kickstart_epochs", 1)):
-        v = out[key]
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not float(v).is_integer() \
-                or v < minimum:
-            raise ValueError(f"warm_start.{key}={v!r} must be an integer >= {minimum}")
-        out[key] = int(v)
+    check_team_specs(out["teacher"], "warm_start.teacher",
+                     "a scripted policy spec or a mapping of team names to specs (a game's two "
+                     "teams)")
+    require_integers(out, "warm_start", (("samples", 1), ("dagger_rounds", 0), ("epochs", 1),
+                                         ("batch_size", 1), ("critic_timesteps", 0),
+                                         ("kickstart_timesteps", 0), ("kickstart_epochs", 1)))
     out["learning_rate"] = require_positive("warm_start.learning_rate", out["learning_rate"])
     if out["log_std"] is not None:
         out["log_std"] = require_bounded("warm_start.log_std", out["log_std"])
     return out
+
+
+def ppo_settings(value: Any, defaults: dict[str, Any], name: str, algo: str, purpose: str
+                 ) -> dict[str, Any] | None:
+    """A mapping hyperparameter of PPO's learning aids (``warm_start``, ``residual``) with its
+    ``defaults`` filled in (None stays None); ValueError when it is not a mapping, the algorithm
+    is not PPO ("``name``: ``purpose`` PPO") or a key is unknown."""
+    if value is None:
+        return None
+    if not isinstance(value, dict):
+        raise ValueError(f"{name}={value!r} must be a mapping with keys {sorted(defaults)}")
+    if algo != "ppo":
+        raise ValueError(f"{name}: {purpose} PPO, not {algo!r}")
+    unknown = sorted(set(value) - set(defaults))
+    if unknown:
+        raise ValueError(f"{name} keys {unknown} are not among {sorted(defaults)}")
+    return {**defaults, **value}
+
+
+def check_team_specs(value: Any, name: str, rule: str) -> None:
+    """ValueError (``name``=value must be ``rule``) unless ``value`` is a non-blank policy spec
+    or a non-empty mapping of team names to such (a game's phases share their settings)."""
+    specs = value if isinstance(value, dict) else {None: value}
+    if not specs or not all(isinstance(s, str) and s.strip() for s in specs.values()):
+        raise ValueError(f"{name}={value!r} must be {rule}")
+
+
+def require_integers(out: dict[str, Any], name: str,
+                     minimums: tuple[tuple[str, int], ...]) -> None:
+    """Each ``out[key]`` an integer >= its minimum (stored as int); ValueError names
+    ``name.key`` otherwise (a bool is not an integer here)."""
+    for key, minimum in minimums:
+        v = out[key]
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not float(v).is_integer() \
+                or v < minimum:
+            raise ValueError(f"{name}.{key}={v!r} must be an integer >= {minimum}")
+        out[key] = int(v)
 
 
 def teacher_spec(settings: dict[str, Any], team: str) -> str:
@@ -112,12 +136,23 @@ def team_spec(value: str | dict[str, str], team: str, name: str, role: str) -> s
     return value[team]
 
 
-def _teacher_actions(teacher: Any, obs: np.ndarray, space: Any) -> np.ndarray:
-    """The teacher's actions for observations (rows, D), clipped to the action ``space`` as the
-    environment clips them, as the float32 cloning targets. Unclipped, a planner's command in
+def _teacher_actions(actions: np.ndarray, space: Any) -> np.ndarray:
+    """The teacher's ``actions`` clipped to the action ``space`` as the environment clips them,
+    as the float32 cloning targets. Unclipped, a planner's command in
     a state far from its plan (a distant target to meet at once) is a label of 10³ that
     dominates the least squares and throws the student further off, round after round."""
-    return np.clip(np.asarray(teacher(obs), dtype=np.float32), space.low, space.high)
+    return np.clip(np.asarray(actions, dtype=np.float32), space.low, space.high)
+
+
+def act_on_rows(policy: Any, obs: np.ndarray, started: np.ndarray) -> np.ndarray:
+    """A scripted batch policy's actions (B·N, A) for a physics hook's observations (B, N, D),
+    after ``policy.reset_rows`` has restarted the memory of the rows whose episode began
+    (``started``, (B,)); a policy without ``reset_rows`` must be memoryless."""
+    envs, n, dim = obs.shape
+    reset_rows = getattr(policy, "reset_rows", None)
+    if reset_rows is not None and started.any():
+        reset_rows(np.repeat(started, n))  # row b·N + i is agent i of environment b
+    return np.asarray(policy(obs.reshape(envs * n, dim)))
 
 
 class TeacherTrack:
@@ -141,7 +176,6 @@ class TeacherTrack:
         self.teacher, self.env = teacher, env
         self.drive = False
         self.labels: list[np.ndarray] = []
-        self._reset_rows = getattr(teacher, "reset_rows", None)
 
     def attach(self) -> TeacherTrack:
         """Become the environment's physics hook (ValueError if another one holds it)."""
@@ -164,10 +198,8 @@ class TeacherTrack:
 
     def __call__(self, obs: np.ndarray, started: np.ndarray, inner: int) -> np.ndarray | None:
         """The hook: step the teacher on ``obs`` (B, N, D); see the class docstring."""
-        envs, n, dim = obs.shape
-        if self._reset_rows is not None and started.any():
-            self._reset_rows(np.repeat(started, n))  # row b·N + i is agent i of environment b
-        action = _teacher_actions(self.teacher, obs.reshape(envs * n, dim),
+        envs, n, _ = obs.shape
+        action = _teacher_actions(act_on_rows(self.teacher, obs, started),
                                   self.env.action_space)
         if inner == 0:
             self.labels.append(action)

@@ -29,24 +29,32 @@ def recipe_name(folder: str | Path) -> str:
     return _SEED_SUFFIX.sub("", Path(folder).name)
 
 
-def residual_base_of(folder: str | Path) -> str | None:
-    """The scripted base of a run trained as a residual (its ``run.json``), else None."""
+def _run_meta(folder: str | Path) -> dict[str, Any] | None:
+    """A run folder's ``run.json`` (None where it is missing or unreadable)."""
     try:
-        meta = json.loads((Path(folder) / "run.json").read_text(encoding="utf-8"))
+        return json.loads((Path(folder) / "run.json").read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return None
+
+
+def _residual_base(meta: dict[str, Any]) -> str | None:
     residual = meta.get("residual")
     return str(residual["base"]) if isinstance(residual, dict) and "base" in residual else None
+
+
+def residual_base_of(folder: str | Path) -> str | None:
+    """The scripted base of a run trained as a residual (its ``run.json``), else None."""
+    meta = _run_meta(folder)
+    return None if meta is None else _residual_base(meta)
 
 
 def warm_start_of(folder: str | Path) -> str:
     """How the run began: ``residual on <base>`` (a correction learned on a scripted base),
     ``DAgger from <teacher>`` (its ``run.json``'s warm start), else ``from scratch``."""
-    try:
-        meta = json.loads((Path(folder) / "run.json").read_text(encoding="utf-8"))
-    except (OSError, ValueError):
+    meta = _run_meta(folder)
+    if meta is None:
         return "unknown (no run.json)"
-    base = residual_base_of(folder)
+    base = _residual_base(meta)
     if base is not None:
         return f"residual on {base}"
     warm = meta.get("warm_start") or (meta.get("hyperparams") or {}).get("warm_start")
