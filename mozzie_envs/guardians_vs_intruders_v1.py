@@ -11,6 +11,10 @@ teammates within ``intruder_sense_range``.
 
 Per team, paid as events happen: an intrusion earns the intruders V_int(t) (6.2), a capture costs
 them η (Fig. 6.1); the guardians get the negative, so the returns are J_I and J_G = −J_I (6.1).
+Every intruder in the game is paid the team's reward (``intruder_credit="team"``); with
+``intruder_credit="own"`` each is paid its own events only, so its return is its J_i (6.1)
+(a learner's credit: a shared reward pays an intruder that lingers for its teammates'
+intrusions). The guardians' rewards and the metrics are the same under both.
 Capture: these intruders accelerate, which the certificate of Prop. 5.2 (5.6) assumes they do
 not, so the default criterion is "hold" (Definition 5.1): a guardian that keeps its intruder
 within ρ_s for ``hold_time`` captures it, dated at the start of the hold. It is paid (−η) when

@@ -256,8 +256,7 @@ class _GuardiansTeams:
         n_g = self.teams[0].n
         rewards = [np.broadcast_to(r.reward[:, None], (r.reward.shape[0], n_g))]
         if self.learning_intruders:
-            rewards.append(np.broadcast_to(r.intruder_reward[:, None],
-                                           (r.reward.shape[0], self.teams[1].n)))
+            rewards.append(r.intruder_rewards)  # the team's, or each its own (intruder_credit)
         return rewards, r.terminated, r.truncated
 
     def observations(self) -> list[np.ndarray]:

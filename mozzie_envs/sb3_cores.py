@@ -56,7 +56,7 @@ class _GuardiansCore:
             reward = r.reward
         else:
             r = self.batch.step(opponent, actions)
-            reward = r.intruder_reward
+            reward = r.intruder_rewards  # the team's, or each its own (intruder_credit)
         self._guardian_obs, self._intruder_obs = r.obs, None
         return reward, r.terminated, r.truncated
 

@@ -106,7 +106,8 @@ def test_leave_time_is_when_a_straight_intruder_passes_the_area():
 def test_the_planner_is_registered_and_refuses_bad_parameters():
     assert GUARDIAN_POLICIES["Planner"] is Planner
     for kwargs in ({"margin": 0.0}, {"margin": 1.5}, {"max_horizon": -1.0},
-                   {"retry_interval": 0.0}, {"replan_interval": -0.1}):
+                   {"retry_interval": 0.0}, {"replan_interval": -0.1},
+                   {"abandon_after": -0.1}, {"chasers": -1}):
         with pytest.raises(ValueError, match=next(iter(kwargs))):
             Planner(**kwargs)
 
@@ -121,6 +122,42 @@ def test_the_planner_captures_where_orbiting_does_not_and_is_deterministic():
     base = capture_probability(task.config, orbit, trials=40, seed=task.seed, workers=1)
     assert plan.p_cap.successes == again.p_cap.successes
     assert plan.p_cap.successes > base.p_cap.successes + 5
+
+
+#: The Planner for a game of several intruders (the options its docstring explains).
+GAME_OPTIONS = ",abandon_after=0.1,chasers=1,outgoing=0"
+
+
+def _captured_before_by_arrival(task, spec: str, envs: int = 16) -> np.ndarray:
+    """P(capture before intrusion) of the intruders by order of arrival, straight intruders."""
+    from mozzie_envs.guardians import GuardiansBatch
+    from mozzie_eval.benchmark.policies import make_policy
+    from mozzie_eval.common.sweep import prepare_policy
+
+    cfg = task.config
+    policy = prepare_policy(make_policy(spec, "guardians", cfg), cfg, 0)
+    batch = GuardiansBatch(cfg, envs)
+    obs = batch.reset(seed=list(range(envs)))
+    straight = np.zeros((envs, cfg.n_intruders, 2))
+    for _ in range(cfg.max_steps):
+        res = batch.step(policy(obs), straight)
+        obs = res.obs
+        if (res.terminated | res.truncated).all():
+            break
+    order = np.argsort(batch.appear_time, axis=1)
+    return np.take_along_axis(batch.metrics()["captured_before"], order, axis=1).mean(axis=0)
+
+
+def test_in_a_game_the_planner_keeps_the_formation_for_the_intruders_to_come():
+    """Against three intruders the single-intruder Planner sends every guardian that sees the
+    first one after it and catches few of the next; with one chaser per intruder, plans
+    dropped once their intruder is gone and outgoing intruders left alone, it catches them."""
+    task = get_task("guardians-vs-intruders")
+    spec = "Planner:r_min=0.1606,v_max=1.022,c=1.0,b=13.14"
+    alone = _captured_before_by_arrival(task, spec)
+    game = _captured_before_by_arrival(task, spec + GAME_OPTIONS)
+    assert alone[0] > 0.8 and game[0] > 0.8
+    assert game[1:].mean() > alone[1:].mean() + 0.2
 
 
 def test_replanning_every_step_keeps_the_plan_it_follows():

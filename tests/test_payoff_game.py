@@ -112,6 +112,108 @@ def test_rewards_are_zero_sum_every_step_and_returns_equal_the_payoff():
     assert np.any(m["captured"]) and np.any(m["intruded"])  # the episodes exercise both
 
 
+def _own_credit_game(credit):
+    return GuardiansConfig.from_nondimensional(1.1, 0.5, n_intruders=3, reward="payoff",
+                                               intruders="random", payoff_tau=4.0, eta=0.7,
+                                               intruder_credit=credit, **SHORT)
+
+
+def _paid(cfg, seed=5, num_envs=16):
+    """Each intruder's return (B, N_T) up to its own resolution, the guardians' per step, and
+    the metrics."""
+    batch = GuardiansBatch(cfg, num_envs)
+    obs = batch.reset(seed=seed)
+    policy = pursue(cfg)
+    paid = np.zeros((num_envs, cfg.n_intruders))
+    guardian, live = [], np.ones((num_envs, cfg.n_intruders), bool)
+    for _ in range(cfg.max_steps):
+        res = batch.step(policy(obs))
+        obs = res.obs
+        paid += np.where(live, res.intruder_rewards, 0.0)
+        guardian.append(res.reward.copy())
+        np.testing.assert_allclose(res.intruder_rewards.sum(axis=1) if cfg.intruder_credit
+                                   == "own" else res.intruder_rewards[:, 0],
+                                   res.intruder_reward)
+        live &= ~batch.resolved
+        if (res.terminated | res.truncated).all():
+            break
+    return paid, np.array(guardian), batch.metrics()
+
+
+def test_own_credit_pays_each_intruder_its_own_payoff_and_changes_nothing_else():
+    """intruder_credit="own": an intruder's return up to its resolution is its J_i (6.1); the
+    team's (shared) credit pays it its teammates' events too. The guardians' rewards and the
+    metrics are the same under both."""
+    own, guardian_own, m_own = _paid(_own_credit_game("own"))
+    team, guardian_team, m_team = _paid(_own_credit_game("team"))
+    np.testing.assert_allclose(own, m_own["payoff"])
+    np.testing.assert_array_equal(guardian_own, guardian_team)
+    for name in m_own:
+        np.testing.assert_array_equal(m_own[name], m_team[name])
+    assert not np.allclose(team, m_team["payoff"])  # shared credit: teammates' events too
+
+
+def test_own_credit_in_the_pettingzoo_game():
+    """The parallel env pays each intruder its own events under intruder_credit="own"."""
+    def returns(credit):
+        env = guardians_vs_intruders_v1.parallel_env(intruder_credit=credit, **SHORT)
+        env.reset(seed=3)
+        totals = {}
+        while env.agents:
+            actions = {a: env.action_space(a).sample() * 0 for a in env.agents}
+            _, rewards, *_ = env.step(actions)
+            for a, r in rewards.items():
+                totals[a] = totals.get(a, 0.0) + r
+        metrics = env.unwrapped._batch.metrics()
+        return totals, metrics
+
+    totals, metrics = returns("own")
+    intruders = sorted(a for a in totals if a.startswith("intruder"))
+    np.testing.assert_allclose([totals[a] for a in intruders], metrics["payoff"][0])
+    shared, _ = returns("team")  # unguarded, all three intrude and each is paid for all three
+    np.testing.assert_allclose([shared[a] for a in intruders], 3.0)
+
+
+@pytest.mark.parametrize("cruise", [False, True])
+def test_a_cruising_break_away_is_not_braked_by_a_correction(cruise):
+    """BreakAway(cruise=True) pushes forward, until it breaks away, by what brings its
+    speed back to v_T, so a correction against its velocity (a learner's residual) slows it by
+    one step's worth at most; without cruise the same correction brakes it for good."""
+    from mozzie_envs.guardians.intruders import BreakAway
+
+    cfg = GuardiansConfig(intruders="agents", reward="payoff", n_intruders=3, **SHORT)
+    batch = GuardiansBatch(cfg, 4)
+    obs = batch.reset(seed=0)
+    base = BreakAway(cruise=cruise).bind(cfg)
+    zero = np.zeros(obs.shape[:-1] + (batch.act_size,))
+    speeds = []
+    for _ in range(int(4.0 / cfg.dt)):
+        view = batch.intruder_observations()
+        heading = view[..., 2:4] / np.maximum(np.linalg.norm(view[..., 2:4], axis=-1,
+                                                              keepdims=True), 1e-9)
+        batch.step(zero, np.clip(base(view) - 0.3 * heading, -1.0, 1.0))
+        moving = batch.present & ~batch.intruded
+        speeds.append(np.linalg.norm(batch.vel[:, cfg.n_guardians:], axis=-1)[moving])
+    speeds = np.concatenate(speeds)
+    if cruise:  # the deficit a constant correction c leaves: c·ū_T·dt
+        assert speeds.min() >= cfg.intruder_speed - 0.3 * cfg.intruder_accel_limit * cfg.dt - 1e-6
+    else:
+        assert speeds.min() < 0.9 * cfg.intruder_speed
+
+
+def test_a_cruising_break_away_alone_flies_as_break_away():
+    """Without a correction the cruise adds nothing: the same game as BreakAway's."""
+    from mozzie_envs.guardians.intruders import BreakAway
+
+    cfg = GuardiansConfig(intruders="agents", reward="payoff", n_intruders=3, **SHORT)
+    runs = []
+    for policy in (BreakAway(), BreakAway(cruise=True)):
+        policy.bind(cfg)
+        _, j_g, _, _ = play(cfg, pursue(cfg), num_envs=8, seed=2, intruder_policy=policy)
+        runs.append(j_g)
+    np.testing.assert_array_equal(runs[0], runs[1])
+
+
 def test_explicit_schedule_is_followed_exactly():
     times, psi = [4.0, 4.5, 6.25], [0.3, 2.0, 4.0]
     cfg = GuardiansConfig(n_guardians=1, guardian_init={"positions": [[40.0, 40.0]]},
@@ -212,7 +314,8 @@ def test_game_is_deterministic_under_a_seed():
      "intruder_schedule"),
     ({"intruder_schedule": {"arrival_times": [5.0, 6.0], "azimuths": [0.0]}}, "intruder_schedule"),
     ({"intruders": "schedule"}, "intruders"), ({"intruders": "swarm"}, "intruders"),
-    ({"reward": "points"}, "reward"), ({"intruder_accel_limit": -1}, "intruder_accel_limit"),
+    ({"reward": "points"}, "reward"), ({"intruder_credit": "shared"}, "intruder_credit"),
+    ({"intruder_accel_limit": -1}, "intruder_accel_limit"),
     ({"intrusion_radius": 0}, "intrusion_radius"),
 ])
 def test_bad_game_configuration_raises(kwargs, name):

@@ -22,6 +22,7 @@ from mozzie_eval.benchmark import (  # noqa: E402
     report_sweeps,
     report_tables,
 )
+from mozzie_eval.ceiling import planner_specs  # noqa: E402
 
 TASKS = ("pursuit-intercept", "guardians-gamma0.9", "guardians-vs-intruders")
 TINY_TRAINING = ["n_envs=2", "n_steps=64", "batch_size=64", "eval_freq=0", "eval_episodes=2",
@@ -53,8 +54,9 @@ def test_report_covers_every_task_with_baselines_and_the_quick_run(tiny_report):
     assert "## The quick run" in text and "of 1 seeds learned" in text
     assert all(r["episodes"] == 2 for r in rows)
     game = data["sections"][f"{get_task('guardians-vs-intruders').id}/game"]
-    assert set(game["guardians"]) == set(get_task("guardians-vs-intruders")
-                                         .side("guardians").baselines)
+    game_task = get_task("guardians-vs-intruders")
+    assert set(game["guardians"]) == {*game_task.side("guardians").baselines,
+                                      *planner_specs(game_task, "guardians")}
     for name in ("learning_curves.png", "pcap.png", "pursuit_paths.png", "guardian_paths.png",
                  "guardians-vs-intruders_jg.png", "tasks.md", "report.json", "cache.json"):
         assert (out / name).is_file(), name

@@ -59,12 +59,27 @@ class Planner(Orbiting):
     plan's tolerance stay inside it); ``max_horizon``: the longest plan (s); ``retry_interval``
     (s): how often a guardian that found no plan tries again; ``replan_interval`` (s, 0: never):
     how often a guardian following a plan plans again from what it now sees, which makes the
-    plan a feedback law (a teacher whose label in a state it did not lead to is still right).
+    plan a feedback law (a teacher whose label in a state it did not lead to is still right);
+    ``abandon_after`` (s, 0: never): how long a guardian following a plan may go without seeing
+    an intruder before it drops the plan and rejoins the formation. Where several intruders come
+    (the game of §6.2.3), one captured by another guardian leaves the game and so vanishes from
+    sight, and the rest of its plan would carry the guardian away from O. ``chasers`` (0: all):
+    how many guardians go for an intruder: one plans its intercept only while fewer than
+    ``chasers`` of the guardians it sees are nearer that intruder than it is, so that the rest
+    keep the formation for the intruders still to come. ``outgoing``: whether it goes for an
+    intruder flying away from O (p·v > 0: past O, intruded or not); False leaves those to the
+    guardians that have them locked, where a capture after the intrusion is worth less than
+    the formation kept for the next intruder (Fig. 6.1: V_int − η against −η).
     """
 
     def __init__(self, *, margin: float = 0.9, max_horizon: float = 8.0,
-                 retry_interval: float = 0.2, replan_interval: float = 0.0, **orbit):
+                 retry_interval: float = 0.2, replan_interval: float = 0.0,
+                 abandon_after: float = 0.0, chasers: int = 0, outgoing: bool = True,
+                 **orbit):
         super().__init__(**orbit)
+        self.outgoing = bool(outgoing)
+        self.chasers = int(require_range("chasers", chasers, 0, 10_000))
+        self.abandon_after = require_range("abandon_after", abandon_after, 0.0, 60.0)
         self.retry_interval = require_range("retry_interval", retry_interval, 1e-3, 60.0)
         self.replan_interval = require_range("replan_interval", replan_interval, 0.0, 60.0)
         self.margin = require_range("margin", margin, 1e-3, 1.0)
@@ -78,6 +93,8 @@ class Planner(Orbiting):
         self.retry = max(1, int(round(self.retry_interval / self.dt)))
         self.replan = (max(1, int(round(self.replan_interval / self.dt)))
                        if self.replan_interval > 0 else 0)
+        self.abandon = (max(1, int(round(self.abandon_after / self.dt)))
+                        if self.abandon_after > 0 else 0)
         gain = float(config.certificate_gain)
         # (weight c′, level) of f = ‖r‖² + ‖v‖²/c′ < level: first the ellipse ‖r‖²/ρ_p² +
         # ‖v‖²/(cρ_s²) < 1, inside both the lock's disc ‖r‖ < ρ_p (A3) and the certificate's
@@ -93,15 +110,21 @@ class Planner(Orbiting):
         return {"plan": np.zeros(lead + (self.plan_steps, 2)), "step": np.zeros(lead, np.int64),
                 "length": np.zeros(lead, np.int64), "planned": np.zeros(lead, bool),
                 "final": np.zeros(lead, bool), "since": np.zeros(lead, np.int64),
+                "unseen": np.zeros(lead, np.int64),
                 "sent": np.zeros(lead + (self.delay, 2)), "head": 0}
 
     def command(self, obs):
         view = self._view(obs)
         memory = self._memory
         acc = saturate_norm(self._swarm(view, memory), self.accel_limit)
-        seen, r_rel, v_rel = kernels.nearest_flagged(
-            view.rel_pos, view.rel_vel,
-            (view.intruder > 0.5 * PERCEIVED_INTRUDER) & (view.mask > 0.5))
+        targets = (view.intruder > 0.5 * PERCEIVED_INTRUDER) & (view.mask > 0.5)
+        if not self.outgoing:  # intruders flying away from O are left alone
+            away = np.einsum("...kd,...kd->...k", view.own_pos[..., None, :] + view.rel_pos,
+                             view.own_vel[..., None, :] + view.rel_vel)
+            targets &= away <= 0
+        seen, r_rel, v_rel = kernels.nearest_flagged(view.rel_pos, view.rel_vel, targets)
+        if self.chasers:  # only the nearest few go; the others keep the formation
+            seen = seen & self._among_nearest(view, r_rel)
         # Plan at first sight; plan again for the lock where a plan ended short of it (the
         # ρ_s level), and every ``retry`` seconds where no plan reached a level yet.
         short = (seen & memory["planned"] & (memory["step"] >= memory["length"])
@@ -115,6 +138,9 @@ class Planner(Orbiting):
         if new.any():
             self._plan(memory, new, view, r_rel, v_rel, lock_only=short)
         memory["since"] = memory["since"] + 1
+        memory["unseen"] = np.where(seen, 0, memory["unseen"] + 1)
+        if self.abandon:  # out of sight too long (e.g. captured by another): drop the plan
+            memory["length"] = np.where(memory["unseen"] >= self.abandon, 0, memory["length"])
         following = memory["step"] < memory["length"]
         if following.any():
             idx = np.minimum(memory["step"], self.plan_steps - 1)
@@ -135,6 +161,20 @@ class Planner(Orbiting):
         memory["planned"] &= seen | following  # out of sight and past its plan: plan anew
         self._remember(memory, acc)
         return acc, seen | locked
+
+    def _among_nearest(self, view, r_rel) -> np.ndarray:
+        """Whether fewer than ``chasers`` of the guardians a guardian sees are nearer the
+        intruder at ``r_rel`` (relative to it) than it is; a guardian within ρ_p of another
+        intruder it sees is busy with that one and not counted."""
+        neighbours = view.swarm_mates
+        intruders = (view.intruder > 0.5 * PERCEIVED_INTRUDER) & (view.mask > 0.5)
+        other = intruders & (np.linalg.norm(view.rel_pos - r_rel[..., None, :], axis=-1) > 1e-6)
+        gap = np.linalg.norm(view.rel_pos[..., :, None, :] - view.rel_pos[..., None, :, :],
+                             axis=-1)  # (..., K guardians, K intruders)
+        neighbours = neighbours & ~((gap < self.rho_p) & other[..., None, :]).any(axis=-1)
+        theirs = np.linalg.norm(view.rel_pos - r_rel[..., None, :], axis=-1)
+        nearer = neighbours & (theirs < np.linalg.norm(r_rel, axis=-1)[..., None])
+        return nearer.sum(axis=-1) < self.chasers
 
     # ------------------------------------------------------------------------------ planning
     def commands_in_flight(self, view, memory) -> np.ndarray:

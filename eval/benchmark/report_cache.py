@@ -85,7 +85,14 @@ class Evaluator:
         return {**result, "policy": label or result["policy"]}
 
 
+#: Configuration fields that change who is paid but no metric: left out of the key, so that
+#: the cached results stay valid for every value (and from before the field existed).
+METRIC_NEUTRAL_FIELDS = ("intruder_credit",)
+
+
 def _config_key(task: Task) -> str:
     """A short hash of the task's configuration (sweeps evaluate tasks at other Γ, K_r)."""
-    text = json.dumps(task.to_dict()["config"], sort_keys=True, default=str)
+    config = {key: value for key, value in task.to_dict()["config"].items()
+              if key not in METRIC_NEUTRAL_FIELDS}
+    text = json.dumps(config, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:12]

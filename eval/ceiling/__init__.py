@@ -14,8 +14,9 @@ if TYPE_CHECKING:
 
 def planner_specs(task: Task, team: str) -> list[str]:
     """The side's model-based reference policies (not bio-inspired): the guardians' Planner on
-    the task's tuned formation, the pursuer's Replanner; none for the other sides."""
-    if task.family == "guardians" and team == "guardians":
+    the task's tuned formation (in the game with its options for several intruders), the
+    pursuer's Replanner; none for the other sides."""
+    if task.family in ("guardians", "game") and team == "guardians":
         from mozzie_eval.ceiling.guardians import planner_spec
 
         return [planner_spec(task)]

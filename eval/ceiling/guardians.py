@@ -49,14 +49,26 @@ GUARDIAN_BOUNDS = ("own-sight", "shared", "omniscient")
 BATCH = 4096
 
 
+#: The Planner's options where several intruders come (the game of §6.2.3): one chaser per
+#: intruder, a plan dropped 0.1 s after its intruder is out of sight (captured by another),
+#: intruders past O left to the guardians that hold them; without them the guardians that saw
+#: the first intruder fly off after it and few of the next are caught (its docstring).
+GAME_PLANNER_OPTIONS = "abandon_after=0.1,chasers=1,outgoing=0"
+
+
 def planner_spec(task: Task) -> str:
     """The task's planner: :class:`Planner` on the formation of the task's tuned Orbiting (its
-    orbit and pursuit gains), else on Orbiting's defaults."""
-    for spec in task.side().baselines:
-        name, _, params = str(spec).partition(":")
+    orbit and pursuit gains), else on Orbiting's defaults; in a game with
+    :data:`GAME_PLANNER_OPTIONS`."""
+    spec = "Planner"
+    for baseline in task.side().baselines:
+        name, _, params = str(baseline).partition(":")
         if name.strip() == "Orbiting" and params:
-            return f"Planner:{params}"
-    return "Planner"
+            spec = f"Planner:{params}"
+            break
+    if task.family == "game":
+        spec += ("," if ":" in spec else ":") + GAME_PLANNER_OPTIONS
+    return spec
 
 
 def make_planner(spec: str) -> Planner:

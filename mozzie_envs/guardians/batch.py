@@ -85,7 +85,10 @@ class StepResult:
     reward: np.ndarray  # (B,) shared by the guardians
     terminated: np.ndarray  # (B,) bool: every intruder captured or gone
     truncated: np.ndarray  # (B,) bool
-    intruder_reward: np.ndarray  # (B,) shared by the intruders (zero-sum with the guardians)
+    intruder_reward: np.ndarray  # (B,) the intruders' team reward (zero-sum with the guardians)
+    # (B, N_T) what each intruder is paid: the team reward, or with intruder_credit="own" its
+    # own part of it (payoff.intruder_rewards)
+    intruder_rewards: np.ndarray
 
 
 def plain_channel(cfg: GuardiansConfig) -> bool:
@@ -319,7 +322,10 @@ class GuardiansBatch:
         self._spawn(t_before, np.ones(self.num_envs, bool))
         present = self.present
         self._sense(present)
-        reward, intruder_reward = self._book(previous, t_before, present)
+        own = self._book(previous, t_before, present)
+        reward, intruder_reward = payoff.team_rewards(own)
+        paid = (own if cfg.intruder_credit == "own"
+                else np.broadcast_to(intruder_reward[:, None], own.shape))
         # The observations are made from the state after booking: who left in this step is no
         # longer perceived.
         resolved = self.resolved
@@ -340,7 +346,8 @@ class GuardiansBatch:
             self._formation = potential
         self._last_terms = (self._events, station, certificate, formation)
         truncated = (self.steps >= cfg.max_steps) & ~terminated
-        return StepResult(self.observations(), reward, terminated, truncated, intruder_reward)
+        return StepResult(self.observations(), reward, terminated, truncated, intruder_reward,
+                          paid)
 
     def _pursue_recognised(self, actions: np.ndarray) -> np.ndarray:
         """The "strategy" control (5.9): where a guardian's observation (the one it acts on,
@@ -553,8 +560,9 @@ class GuardiansBatch:
         return out
 
     def _book(self, previous: np.ndarray, t_before: np.ndarray, present: np.ndarray
-              ) -> tuple[np.ndarray, np.ndarray]:
-        """Book this step's events and return the (guardian, intruder) team rewards.
+              ) -> np.ndarray:
+        """Book this step's events and return each intruder's reward for them (B, N_T)
+        (:func:`payoff.intruder_rewards`).
 
         Each kind of event is looked at only where it can happen (a guardian close, an intruder
         near O, a lock, an intruder past O): the updates are masked by the same conditions, so
@@ -564,8 +572,7 @@ class GuardiansBatch:
         none = np.zeros((self.num_envs, self.n_intruders), bool)
         self._events = (none, none)
         if not present.any():  # e.g. the warm-up
-            zero = np.zeros(self.num_envs)
-            return zero, zero.copy()
+            return np.zeros((self.num_envs, self.n_intruders))
         t = self.time[:, None]
         dist = self._to_intruders  # (B, N_P, N_T)
         close = (dist < cfg.rho_p) & ~self.retired[..., None]
@@ -584,7 +591,8 @@ class GuardiansBatch:
                 self._hold_since.fill(np.nan)
         self._book_departures(present, new_capture, t)
         self._events = (new_capture, new_encounter)
-        return payoff.team_rewards(cfg, new_capture, new_encounter, new_intrusion, value, voided)
+        return payoff.intruder_rewards(cfg, new_capture, new_encounter, new_intrusion, value,
+                                       voided)
 
     def _book_encounters(self, present, close, dist, rel_speed, t) -> np.ndarray:
         """First close encounters (< ρ_p): P_enctr, and P_align from each guardian's own.

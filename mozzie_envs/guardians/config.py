@@ -38,6 +38,8 @@ ACCELERATING_INTRUDERS = ("adaptive", "agents")
 #: Intruder strategies (§5.1.2, §6.2.3): scripted ones, or "agents" (learning intruders).
 INTRUDER_STRATEGIES = ("random", "schedule", "grouped", "adaptive", "agents")
 REWARDS = ("capture", "payoff")
+#: How the intruders' reward is split among them (``intruder_credit``).
+INTRUDER_CREDITS = ("team", "own")
 #: Levels of the shaping potentials (``shaping_potential``): version 1's, or zero at the end.
 SHAPING_POTENTIALS = ("escape", "absorbing")
 #: Who steers a guardian: "full", its action at all times; "strategy", the switching (5.9).
@@ -229,6 +231,12 @@ class GuardiansConfig(EnvConfig):
     reward: str = "capture"
     """"capture": the guardians share ``capture_reward``/``encounter_reward``; "payoff": the
     zero-sum payoff of §6.2.3, paid as events happen (intruders +, guardians −)."""
+    intruder_credit: str = "team"
+    """Who among the intruders is paid for an event: "team", every intruder in the game the
+    team's reward (the sum J_I = Σ J_i); "own", each intruder only its own events (its J_i of
+    (6.1): its intrusion's V_int, its capture's −η), the credit of a learner whose rows end at
+    their own resolution (a shared reward pays an intruder that lingers for its teammates'
+    intrusions). The guardians' reward and every metric are the same under both."""
     eta: float = 0.5
     """η, what a capture costs the intruders (Fig. 6.1); see ``PAYOFF_PRESETS``."""
     payoff_tau: float = math.inf
@@ -325,6 +333,7 @@ class GuardiansConfig(EnvConfig):
         require_choice("shaping_potential", self.shaping_potential, SHAPING_POTENTIALS)
         require_choice("intruders", self.intruders, INTRUDER_STRATEGIES)
         require_choice("reward", self.reward, REWARDS)
+        require_choice("intruder_credit", self.intruder_credit, INTRUDER_CREDITS)
         require_choice("control", self.control, CONTROLS)
         for name in ("pursuit_c", "pursuit_b"):
             if getattr(self, name) is not None:

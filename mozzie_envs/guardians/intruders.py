@@ -68,6 +68,7 @@ class IntruderPolicy:
         """Take the parameters the policy needs (v_T, ū_T, ranges)."""
         self.speed = config.intruder_speed
         self.accel_limit = config.intruder_accel_limit
+        self.dt = config.dt
         self.rho_p = config.rho_p
         return self
 
@@ -101,10 +102,17 @@ class BreakAway(IntruderPolicy):
     VelocityAlignment (Γ = 0.9, N_T = 3, capture "hold") this cuts captures after intrusion from
     0.18 to 0.10 per intruder (``tests/test_payoff_game.py``; ``mozzie-payoff-matrix``). With no
     neighbour slots (``intruder_k_neighbors=0``) it sees no guardian, so it flies straight.
+
+    ``cruise``: whenever it is not breaking away and flies below v_T it also pushes forward, by
+    up to ū_T, to be back at v_T after one step. At v_T this is nothing (the same flight as
+    without), but a correction added to its commands (a learner's,
+    :mod:`mozzie_train.residual`) can then turn it without slowing it down for more than a step;
+    without it any correction against the velocity brakes an intruder for good.
     """
 
-    def __init__(self, gain: float = 4.0):
+    def __init__(self, gain: float = 4.0, cruise: bool = False):
         self.gain = require_nonnegative("gain", gain)
+        self.cruise = bool(cruise)
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         view = unpack_intruder(np.asarray(obs, dtype=float))  # float32 observations, float64 maths
@@ -116,7 +124,12 @@ class BreakAway(IntruderPolicy):
         chaser = np.take_along_axis(view.rel_pos, nearest, axis=-2)[..., 0, :]
         escape = self._turn(view.own_vel, unit(-chaser))
         breaking = (view.intruded > 0) & guardians.any(axis=-1)
-        accel = np.where(breaking[..., None], escape, 0.0)
+        ahead = 0.0
+        if self.cruise:  # what brings the speed back to v_T in one step, at most ū_T
+            deficit = np.maximum(self.speed - norm(view.own_vel), 0.0)
+            push = np.minimum(deficit / (self.accel_limit * self.dt), 1.0)
+            ahead = self.accel_limit * unit(view.own_vel) * push[..., None]
+        accel = np.where(breaking[..., None], escape, ahead)
         return accel / max(self.accel_limit, 1e-12)
 
     def _turn(self, vel: np.ndarray, direction: np.ndarray) -> np.ndarray:

@@ -109,9 +109,10 @@ class GuardiansParallelEnv(StatefulFace, ParallelEnv):
         ended = bool(result.terminated[0] or result.truncated[0])
         agents = self.agents
         obs = self._observations(agents, result.obs)
-        guardian_reward, intruder_reward = float(result.reward[0]), float(result.intruder_reward[0])
-        rewards = dict.fromkeys(live_guardians, guardian_reward)
-        rewards.update(dict.fromkeys(live_intruders, intruder_reward))
+        rewards = dict.fromkeys(live_guardians, float(result.reward[0]))
+        paid = result.intruder_rewards[0]  # the team's, or each its own (intruder_credit)
+        rewards.update({a: float(paid[j])
+                        for a, j in zip(live_intruders, intruder_index, strict=True)})
         left = self._left(agents)
         all_terminated, all_truncated = bool(result.terminated[0]), bool(result.truncated[0])
         terminated = {a: left[a] or all_terminated for a in agents}

@@ -34,22 +34,26 @@ def disc_entry(start: np.ndarray, end: np.ndarray, radius: float
     return hits, np.where(inside, 0.0, np.clip(root, 0.0, 1.0))
 
 
-def team_rewards(config, new_capture: np.ndarray, new_encounter: np.ndarray,
-                 new_intrusion: np.ndarray, value: np.ndarray, voided: np.ndarray
-                 ) -> tuple[np.ndarray, np.ndarray]:
-    """Per-step (guardian, intruder) team rewards (B,), zero-sum.
+def intruder_rewards(config, new_capture: np.ndarray, new_encounter: np.ndarray,
+                     new_intrusion: np.ndarray, value: np.ndarray, voided: np.ndarray
+                     ) -> np.ndarray:
+    """Each intruder's own part (B, N_T) of this step's intruder team reward.
 
-    ``"payoff"``: the intruders earn V_int(t) at each intrusion and lose η at each capture, as
-    they happen, so an episode's intruder return is J_I = Σ J_i (6.1) and the guardians' is
-    J_G = −J_I. ``voided`` (B, N_T) is the V_int of an intrusion taken back at this step: a
-    "hold" capture confirmed now but dated before it (Fig. 6.1: a capture before intrusion).
-    ``"capture"``: the guardians earn ``capture_reward`` per capture and ``encounter_reward``
-    per first close encounter (the intruders the negative).
+    ``"payoff"``: an intruder earns V_int(t) at its intrusion and loses η at its capture, as they
+    happen, so its return is its J_i (6.1). ``voided`` (B, N_T) is the V_int of an intrusion
+    taken back at this step: a "hold" capture confirmed now but dated before it (Fig. 6.1: a
+    capture before intrusion). ``"capture"``: an intruder loses ``capture_reward`` at its
+    capture and ``encounter_reward`` at its first close encounter (what the guardians earn).
     """
     if config.reward == "payoff":
-        intruder = (np.where(new_intrusion, value, 0.0).sum(axis=1) - voided.sum(axis=1)
-                    - config.eta * new_capture.sum(axis=1))
-        return -intruder, intruder
-    guardian = (config.capture_reward * new_capture.sum(axis=1)
-                + config.encounter_reward * new_encounter.sum(axis=1))
-    return guardian, -guardian
+        return np.where(new_intrusion, value, 0.0) - voided - config.eta * new_capture
+    return -(config.capture_reward * new_capture + config.encounter_reward * new_encounter)
+
+
+def team_rewards(own: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per-step (guardian, intruder) team rewards (B,), zero-sum, from the intruders' own parts
+    ``own`` (B, N_T) of :func:`intruder_rewards`: the intruders' is their sum, so that an
+    episode's intruder return under ``"payoff"`` is J_I = Σ J_i (6.1) and the guardians' is
+    J_G = −J_I."""
+    intruder = own.sum(axis=1)
+    return -intruder, intruder

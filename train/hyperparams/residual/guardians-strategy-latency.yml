@@ -8,15 +8,15 @@
 # 0.15, on 200 validation episodes).
 # Not yet run to the end: at dt = 0.01 s with the Planner replanning every step, a seed
 # takes ~30 min here (validation of 200 episodes ~90 s); the Planner alone scores 1.000.
-n_timesteps: 4000000
+n_timesteps: 2000000
 n_envs: 64
 n_steps: 32
 batch_size: 4096
 n_epochs: 4
 learning_rate: 1.0e-4
 clip_range: 0.1
-eval_freq: 1000000
+eval_freq: 500000
 eval_episodes: 200
-checkpoint_freq: 1000000
+checkpoint_freq: 500000
 policy_kwargs: {net_arch: [256, 256], activation_fn: tanh, log_std_init: -1.6}
 residual: {base: planner, scale: 0.3}
