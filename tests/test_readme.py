@@ -151,3 +151,24 @@ def test_readme_generated_sections_match_the_published_reports():
     root = README.parent
     text = README.read_text(encoding="utf-8")
     assert render(text, sections(root)) == text, "run: python -m mozzie_eval.benchmark.readme"
+
+
+def test_the_game_line_compares_worst_cases_over_the_scripted_opponents():
+    """The guardians' best scripted swarm is the one with the best worst case over the scripted
+    intruders; the intruders' best scripted strategy the one held to the lowest J_G by the
+    scripted swarms; the planner and learned entries are listed beside them, not chosen."""
+    from mozzie_eval.benchmark.readme import game_line
+
+    def cell(j_g):
+        return {"score": {"estimate": j_g, "ci": [j_g - 0.1, j_g + 0.1]}, "episodes": 300}
+
+    table = {"Static": {"Straight": -2.0, "BreakAway": -2.5, "PPO (i)": 0.5},
+             "Circling": {"Straight": 0.0, "BreakAway": -0.3, "PPO (i)": 0.7},
+             "Planner:chasers=1": {"Straight": 0.3, "BreakAway": -0.2, "PPO (i)": 0.9},
+             "PPO (g)": {"Straight": 0.1, "BreakAway": -0.1, "PPO (i)": 0.2}}
+    matrix = {"guardians": list(table), "intruders": ["Straight", "BreakAway", "PPO (i)"],
+              "cells": {g: {i: cell(v) for i, v in row.items()} for g, row in table.items()}}
+    line = game_line("game-v0", matrix)
+    assert "best scripted swarm Circling -0.300 [-0.400, -0.200]" in line
+    assert "Planner:chasers=1 -0.200" in line and "PPO (g) -0.100" in line
+    assert "best scripted intruder BreakAway -0.300" in line and "PPO (i) 0.700" in line

@@ -129,12 +129,65 @@ def results_table(report: dict[str, Any]) -> list[str]:
     return lines
 
 
+def _game_kind(name: str) -> str:
+    """A game matrix entry's kind: a trained model's label names its run in parentheses, the
+    planner's spec starts with ``Planner``; every other entry is a scripted spec."""
+    if "(" in name:
+        return "learned"
+    return "planner" if name.startswith("Planner") else "scripted"
+
+
+def _game_name(spec: str) -> str:
+    """A short spec as it is, a tuned one by its strategy (:func:`short_policy`)."""
+    return spec if len(spec) <= 24 else short_policy(spec)
+
+
+def game_line(task_id: str, matrix: dict[str, Any]) -> str:
+    """One game's two comparisons: the guardians' worst case over the scripted intruders (the
+    best scripted swarm's, the planner's, each learned swarm's), and the intruders' worst case
+    over the scripted swarms (the largest J_G they are held to)."""
+    cells = matrix["cells"]
+    scripted_i = [i for i in matrix["intruders"] if _game_kind(i) == "scripted"]
+    scripted_g = [g for g in matrix["guardians"] if _game_kind(g) == "scripted"]
+
+    def worst(g: str) -> dict[str, Any]:
+        return min((cells[g][i]["score"] for i in scripted_i), key=lambda s: s["estimate"])
+
+    def conceded(i: str) -> dict[str, Any]:
+        return max((cells[g][i]["score"] for g in scripted_g), key=lambda s: s["estimate"])
+
+    def listing(names: list[str], value) -> str:
+        return "; ".join(f"{_game_name(n)} {format_interval(value(n))}" for n in names)
+
+    swarm = max(scripted_g, key=lambda g: worst(g)["estimate"])
+    intruder = min(scripted_i, key=lambda i: conceded(i)["estimate"])
+    others_g = [g for g in matrix["guardians"] if _game_kind(g) != "scripted"]
+    learned_i = [i for i in matrix["intruders"] if _game_kind(i) == "learned"]
+    return (f"{task_id}, J_G (6.1), {cells[swarm][intruder]['episodes']} episodes per cell: "
+            f"the guardians' worst case over the scripted intruders, best scripted swarm "
+            f"{_game_name(swarm)} {format_interval(worst(swarm))}; "
+            + (listing(others_g, worst) or "no other swarm") + ". The intruders' worst case "
+            "(the largest J_G a scripted swarm holds them to), best scripted intruder "
+            f"{_game_name(intruder)} {format_interval(conceded(intruder))}; "
+            + (listing(learned_i, conceded) or "no learned intruder") + ".")
+
+
+def game_lines(report: dict[str, Any]) -> list[str]:
+    """:func:`game_line` of every game in the report, each after a blank line."""
+    lines = []
+    for key, matrix in report["sections"].items():
+        if key.endswith("/game"):
+            lines += ["", game_line(key.split("/")[0], matrix)]
+    return lines
+
+
 def results_section(report: dict[str, Any]) -> list[str]:
-    """The full benchmark's results per task side (:func:`results_table`)."""
+    """The full benchmark's results per task side (:func:`results_table`), then each game's
+    (:func:`game_lines`)."""
     return ["From [`docs/benchmark/report.md`](docs/benchmark/report.md) (the full protocol, "
             "every policy on the same test episodes; intervals are 95 %; a learned recipe's "
             "interval is over its training seeds, rliable's stratified bootstrap):", "",
-            *results_table(report)]
+            *results_table(report), *game_lines(report)]
 
 
 def sections(root: Path) -> dict[str, list[str]]:

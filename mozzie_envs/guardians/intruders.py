@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from mozzie_envs.core.dynamics import saturate_norm
 from mozzie_envs.core.validation import require_nonnegative
 from mozzie_envs.core.vectors import norm, perp, unit
 from mozzie_envs.guardians.layout import unpack_intruder
@@ -103,12 +104,18 @@ class BreakAway(IntruderPolicy):
     0.18 to 0.10 per intruder (``tests/test_payoff_game.py``; ``mozzie-payoff-matrix``). With no
     neighbour slots (``intruder_k_neighbors=0``) it sees no guardian, so it flies straight.
 
-    ``cruise``: whenever it is not breaking away and flies below v_T it also pushes forward, by
-    up to ū_T, to be back at v_T after one step. At v_T this is nothing (the same flight as
-    without), but a correction added to its commands (a learner's,
-    :mod:`mozzie_train.residual`) can then turn it without slowing it down for more than a step;
-    without it any correction against the velocity brakes an intruder for good.
+    ``cruise``: whenever it is not breaking away it holds its course on O: it turns its velocity
+    back onto the line to O (:meth:`_turn` with gain :data:`HOMING_GAIN`) and, below v_T,
+    pushes forward by up to ū_T to be back at v_T after one step. Flying straight at O at v_T
+    this is nothing (the same flight as without, to the float32 rounding of what it observes),
+    but a correction added to its commands (a learner's, :mod:`mozzie_train.residual`) then
+    neither brakes it for good (it has no other way back to speed) nor makes it miss the
+    intrusion disc: from 8 m a steady sideways push of 1.5 % of ū_T already carries a
+    straight-flying intruder 0.15 m off O, past the 0.1 m disc.
     """
+
+    #: How hard a cruising intruder turns back onto O: ū_T at a heading error of 1/20 rad.
+    HOMING_GAIN = 20.0
 
     def __init__(self, gain: float = 4.0, cruise: bool = False):
         self.gain = require_nonnegative("gain", gain)
@@ -124,15 +131,21 @@ class BreakAway(IntruderPolicy):
         chaser = np.take_along_axis(view.rel_pos, nearest, axis=-2)[..., 0, :]
         escape = self._turn(view.own_vel, unit(-chaser))
         breaking = (view.intruded > 0) & guardians.any(axis=-1)
-        ahead = 0.0
-        if self.cruise:  # what brings the speed back to v_T in one step, at most ū_T
-            deficit = np.maximum(self.speed - norm(view.own_vel), 0.0)
-            push = np.minimum(deficit / (self.accel_limit * self.dt), 1.0)
-            ahead = self.accel_limit * unit(view.own_vel) * push[..., None]
-        accel = np.where(breaking[..., None], escape, ahead)
+        course = self._cruise(view) if self.cruise else 0.0
+        accel = np.where(breaking[..., None], escape, course)
         return accel / max(self.accel_limit, 1e-12)
 
-    def _turn(self, vel: np.ndarray, direction: np.ndarray) -> np.ndarray:
+    def _cruise(self, view) -> np.ndarray:
+        """The course-holding command: the turn onto O, then what brings the speed back to v_T
+        in one step, within ‖a‖ ≤ ū_T."""
+        turn = self._turn(view.own_vel, unit(view.to_origin), self.HOMING_GAIN)
+        deficit = np.maximum(self.speed - norm(view.own_vel), 0.0)
+        push = np.minimum(deficit / (self.accel_limit * self.dt), 1.0)
+        return saturate_norm(turn + self.accel_limit * unit(view.own_vel) * push[..., None],
+                             self.accel_limit)
+
+    def _turn(self, vel: np.ndarray, direction: np.ndarray, gain: float | None = None
+              ) -> np.ndarray:
         """Rotate the velocity toward ``direction`` without braking: the normal part of the
         acceleration turns it (the speed limit then holds it at v_T); past 90° it turns hard."""
         heading = np.where((norm(vel) > 1e-9)[..., None], unit(vel), direction)
@@ -140,7 +153,8 @@ class BreakAway(IntruderPolicy):
         normal = direction - cos[..., None] * heading
         normal = np.where((cos < 0)[..., None] & (norm(normal) < 1e-9)[..., None],
                           perp(heading), normal)
-        strength = np.where(cos < 0, 1.0, np.minimum(1.0, self.gain * norm(normal)))
+        gain = self.gain if gain is None else gain
+        strength = np.where(cos < 0, 1.0, np.minimum(1.0, gain * norm(normal)))
         return self.accel_limit * unit(normal) * strength[..., None]
 
 

@@ -2,9 +2,9 @@
 # a correction of at most 0.3 on top of a scripted base (mozzie_train.residual):
 # the guardians on the game's Planner replanning every step (the side's planner: its options
 # for several intruders, mozzie_eval.ceiling.guardians.GAME_PLANNER_OPTIONS), the intruders on
-# BreakAway with cruise (every scripted row's best response; cruise restores v_T, so that a
-# correction turns it without braking it). The action heads start at 0, so each phase's
-# validation at timestep 0 is its base alone.
+# BreakAway with cruise (every scripted row's best response; cruise holds its course on O at
+# v_T, so that a correction neither brakes it nor makes it miss the 0.1 m intrusion disc). The
+# action heads start at 0, so each phase's validation at timestep 0 is its base alone.
 #   mozzie-game --rounds 1 --episodes 300 --hyperparams train/hyperparams/residual/guardians-vs-intruders.yml
 # The discount spans the episode (0.999 at dt = 0.02 s: 20 s): at 0.99 (2 s) an intrusion or a
 # capture seconds away hardly counted, and both teams' corrections drifted from their bases.

@@ -21,9 +21,11 @@ max_grad_norm: 0.5
 eval_freq: 1000000
 eval_episodes: 60
 checkpoint_freq: 1000000
+train_config:
+  intruder_credit: own
 residual:
   base:
-    guardians: Circling:radius=0.329,speed=0.9424,c=1.229,b=17.75
-    intruders: BreakAway
+    guardians: planner
+    intruders: BreakAway:cruise=1
   scale: 0.3
   critic_timesteps: 0
