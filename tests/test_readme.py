@@ -170,5 +170,5 @@ def test_the_game_line_compares_worst_cases_over_the_scripted_opponents():
               "cells": {g: {i: cell(v) for i, v in row.items()} for g, row in table.items()}}
     line = game_line("game-v0", matrix)
     assert "best scripted swarm Circling -0.300 [-0.400, -0.200]" in line
-    assert "Planner:chasers=1 -0.200" in line and "PPO (g) -0.100" in line
+    assert "Planner -0.200" in line and "PPO (g) -0.100" in line
     assert "best scripted intruder BreakAway -0.300" in line and "PPO (i) 0.700" in line

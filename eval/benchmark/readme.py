@@ -138,7 +138,10 @@ def _game_kind(name: str) -> str:
 
 
 def _game_name(spec: str) -> str:
-    """A short spec as it is, a tuned one by its strategy (:func:`short_policy`)."""
+    """A short spec as it is, a tuned one by its strategy (:func:`short_policy`), the planner
+    by whether it replans."""
+    if spec.startswith("Planner"):
+        return "Planner, replanning" if "replan_interval" in spec else "Planner"
     return spec if len(spec) <= 24 else short_policy(spec)
 
 

@@ -14,6 +14,12 @@ gae_lambda: 0.98
 # episodes keep the team's): with the shared reward a row, which ends at its own resolution,
 # was paid for its teammates' intrusions while it lingered.
 train_config: {intruder_credit: own}
+# One round, seed 0 (mozzie-report, 300 episodes per cell): the guardians' best model (1M
+# timesteps) worst case J_G -0.390 [-0.521, -0.259] over the scripted intruders, against its
+# base's -0.180 and Circling's -0.312 (its validation fell from -0.05 to -0.28 over the 3M);
+# the intruders' best model is held by the scripted swarms to at most -0.308 [-0.432, -0.185],
+# BreakAway to -0.312: the correction neither collapses (on plain BreakAway it had cut the
+# intrusions from 0.77 to 0.07) nor improves.
 n_timesteps: 3000000
 n_envs: 64                 # a multiple of both pools' sizes
 n_steps: 32
