@@ -152,6 +152,8 @@ Arguments (all fields of :class:`mozzie_envs.guardians.GuardiansConfig`)
     intruder_k_neighbors  10           neighbour slots of an intruder
     intrusion_radius      0.1          reaching O means passing this close, m
     reward                "capture"    "capture" or "payoff" (§6.2.3)
+    intruder_credit       "team"       "team": each intruder paid the team's reward; "own": its
+                                       own events only (its J_i, (6.1))
     eta                   0.5          η, capture cost to the intruders (Fig. 6.1)
     payoff_tau            inf          τ of V_int (6.2), s
     capture_reward        1.0          reward per capture
