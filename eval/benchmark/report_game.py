@@ -12,8 +12,7 @@ from mozzie_envs.tasks import Task
 from mozzie_eval.benchmark.evaluate import format_interval
 from mozzie_eval.benchmark.report_cache import Evaluator
 from mozzie_eval.benchmark.report_runs import Run
-from mozzie_eval.benchmark.seeds import residual_base_of
-from mozzie_eval.ceiling import planner_specs
+from mozzie_eval.benchmark.report_tables import reference_specs
 from mozzie_eval.common.io import new_figure, save_figure_atomic
 
 
@@ -22,10 +21,10 @@ def game_matrix(task: Task, runs: list[Run], evaluator: Evaluator) -> dict[str, 
     against every intruder policy."""
     def policies(team: str) -> dict[str, Any]:
         side = task.side(team)
-        own = [run for run in runs if run.task_name == task.name and run.team == team]
-        references = planner_specs(task, team) + [residual_base_of(run.folder) for run in own]
-        scripted = {spec: spec for spec in [*side.baselines, *references] if spec is not None}
-        learned = {run.label: str(run.model) for run in own}
+        references = reference_specs(task, team, runs)
+        scripted = {spec: spec for spec in [*side.baselines, *references]}
+        learned = {run.label: str(run.model) for run in runs
+                   if run.task_name == task.name and run.team == team}
         return {**scripted, **learned}
 
     guardians, intruders = policies("guardians"), policies("intruders")

@@ -67,18 +67,23 @@ def ceiling_lines(task: Task, ceilings: dict[str, Any]) -> list[str]:
             + f". The normalised score uses the {CEILING_BOUND[task.family]} bound.", ""]
 
 
+def reference_specs(task: Task, team: str, runs: list[Run]) -> list[str]:
+    """The side's planner, then each of its residual runs' bases (e.g. the planner replanning
+    at every step), once each: evaluated on the same episodes, so that what a learned
+    correction adds can be read off."""
+    specs = planner_specs(task, team)
+    bases = (residual_base_of(run.folder) for run in runs
+             if run.task_name == task.name and run.team == team)
+    return specs + [b for b in dict.fromkeys(bases) if b is not None and b not in specs]
+
+
 def side_rows(task: Task, team: str, runs: list[Run], evaluator: Evaluator
               ) -> list[dict[str, Any]]:
     """Evaluations of the side's scripted baselines, its planner, then its trained models."""
     side = task.side(team)
     rows = [{**evaluator(task, spec, team), "kind": "scripted"} for spec in side.baselines]
-    planners = planner_specs(task, team)
-    own_runs = [run for run in runs if run.task_name == task.name and run.team == team]
-    # A residual's base (e.g. the planner replanning at every step) on the same episodes, so
-    # that what its learned correction adds can be read off.
-    planners += [base for base in dict.fromkeys(residual_base_of(run.folder) for run in own_runs)
-                 if base is not None and base not in planners]
-    rows += [{**evaluator(task, spec, team), "kind": "planner"} for spec in planners]
+    rows += [{**evaluator(task, spec, team), "kind": "planner"}
+             for spec in reference_specs(task, team, runs)]
     for run in runs:
         if run.task_name == task.name and run.team == team:
             # A superseded version is still defined: its runs play the task they learned.
